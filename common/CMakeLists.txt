@@ -1,0 +1,42 @@
+# Shared libraries of every service. Layers, from the bottom:
+#   proxfusion_common     logging, config loading, geometry/time, executor, diagnostics, signals
+#                         (no DDS, no IDL types)
+#   proxfusion_transport  the typed Node interface, the in-process fake, IDL <-> Eigen conversions
+#                         and message validation (IDL types, no Fast DDS headers)
+#   proxfusion_dds        the Fast DDS Node and the shared service main()
+#   proxfusion_idlcodec   IDL reader and schema-driven CDR codec (tools and contract tests)
+
+proxfusion_add_library(proxfusion_common
+  SOURCES src/log.cpp src/config.cpp src/geometry.cpp src/executor.cpp src/diagnostics.cpp src/stop_signal.cpp
+  PUBLIC_LINK Eigen3::Eigen Threads::Threads
+  PRIVATE_LINK proxfusion_proto)
+
+proxfusion_add_library(proxfusion_transport
+  SOURCES src/node.cpp src/fake_node.cpp src/convert.cpp src/validate.cpp
+  PUBLIC_LINK proxfusion_common proxfusion_idl)
+
+proxfusion_add_library(proxfusion_dds
+  SOURCES src/dds_node.cpp src/service_main.cpp
+  PUBLIC_LINK proxfusion_transport proxfusion_proto
+  PRIVATE_LINK fastrtps)
+
+proxfusion_add_library(proxfusion_idlcodec
+  SOURCES src/idl_schema.cpp src/cdr_codec.cpp)
+string(REPLACE ";" ":" idl_dirs "${PROXFUSION_IDL_DIRS}")
+target_compile_definitions(proxfusion_idlcodec PRIVATE PROXFUSION_IDL_DIRS="${idl_dirs}")
+
+if(PROXFUSION_BUILD_TESTS)
+  proxfusion_add_test(common_core_test
+    SOURCES test/config_test.cpp test/executor_test.cpp test/geometry_test.cpp test/time_series_test.cpp
+            test/diagnostics_test.cpp
+    LINK proxfusion_common proxfusion_proto
+    LABELS unit)
+  proxfusion_add_test(transport_test
+    SOURCES test/fake_node_test.cpp test/validate_test.cpp test/convert_test.cpp
+    LINK proxfusion_transport
+    LABELS unit)
+  proxfusion_add_test(idlcodec_test
+    SOURCES test/idl_schema_test.cpp test/cdr_codec_test.cpp
+    LINK proxfusion_idlcodec proxfusion_dds
+    LABELS unit)
+endif()

@@ -1,0 +1,62 @@
+#pragma once
+// Node over Fast DDS. The participant and every writer/reader QoS come from the XML profiles
+// file (deploy/dds/profiles.xml): the participant profile by name, the endpoint profiles by the
+// names in qos.h. Only dds_node.cpp includes Fast DDS headers.
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "proxfusion/transport/node.h"
+
+namespace proxfusion {
+
+struct DdsOptions {
+  uint32_t domain_id = 0;
+  std::string profiles_file;        ///< Fast DDS XML; empty: Fast DDS defaults only
+  std::string participant_profile;  ///< e.g. "lan", "loopback"
+  std::string participant_name;     ///< shown to other participants, e.g. "perception/cam0"
+};
+
+/// Applies the environment overrides PROXFUSION_DOMAIN_ID, PROXFUSION_DDS_PROFILES and
+/// PROXFUSION_DDS_PARTICIPANT_PROFILE to `options`. Throws std::invalid_argument on a bad value.
+DdsOptions apply_dds_environment(DdsOptions options);
+
+class DdsNode : public Node {
+ public:
+  /// Throws std::runtime_error when the profiles file does not load, the participant profile
+  /// does not exist or the participant cannot be created.
+  DdsNode(const DdsOptions& options, Executor& executor, Diagnostics& diagnostics);
+  ~DdsNode() override;
+
+  struct DiscoveredTopic {
+    std::string name;
+    std::string type;
+    int writers = 0;
+    int readers = 0;
+  };
+  /// Topics seen on the domain (from other participants' endpoints), sorted by name.
+  std::vector<DiscoveredTopic> discovered_topics() const;
+  const DdsOptions& options() const;
+
+  struct Impl;
+
+ protected:
+  std::shared_ptr<detail::WriterImpl> create_writer(const std::string& topic, const idl::TypeInfo& type,
+                                                    const std::string& qos_profile,
+                                                    detail::ErasedCopy copy) override;
+  std::shared_ptr<detail::ReaderImpl> create_reader(const std::string& topic, const idl::TypeInfo& type,
+                                                    const std::string& qos_profile,
+                                                    detail::ErasedHandler on_sample) override;
+
+ private:
+  std::shared_ptr<Impl> impl_;
+};
+
+/// CDR encoding of a sample of any registered type, with the 4-byte encapsulation header, as it
+/// travels on the wire; and back. For tools and contract tests.
+std::vector<uint8_t> serialize_sample(const idl::TypeInfo& type, const void* sample);
+/// Null when the bytes do not decode as that type.
+std::shared_ptr<void> deserialize_sample(const idl::TypeInfo& type, const std::vector<uint8_t>& bytes);
+
+}  // namespace proxfusion

@@ -1,0 +1,64 @@
+#pragma once
+// The part of main() every service shares:
+//
+//   int main(int argc, char** argv) {
+//     proxfusion::pb::PerceptionConfig config;
+//     return proxfusion::run_service(argc, argv, "perception", &config,
+//         [&](proxfusion::ServiceContext& context) {
+//           return std::make_shared<PerceptionAdapter>(context, config);
+//         });
+//   }
+//
+// run_service: blocks SIGINT/SIGTERM (clean stop), parses `--config FILE [--log-level L]`, loads and
+// validates the config (exit 2 naming file, line and field), creates the DDS node from the config's
+// `service.dds` settings and the environment overrides (exit 3 on failure), starts the diagnostics
+// heartbeat, builds the service (exit 4 if that throws), spins the executor on this thread until
+// a stop signal, publishes a last STOPPING heartbeat and returns 0.
+//
+// The config message must have a field `service` of type proxfusion.pb.ServiceSettings.
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "proxfusion/common/config.h"
+#include "proxfusion/common/diagnostics.h"
+#include "proxfusion/common/executor.h"
+#include "proxfusion/transport/node.h"
+
+namespace google::protobuf {
+class Message;
+}
+
+namespace proxfusion {
+
+struct ServiceContext {
+  std::string service;        ///< e.g. "perception"
+  std::string instance;       ///< from the config, e.g. "cam0"
+  std::string config_path;
+  Executor& executor;
+  Diagnostics& diagnostics;
+  Node& node;
+  const ConfigFile& config_file;  ///< for service-specific checks: config_file.fail("field", "why")
+};
+
+using ServiceFactory = std::function<std::shared_ptr<void>(ServiceContext& context)>;
+
+int run_service(int argc, char** argv, const std::string& service, google::protobuf::Message* config,
+                const ServiceFactory& make_service);
+
+/// Publishes ServiceDiagnostics for `diagnostics` on rt/proxfusion/diagnostics every period.
+class Heartbeat {
+ public:
+  Heartbeat(Node& node, std::string service, std::string instance, double period_s);
+  ~Heartbeat();
+  void publish_now();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Topic of the heartbeats.
+inline constexpr const char* kDiagnosticsTopic = "rt/proxfusion/diagnostics";
+
+}  // namespace proxfusion

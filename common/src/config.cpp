@@ -1,0 +1,238 @@
+#include "proxfusion/common/config.h"
+
+#include <google/protobuf/descriptor.h>
+#include <google/protobuf/io/tokenizer.h>
+#include <google/protobuf/message.h>
+#include <google/protobuf/text_format.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <vector>
+
+#include "options.pb.h"
+
+namespace proxfusion {
+
+namespace gp = google::protobuf;
+
+struct ConfigFile::Impl {
+  std::string name;
+  const gp::Message* message = nullptr;  // not owned; used to resolve field paths
+  gp::TextFormat::ParseInfoTree tree;
+};
+
+namespace {
+
+class CollectErrors : public gp::io::ErrorCollector {
+ public:
+  explicit CollectErrors(const std::string& name) : name_(name) {}
+  void AddError(int line, int column, const std::string& message) override {
+    if (first_.empty()) {
+      first_ = name_ + ":" + std::to_string(line + 1) + ":" + std::to_string(column + 1) + ": " +
+               message;
+    }
+  }
+  void AddWarning(int, int, const std::string&) override {}
+  const std::string& first() const { return first_; }
+
+ private:
+  std::string name_;
+  std::string first_;
+};
+
+struct PathStep {
+  std::string field;
+  int index = -1;  // -1: not indexed
+};
+
+std::vector<PathStep> split_path(const std::string& path) {
+  std::vector<PathStep> steps;
+  std::stringstream in(path);
+  std::string part;
+  while (std::getline(in, part, '.')) {
+    PathStep step;
+    const auto bracket = part.find('[');
+    if (bracket != std::string::npos) {
+      step.field = part.substr(0, bracket);
+      step.index = std::stoi(part.substr(bracket + 1));
+    } else {
+      step.field = part;
+    }
+    steps.push_back(step);
+  }
+  return steps;
+}
+
+double numeric_value(const gp::Message& msg, const gp::FieldDescriptor* field, int index) {
+  const gp::Reflection* r = msg.GetReflection();
+  const bool rep = field->is_repeated();
+  switch (field->cpp_type()) {
+    case gp::FieldDescriptor::CPPTYPE_INT32:
+      return rep ? r->GetRepeatedInt32(msg, field, index) : r->GetInt32(msg, field);
+    case gp::FieldDescriptor::CPPTYPE_INT64:
+      return static_cast<double>(rep ? r->GetRepeatedInt64(msg, field, index) : r->GetInt64(msg, field));
+    case gp::FieldDescriptor::CPPTYPE_UINT32:
+      return rep ? r->GetRepeatedUInt32(msg, field, index) : r->GetUInt32(msg, field);
+    case gp::FieldDescriptor::CPPTYPE_UINT64:
+      return static_cast<double>(rep ? r->GetRepeatedUInt64(msg, field, index) : r->GetUInt64(msg, field));
+    case gp::FieldDescriptor::CPPTYPE_DOUBLE:
+      return rep ? r->GetRepeatedDouble(msg, field, index) : r->GetDouble(msg, field);
+    case gp::FieldDescriptor::CPPTYPE_FLOAT:
+      return rep ? r->GetRepeatedFloat(msg, field, index) : r->GetFloat(msg, field);
+    default:
+      return 0.0;
+  }
+}
+
+bool is_numeric(const gp::FieldDescriptor* field) {
+  switch (field->cpp_type()) {
+    case gp::FieldDescriptor::CPPTYPE_INT32:
+    case gp::FieldDescriptor::CPPTYPE_INT64:
+    case gp::FieldDescriptor::CPPTYPE_UINT32:
+    case gp::FieldDescriptor::CPPTYPE_UINT64:
+    case gp::FieldDescriptor::CPPTYPE_DOUBLE:
+    case gp::FieldDescriptor::CPPTYPE_FLOAT:
+      return true;
+    default:
+      return false;
+  }
+}
+
+std::string format_number(double v) {
+  std::ostringstream out;
+  out << v;
+  return out.str();
+}
+
+// Checks the (proxfusion.pb.rules) options of every field of `msg`, recursively; calls `fail` with
+// the field path and the reason of the first violation.
+template <class Fail>
+void check_rules(const gp::Message& msg, const std::string& prefix, const Fail& fail) {
+  const gp::Descriptor* d = msg.GetDescriptor();
+  const gp::Reflection* r = msg.GetReflection();
+  for (int i = 0; i < d->field_count(); ++i) {
+    const gp::FieldDescriptor* field = d->field(i);
+    const std::string path = prefix.empty() ? field->name() : prefix + "." + field->name();
+    const bool has_rules = field->options().HasExtension(pb::rules);
+    const pb::FieldRules& rules = field->options().GetExtension(pb::rules);
+    const int count = field->is_repeated() ? r->FieldSize(msg, field) : 1;
+    if (has_rules) {
+      if (rules.required() && !field->is_repeated() && !r->HasField(msg, field)) {
+        fail(prefix, "field '" + path + "' is required");
+      }
+      if (rules.non_empty()) {
+        const bool empty = field->is_repeated()
+                               ? count == 0
+                               : (field->cpp_type() == gp::FieldDescriptor::CPPTYPE_STRING &&
+                                  r->GetString(msg, field).empty());
+        if (empty) fail(r->HasField(msg, field) || field->is_repeated() ? path : prefix,
+                        "field '" + path + "' must not be empty");
+      }
+      if (is_numeric(field)) {
+        for (int k = 0; k < count; ++k) {
+          const double v = numeric_value(msg, field, field->is_repeated() ? k : -1);
+          const std::string at = field->is_repeated() ? path + "[" + std::to_string(k) + "]" : path;
+          if (!std::isfinite(v)) fail(at, "field '" + at + "' must be finite");
+          if (rules.has_min() && (rules.exclusive_min() ? !(v > rules.min()) : !(v >= rules.min()))) {
+            fail(at, "field '" + at + "' must be " + (rules.exclusive_min() ? "> " : ">= ") +
+                         format_number(rules.min()) + " (is " + format_number(v) + ")");
+          }
+          if (rules.has_max() && !(v <= rules.max())) {
+            fail(at, "field '" + at + "' must be <= " + format_number(rules.max()) + " (is " +
+                         format_number(v) + ")");
+          }
+        }
+      }
+    }
+    if (field->cpp_type() == gp::FieldDescriptor::CPPTYPE_MESSAGE) {
+      if (field->is_repeated()) {
+        for (int k = 0; k < count; ++k) {
+          check_rules(r->GetRepeatedMessage(msg, field, k), path + "[" + std::to_string(k) + "]", fail);
+        }
+      } else {
+        // Absent sub-messages are checked too, so that schema defaults obey the rules.
+        check_rules(r->GetMessage(msg, field), path, fail);
+      }
+    }
+  }
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError(path + ": cannot open config file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+}  // namespace
+
+ConfigFile::ConfigFile(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+ConfigFile::ConfigFile(ConfigFile&&) noexcept = default;
+ConfigFile& ConfigFile::operator=(ConfigFile&&) noexcept = default;
+ConfigFile::~ConfigFile() = default;
+
+ConfigFile ConfigFile::load(const std::string& path, gp::Message* message) {
+  return parse(read_file(path), path, message);
+}
+
+ConfigFile ConfigFile::parse(const std::string& text, const std::string& name, gp::Message* message) {
+  auto impl = std::make_unique<Impl>();
+  impl->name = name;
+  impl->message = message;
+  CollectErrors errors(name);
+  gp::TextFormat::Parser parser;
+  parser.RecordErrorsTo(&errors);
+  parser.WriteLocationsTo(&impl->tree);
+  message->Clear();
+  if (!parser.ParseFromString(text, message)) {
+    throw ConfigError(errors.first().empty() ? name + ": cannot parse" : errors.first());
+  }
+  ConfigFile file(std::move(impl));
+  check_rules(*message, "", [&](const std::string& at, const std::string& reason) {
+    throw ConfigError(file.location(at) + ": " + reason);
+  });
+  return file;
+}
+
+std::string ConfigFile::location(const std::string& field_path) const {
+  const gp::Message* msg = impl_->message;
+  const gp::TextFormat::ParseInfoTree* tree = &impl_->tree;
+  std::string best = impl_->name;
+  if (field_path.empty()) return best;
+  for (const PathStep& step : split_path(field_path)) {
+    if (!msg || !tree) break;
+    const gp::FieldDescriptor* field = msg->GetDescriptor()->FindFieldByName(step.field);
+    if (!field) break;
+    const int index = field->is_repeated() ? std::max(step.index, 0) : -1;
+    const gp::TextFormat::ParseLocationRange loc = tree->GetLocationRange(field, index);
+    if (loc.start.line < 0) break;
+    best = impl_->name + ":" + std::to_string(loc.start.line + 1) + ":" +
+           std::to_string(loc.start.column + 1);
+    if (field->cpp_type() != gp::FieldDescriptor::CPPTYPE_MESSAGE) break;
+    tree = tree->GetTreeForNested(field, index);
+    const gp::Reflection* r = msg->GetReflection();
+    msg = field->is_repeated() ? (index < r->FieldSize(*msg, field) ? &r->GetRepeatedMessage(*msg, field, index) : nullptr)
+                               : &r->GetMessage(*msg, field);
+  }
+  return best;
+}
+
+void ConfigFile::fail(const std::string& field_path, const std::string& reason) const {
+  throw ConfigError(location(field_path) + ": field '" + field_path + "': " + reason);
+}
+
+const std::string& ConfigFile::name() const { return impl_->name; }
+
+std::string directory_of(const std::string& path) {
+  const auto slash = path.find_last_of('/');
+  return slash == std::string::npos ? std::string() : path.substr(0, slash);
+}
+
+std::string resolve_path(const std::string& base_dir, const std::string& path) {
+  if (path.empty() || path[0] == '/' || base_dir.empty()) return path;
+  return base_dir + "/" + path;
+}
+
+}  // namespace proxfusion

@@ -1,0 +1,300 @@
+#include "proxfusion/transport/dds_node.h"
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/rtps/common/SerializedPayload.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <map>
+#include <mutex>
+#include <set>
+#include <stdexcept>
+
+#include "proxfusion/common/log.h"
+
+namespace proxfusion {
+
+namespace dds = eprosima::fastdds::dds;
+using eprosima::fastrtps::types::ReturnCode_t;
+
+namespace {
+
+std::mutex g_profiles_mutex;
+std::set<std::string> g_loaded_profiles;
+
+void load_profiles_once(const std::string& path) {
+  if (path.empty()) return;
+  std::lock_guard<std::mutex> lock(g_profiles_mutex);
+  if (g_loaded_profiles.count(path)) return;
+  if (dds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(path) != ReturnCode_t::RETCODE_OK) {
+    throw std::runtime_error("cannot load Fast DDS profiles from " + path);
+  }
+  g_loaded_profiles.insert(path);
+}
+
+std::string guid_key(const eprosima::fastrtps::rtps::GUID_t& guid) {
+  std::ostringstream out;
+  out << guid;
+  return out.str();
+}
+
+}  // namespace
+
+DdsOptions apply_dds_environment(DdsOptions options) {
+  if (const char* domain = std::getenv("PROXFUSION_DOMAIN_ID"); domain && *domain) {
+    char* end = nullptr;
+    const long value = std::strtol(domain, &end, 10);
+    if (*end != '\0' || value < 0 || value > 232) {
+      throw std::invalid_argument(std::string("PROXFUSION_DOMAIN_ID must be 0..232, is '") + domain + "'");
+    }
+    options.domain_id = static_cast<uint32_t>(value);
+  }
+  if (const char* profiles = std::getenv("PROXFUSION_DDS_PROFILES"); profiles && *profiles) {
+    options.profiles_file = profiles;
+  }
+  if (const char* profile = std::getenv("PROXFUSION_DDS_PARTICIPANT_PROFILE"); profile && *profile) {
+    options.participant_profile = profile;
+  }
+  return options;
+}
+
+// Participant-wide state, shared by the node and every endpoint it created, so that an endpoint
+// outliving the node still tears down in the right order.
+struct DdsNode::Impl : public dds::DomainParticipantListener {
+  DdsOptions options;
+  dds::DomainParticipant* participant = nullptr;
+  dds::Publisher* publisher = nullptr;
+  dds::Subscriber* subscriber = nullptr;
+  std::mutex mutex;  // guards topics and registered types
+  std::map<std::string, dds::Topic*> topics;
+  std::map<std::string, dds::TypeSupport> types;
+
+  mutable std::mutex discovery_mutex;
+  // endpoint guid -> (topic, type, is_writer)
+  struct Endpoint {
+    std::string topic;
+    std::string type;
+    bool writer;
+  };
+  std::map<std::string, Endpoint> endpoints;
+
+  ~Impl() override {
+    if (participant) {
+      participant->set_listener(nullptr);
+      participant->delete_contained_entities();
+      dds::DomainParticipantFactory::get_instance()->delete_participant(participant);
+    }
+  }
+
+  void on_publisher_discovery(dds::DomainParticipant*, eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
+    using Status = eprosima::fastrtps::rtps::WriterDiscoveryInfo::DISCOVERY_STATUS;
+    std::lock_guard<std::mutex> lock(discovery_mutex);
+    const std::string key = guid_key(info.info.guid());
+    if (info.status == Status::DISCOVERED_WRITER) {
+      endpoints[key] = {info.info.topicName().to_string(), info.info.typeName().to_string(), true};
+    } else if (info.status == Status::REMOVED_WRITER) {
+      endpoints.erase(key);
+    }
+  }
+
+  void on_subscriber_discovery(dds::DomainParticipant*, eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override {
+    using Status = eprosima::fastrtps::rtps::ReaderDiscoveryInfo::DISCOVERY_STATUS;
+    std::lock_guard<std::mutex> lock(discovery_mutex);
+    const std::string key = guid_key(info.info.guid());
+    if (info.status == Status::DISCOVERED_READER) {
+      endpoints[key] = {info.info.topicName().to_string(), info.info.typeName().to_string(), false};
+    } else if (info.status == Status::REMOVED_READER) {
+      endpoints.erase(key);
+    }
+  }
+
+  dds::TypeSupport& register_type(const idl::TypeInfo& type) {
+    auto it = types.find(type.dds_name);
+    if (it != types.end()) return it->second;
+    dds::TypeSupport support(static_cast<dds::TopicDataType*>(type.new_topic_data_type()));
+    if (support.register_type(participant) != ReturnCode_t::RETCODE_OK) {
+      throw std::runtime_error("cannot register DDS type " + type.dds_name);
+    }
+    return types.emplace(type.dds_name, support).first->second;
+  }
+
+  dds::Topic* topic_for(const std::string& name, const idl::TypeInfo& type) {
+    auto it = topics.find(name);
+    if (it != topics.end()) {
+      if (it->second->get_type_name() != type.dds_name) {
+        throw std::logic_error("topic " + name + " is used with type " + it->second->get_type_name() +
+                               " and " + type.dds_name + " in one process");
+      }
+      return it->second;
+    }
+    register_type(type);
+    dds::Topic* topic = participant->create_topic(name, type.dds_name, dds::TOPIC_QOS_DEFAULT);
+    if (!topic) throw std::runtime_error("cannot create DDS topic " + name);
+    topics[name] = topic;
+    return topic;
+  }
+};
+
+namespace {
+
+class DdsWriter : public detail::WriterImpl {
+ public:
+  DdsWriter(std::shared_ptr<DdsNode::Impl> node, dds::DataWriter* writer) : node_(std::move(node)), writer_(writer) {}
+  ~DdsWriter() override {
+    std::lock_guard<std::mutex> lock(node_->mutex);
+    node_->publisher->delete_datawriter(writer_);
+  }
+  bool write(const void* sample) override { return writer_->write(const_cast<void*>(sample)); }
+  size_t matched() const override {
+    dds::PublicationMatchedStatus status;
+    writer_->get_publication_matched_status(status);
+    return static_cast<size_t>(std::max(0, status.current_count));
+  }
+
+ private:
+  std::shared_ptr<DdsNode::Impl> node_;
+  dds::DataWriter* writer_;
+};
+
+class DdsReader : public detail::ReaderImpl, public dds::DataReaderListener {
+ public:
+  DdsReader(std::shared_ptr<DdsNode::Impl> node, dds::TypeSupport type, detail::ErasedHandler handler)
+      : node_(std::move(node)), type_(std::move(type)), handler_(std::move(handler)) {}
+  ~DdsReader() override {
+    if (!reader_) return;
+    reader_->set_listener(nullptr);
+    std::lock_guard<std::mutex> lock(node_->mutex);
+    node_->subscriber->delete_datareader(reader_);
+  }
+  void attach(dds::DataReader* reader) { reader_ = reader; }
+  size_t matched() const override {
+    dds::SubscriptionMatchedStatus status;
+    reader_->get_subscription_matched_status(status);
+    return static_cast<size_t>(std::max(0, status.current_count));
+  }
+
+  void on_data_available(dds::DataReader* reader) override {
+    dds::SampleInfo info;
+    dds::TypeSupport type = type_;
+    void* data = type->createData();
+    while (reader->take_next_sample(data, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;  // instance state changes carry no sample
+      handler_(std::shared_ptr<const void>(data, [type](const void* p) { type->deleteData(const_cast<void*>(p)); }));
+      data = type->createData();
+    }
+    type->deleteData(data);
+  }
+
+ private:
+  std::shared_ptr<DdsNode::Impl> node_;
+  dds::TypeSupport type_;
+  detail::ErasedHandler handler_;
+  dds::DataReader* reader_ = nullptr;
+};
+
+}  // namespace
+
+DdsNode::DdsNode(const DdsOptions& options, Executor& executor, Diagnostics& diagnostics)
+    : Node(executor, diagnostics), impl_(std::make_shared<Impl>()) {
+  impl_->options = options;
+  load_profiles_once(options.profiles_file);
+  auto* factory = dds::DomainParticipantFactory::get_instance();
+  dds::DomainParticipantQos qos;
+  if (!options.participant_profile.empty() &&
+      factory->get_participant_qos_from_profile(options.participant_profile, qos) != ReturnCode_t::RETCODE_OK) {
+    throw std::runtime_error("no participant profile '" + options.participant_profile + "' in " +
+                             (options.profiles_file.empty() ? std::string("(no profiles file)") : options.profiles_file));
+  }
+  if (!options.participant_name.empty()) qos.name(options.participant_name);
+  impl_->participant = factory->create_participant(options.domain_id, qos, impl_.get(), dds::StatusMask::none());
+  if (!impl_->participant) {
+    throw std::runtime_error("cannot create DDS participant on domain " + std::to_string(options.domain_id));
+  }
+  impl_->publisher = impl_->participant->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
+  impl_->subscriber = impl_->participant->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
+  if (!impl_->publisher || !impl_->subscriber) throw std::runtime_error("cannot create DDS publisher/subscriber");
+}
+
+DdsNode::~DdsNode() = default;
+
+const DdsOptions& DdsNode::options() const { return impl_->options; }
+
+std::shared_ptr<detail::WriterImpl> DdsNode::create_writer(const std::string& topic, const idl::TypeInfo& type,
+                                                           const std::string& qos_profile, detail::ErasedCopy) {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  dds::Topic* dds_topic = impl_->topic_for(topic, type);
+  dds::DataWriter* writer = impl_->publisher->create_datawriter_with_profile(dds_topic, qos_profile);
+  if (!writer) throw std::runtime_error("cannot create writer on " + topic + " (is QoS profile '" + qos_profile + "' defined?)");
+  return std::make_shared<DdsWriter>(impl_, writer);
+}
+
+std::shared_ptr<detail::ReaderImpl> DdsNode::create_reader(const std::string& topic, const idl::TypeInfo& type,
+                                                           const std::string& qos_profile,
+                                                           detail::ErasedHandler on_sample) {
+  std::shared_ptr<DdsReader> reader;
+  {
+    std::lock_guard<std::mutex> lock(impl_->mutex);
+    dds::Topic* dds_topic = impl_->topic_for(topic, type);
+    reader = std::make_shared<DdsReader>(impl_, impl_->register_type(type), std::move(on_sample));
+    dds::DataReader* dds_reader = impl_->subscriber->create_datareader_with_profile(
+        dds_topic, qos_profile, reader.get(), dds::StatusMask::data_available());
+    if (!dds_reader) throw std::runtime_error("cannot create reader on " + topic + " (is QoS profile '" + qos_profile + "' defined?)");
+    reader->attach(dds_reader);
+  }
+  return reader;
+}
+
+std::vector<DdsNode::DiscoveredTopic> DdsNode::discovered_topics() const {
+  std::map<std::pair<std::string, std::string>, DiscoveredTopic> by_topic;
+  {
+    std::lock_guard<std::mutex> lock(impl_->discovery_mutex);
+    for (const auto& [guid, endpoint] : impl_->endpoints) {
+      DiscoveredTopic& entry = by_topic[{endpoint.topic, endpoint.type}];
+      entry.name = endpoint.topic;
+      entry.type = endpoint.type;
+      (endpoint.writer ? entry.writers : entry.readers) += 1;
+    }
+  }
+  std::vector<DiscoveredTopic> out;
+  for (auto& [key, entry] : by_topic) out.push_back(entry);
+  return out;
+}
+
+std::vector<uint8_t> serialize_sample(const idl::TypeInfo& type, const void* sample) {
+  dds::TypeSupport support(static_cast<dds::TopicDataType*>(type.new_topic_data_type()));
+  const uint32_t size = support->getSerializedSizeProvider(const_cast<void*>(sample))();
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(size);
+  if (!support->serialize(const_cast<void*>(sample), &payload)) return {};
+  return std::vector<uint8_t>(payload.data, payload.data + payload.length);
+}
+
+std::shared_ptr<void> deserialize_sample(const idl::TypeInfo& type, const std::vector<uint8_t>& bytes) {
+  dds::TypeSupport support(static_cast<dds::TopicDataType*>(type.new_topic_data_type()));
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<uint32_t>(bytes.size()));
+  std::copy(bytes.begin(), bytes.end(), payload.data);
+  payload.length = static_cast<uint32_t>(bytes.size());
+  void* data = support->createData();
+  bool ok = false;
+  try {
+    ok = support->deserialize(&payload, data);
+  } catch (...) {
+    ok = false;  // Fast CDR throws NotEnoughMemoryException on truncated input
+  }
+  if (!ok) {
+    support->deleteData(data);
+    return nullptr;
+  }
+  return std::shared_ptr<void>(data, [support](void* p) { support->deleteData(p); });
+}
+
+}  // namespace proxfusion

@@ -1,0 +1,171 @@
+#include "proxfusion/transport/service_main.h"
+
+#include <google/protobuf/descriptor.h>
+#include <google/protobuf/message.h>
+#include <google/protobuf/text_format.h>
+#include <unistd.h>
+
+#include <cstring>
+#include <iostream>
+
+#include "common.pb.h"
+#include "proxfusion/common/log.h"
+#include "proxfusion/common/stop_signal.h"
+#include "proxfusion/common/time.h"
+#include "proxfusion/msgs/convert.h"
+#include "proxfusion/transport/dds_node.h"
+#include "proxfusion/transport/qos.h"
+
+namespace proxfusion {
+
+namespace gp = google::protobuf;
+
+struct Heartbeat::Impl {
+  Node& node;
+  std::string service;
+  std::string instance;
+  Publisher<proxfusion_msgs::msg::ServiceDiagnostics> publisher;
+  Executor::TimerId timer = 0;
+  StampNs started_ns = steady_now_ns();
+};
+
+Heartbeat::Heartbeat(Node& node, std::string service, std::string instance, double period_s)
+    : impl_(new Impl{node, std::move(service), std::move(instance), {}, 0, steady_now_ns()}) {
+  impl_->publisher = node.advertise<proxfusion_msgs::msg::ServiceDiagnostics>(kDiagnosticsTopic, qos::kLatched);
+  impl_->timer = node.executor().every(std::chrono::nanoseconds(from_seconds(period_s)), [this] { publish_now(); });
+}
+
+Heartbeat::~Heartbeat() { impl_->node.executor().cancel(impl_->timer); }
+
+void Heartbeat::publish_now() {
+  Diagnostics& diagnostics = impl_->node.diagnostics();
+  proxfusion_msgs::msg::ServiceDiagnostics msg;
+  msg.header(msgs::make_header(wall_now_ns(), ""));
+  msg.instance(impl_->service + "/" + impl_->instance);
+  msg.service(impl_->service);
+  msg.health(static_cast<uint8_t>(diagnostics.health()));
+  msg.message(diagnostics.message());
+  msg.pid(static_cast<int32_t>(getpid()));
+  msg.uptime(to_seconds(steady_now_ns() - impl_->started_ns));
+  for (const auto& [name, value] : diagnostics.snapshot()) {
+    proxfusion_msgs::msg::DiagnosticCounter counter;
+    counter.name(name);
+    counter.value(value);
+    msg.counters().push_back(counter);
+  }
+  impl_->publisher.publish(msg);
+}
+
+namespace {
+
+void print_usage(const std::string& service) {
+  std::cerr << "usage: " << service << " --config FILE [--log-level debug|info|warn|error] [--print-config]\n";
+}
+
+const pb::ServiceSettings& service_settings(const gp::Message& config) {
+  const gp::FieldDescriptor* field = config.GetDescriptor()->FindFieldByName("service");
+  if (!field || field->message_type() != pb::ServiceSettings::descriptor()) {
+    std::cerr << "internal error: config " << config.GetTypeName() << " has no 'service' field\n";
+    std::abort();
+  }
+  return static_cast<const pb::ServiceSettings&>(config.GetReflection()->GetMessage(config, field));
+}
+
+}  // namespace
+
+int run_service(int argc, char** argv, const std::string& service, gp::Message* config,
+                const ServiceFactory& make_service) {
+  StopSignal stop_signal;  // first: before any thread exists
+  log::set_program_name(service);
+  std::string config_path;
+  std::string log_level;
+  bool print_config = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--config" && i + 1 < argc) {
+      config_path = argv[++i];
+    } else if (arg == "--log-level" && i + 1 < argc) {
+      log_level = argv[++i];
+    } else if (arg == "--print-config") {
+      print_config = true;
+    } else if (arg == "--help" || arg == "-h") {
+      print_usage(service);
+      return 0;
+    } else {
+      std::cerr << service << ": unknown argument '" << arg << "'\n";
+      print_usage(service);
+      return 2;
+    }
+  }
+  if (config_path.empty()) {
+    print_usage(service);
+    return 2;
+  }
+
+  std::unique_ptr<ConfigFile> config_file;
+  try {
+    config_file = std::make_unique<ConfigFile>(ConfigFile::load(config_path, config));
+  } catch (const ConfigError& error) {
+    std::cerr << service << ": invalid config: " << error.what() << "\n";
+    return 2;
+  }
+  if (print_config) {
+    std::string text;
+    gp::TextFormat::PrintToString(*config, &text);
+    std::cout << text;
+    return 0;
+  }
+  const pb::ServiceSettings& settings = service_settings(*config);
+  if (!log::set_level(log_level.empty() ? settings.log_level() : log_level)) {
+    std::cerr << service << ": unknown log level '" << (log_level.empty() ? settings.log_level() : log_level) << "'\n";
+    return 2;
+  }
+  log::set_program_name(service + "/" + settings.instance());
+
+  Executor executor;
+  Diagnostics diagnostics;
+  stop_signal.on_stop([&executor] { executor.stop(); });
+
+  std::unique_ptr<DdsNode> node;
+  try {
+    DdsOptions options;
+    options.domain_id = settings.dds().domain_id();
+    options.profiles_file = resolve_path(directory_of(config_path), settings.dds().profiles_file());
+    options.participant_profile = settings.dds().participant_profile();
+    options.participant_name = service + "/" + settings.instance();
+    options = apply_dds_environment(options);
+    node = std::make_unique<DdsNode>(options, executor, diagnostics);
+    PF_LOG(Info) << "DDS domain " << options.domain_id << ", participant profile '" << options.participant_profile
+                 << "' from " << options.profiles_file;
+  } catch (const std::exception& error) {
+    PF_LOG(Error) << "cannot start DDS: " << error.what();
+    return 3;
+  }
+
+  Heartbeat heartbeat(*node, service, settings.instance(), settings.heartbeat_period_s());
+  std::shared_ptr<void> instance;
+  try {
+    ServiceContext context{service, settings.instance(), config_path, executor, diagnostics, *node, *config_file};
+    instance = make_service(context);
+  } catch (const ConfigError& error) {
+    PF_LOG(Error) << "invalid config: " << error.what();
+    return 2;
+  } catch (const std::exception& error) {
+    PF_LOG(Error) << "cannot start: " << error.what();
+    return 4;
+  }
+  if (diagnostics.health() == Health::kStarting) diagnostics.set_health(Health::kOk);
+  heartbeat.publish_now();
+  PF_LOG(Info) << "running (config " << config_path << ")";
+
+  executor.spin();
+
+  PF_LOG(Info) << "stopping (signal " << stop_signal.signal_number() << ")";
+  diagnostics.set_health(Health::kStopping, "stopping");
+  // The executor is stopped; publish the last heartbeat directly.
+  heartbeat.publish_now();
+  instance.reset();
+  return 0;
+}
+
+}  // namespace proxfusion

@@ -1,0 +1,82 @@
+#include "proxfusion/common/config.h"
+
+#include <gtest/gtest.h>
+
+#include "common.pb.h"
+
+namespace proxfusion {
+namespace {
+
+std::string error_of(const std::string& text) {
+  pb::ServiceSettings settings;
+  try {
+    ConfigFile::parse(text, "test.textproto", &settings);
+  } catch (const ConfigError& error) {
+    return error.what();
+  }
+  return {};
+}
+
+TEST(ConfigFile, AbsentFieldsKeepTheSchemaDefaults) {
+  pb::ServiceSettings settings;
+  ConfigFile::parse("instance: \"cam1\"\n", "test.textproto", &settings);
+  EXPECT_EQ(settings.instance(), "cam1");
+  EXPECT_EQ(settings.dds().participant_profile(), "lan");
+  EXPECT_DOUBLE_EQ(settings.heartbeat_period_s(), 1.0);
+}
+
+TEST(ConfigFile, UnknownFieldNamesFileLineAndField) {
+  const std::string error = error_of("instance: \"a\"\n\ndds {\n  domian_id: 3\n}\n");
+  EXPECT_NE(error.find("test.textproto:4:"), std::string::npos) << error;
+  EXPECT_NE(error.find("domian_id"), std::string::npos) << error;
+}
+
+TEST(ConfigFile, RuleViolationNamesFileLineAndField) {
+  const std::string error = error_of("instance: \"a\"\ndds {\n  domain_id: 500\n}\n");
+  EXPECT_NE(error.find("test.textproto:3:"), std::string::npos) << error;
+  EXPECT_NE(error.find("dds.domain_id"), std::string::npos) << error;
+  EXPECT_NE(error.find("<= 232"), std::string::npos) << error;
+}
+
+TEST(ConfigFile, NonEmptyRuleRejectsEmptyString) {
+  const std::string error = error_of("instance: \"\"\n");
+  EXPECT_NE(error.find("test.textproto:1:"), std::string::npos) << error;
+  EXPECT_NE(error.find("'instance' must not be empty"), std::string::npos) << error;
+}
+
+TEST(ConfigFile, SyntaxErrorNamesLine) {
+  const std::string error = error_of("instance: \"a\"\nheartbeat_period_s: fast\n");
+  EXPECT_NE(error.find("test.textproto:2:"), std::string::npos) << error;
+}
+
+TEST(ConfigFile, FailNamesTheLineOfANestedField) {
+  pb::ServiceSettings settings;
+  const ConfigFile file = ConfigFile::parse("instance: \"a\"\ndds {\n  participant_profile: \"x\"\n}\n", "f", &settings);
+  try {
+    file.fail("dds.participant_profile", "no such profile");
+    FAIL() << "fail() returned";
+  } catch (const ConfigError& error) {
+    EXPECT_STREQ(error.what(), "f:3:3: field 'dds.participant_profile': no such profile");
+  }
+}
+
+TEST(ConfigFile, LocationOfAnAbsentFieldFallsBackToItsParent) {
+  pb::ServiceSettings settings;
+  const ConfigFile file = ConfigFile::parse("instance: \"a\"\ndds {\n}\n", "f", &settings);
+  EXPECT_EQ(file.location("dds.domain_id"), "f:2:1");
+  EXPECT_EQ(file.location("log_level"), "f");
+}
+
+TEST(ConfigFile, MissingFileIsAConfigError) {
+  pb::ServiceSettings settings;
+  EXPECT_THROW(ConfigFile::load("/nonexistent/config.textproto", &settings), ConfigError);
+}
+
+TEST(ResolvePath, RelativePathsAreRelativeToTheConfigFolder) {
+  EXPECT_EQ(resolve_path(directory_of("/a/b/c.textproto"), "../d.xml"), "/a/b/../d.xml");
+  EXPECT_EQ(resolve_path("/a", "/abs.xml"), "/abs.xml");
+  EXPECT_EQ(resolve_path("", "rel.xml"), "rel.xml");
+}
+
+}  // namespace
+}  // namespace proxfusion

@@ -1,0 +1,1 @@
+# Services are added here, one folder each.
