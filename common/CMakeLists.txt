@@ -11,6 +11,12 @@ proxfusion_add_library(proxfusion_common
   PUBLIC_LINK Eigen3::Eigen Threads::Threads
   PRIVATE_LINK proxfusion_proto)
 
+# The gripper and its sensors (no DDS): shared by the simulator, finger_sensing and exploration.
+proxfusion_add_library(proxfusion_robot_model
+  SOURCES src/gripper_model.cpp
+  PUBLIC_LINK proxfusion_common
+  PRIVATE_LINK proxfusion_proto)
+
 proxfusion_add_library(proxfusion_transport
   SOURCES src/node.cpp src/fake_node.cpp src/convert.cpp src/validate.cpp
   PUBLIC_LINK proxfusion_common proxfusion_idl)
@@ -31,6 +37,7 @@ if(PROXFUSION_BUILD_TESTS)
             test/diagnostics_test.cpp
     LINK proxfusion_common proxfusion_proto
     LABELS unit)
+  proxfusion_add_test(robot_model_test SOURCES test/gripper_model_test.cpp LINK proxfusion_robot_model LABELS unit)
   proxfusion_add_test(transport_test
     SOURCES test/fake_node_test.cpp test/validate_test.cpp test/convert_test.cpp
     LINK proxfusion_transport

@@ -72,10 +72,15 @@ foreach(proto ${PROXFUSION_PROTO_FILES})
     COMMENT "protoc: ${stem}.proto"
     VERBATIM)
 endforeach()
-add_library(proxfusion_proto STATIC ${proto_sources})
+# Object library first, so a program that must register every schema (the shipped-config test)
+# can link all objects, not only those a static archive would pull in.
+add_library(proxfusion_proto_objects OBJECT ${proto_sources})
+target_link_libraries(proxfusion_proto_objects PUBLIC protobuf::libprotobuf)
+target_include_directories(proxfusion_proto_objects PUBLIC "${proto_out}")
+set_target_properties(proxfusion_proto_objects PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_compile_options(proxfusion_proto_objects PRIVATE -w)
+add_library(proxfusion_proto STATIC $<TARGET_OBJECTS:proxfusion_proto_objects>)
 target_link_libraries(proxfusion_proto PUBLIC protobuf::libprotobuf)
 target_include_directories(proxfusion_proto PUBLIC "${proto_out}")
-set_target_properties(proxfusion_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)
-target_compile_options(proxfusion_proto PRIVATE -w)
 # Where the .proto files are, for tools that print schemas.
 set(PROXFUSION_PROTO_DIR "${CMAKE_CURRENT_SOURCE_DIR}/proto" CACHE INTERNAL "Protobuf schema folder")

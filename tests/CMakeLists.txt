@@ -1,1 +1,23 @@
+# Contract and integration tests. Integration tests start the real service executables over
+# loopback DDS through the harness in harness/ (each test on a domain of its own).
 
+proxfusion_add_library(proxfusion_test_harness
+  SOURCES harness/src/test_system.cpp
+  PUBLIC_LINK proxfusion_dds proxfusion_launch
+  PUBLIC_INCLUDE "${CMAKE_CURRENT_SOURCE_DIR}/harness/include")
+target_compile_definitions(proxfusion_test_harness PRIVATE
+  PROXFUSION_SOURCE_DIR="${PROXFUSION_SOURCE_DIR}"
+  PROXFUSION_SHARED_DATA_DIR="${PROXFUSION_SHARED_DATA_DIR}"
+  PROXFUSION_BINARY_DIR="${CMAKE_BINARY_DIR}"
+  PROXFUSION_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+
+proxfusion_add_service(contract_peer SOURCES contract/contract_peer.cpp LINK proxfusion_dds)
+
+proxfusion_add_test(ros2_idl_conformance_test SOURCES contract/ros2_idl_conformance_test.cpp
+  LINK proxfusion_idlcodec LABELS contract)
+proxfusion_add_test(contract_roundtrip_test SOURCES contract/contract_roundtrip_test.cpp
+  LINK proxfusion_test_harness proxfusion_idlcodec fastrtps LABELS integration DEPENDS contract_peer TIMEOUT 180)
+
+# Links every generated .pb.cc object so the schemas named in shipped files are all registered.
+proxfusion_add_test(shipped_config_test SOURCES contract/shipped_config_test.cpp $<TARGET_OBJECTS:proxfusion_proto_objects>
+  LINK proxfusion_common proxfusion_proto LABELS contract)

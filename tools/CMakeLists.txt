@@ -1,1 +1,3 @@
-
+add_subdirectory(launch)
+add_subdirectory(cli)
+add_subdirectory(bench)

@@ -177,6 +177,25 @@ ConfigFile ConfigFile::load(const std::string& path, gp::Message* message) {
   return parse(read_file(path), path, message);
 }
 
+ConfigFile ConfigFile::load(const std::string& path, gp::Message* message,
+                            const std::vector<std::string>& override_paths) {
+  if (override_paths.empty()) return load(path, message);
+  // The base file alone first, for its own errors and its field locations.
+  ConfigFile file = parse(read_file(path), path, message);
+  for (const std::string& override_path : override_paths) {
+    CollectErrors errors(override_path);
+    gp::TextFormat::Parser parser;
+    parser.RecordErrorsTo(&errors);
+    if (!parser.MergeFromString(read_file(override_path), message)) {
+      throw ConfigError(errors.first().empty() ? override_path + ": cannot parse" : errors.first());
+    }
+  }
+  check_rules(*message, "", [&](const std::string& at, const std::string& reason) {
+    throw ConfigError(file.location(at) + " (after overrides " + override_paths.front() + "...): " + reason);
+  });
+  return file;
+}
+
 ConfigFile ConfigFile::parse(const std::string& text, const std::string& name, gp::Message* message) {
   auto impl = std::make_unique<Impl>();
   impl->name = name;

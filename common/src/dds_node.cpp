@@ -85,6 +85,7 @@ struct DdsNode::Impl : public dds::DomainParticipantListener {
     std::string topic;
     std::string type;
     bool writer;
+    bool transient_local;
   };
   std::map<std::string, Endpoint> endpoints;
 
@@ -101,7 +102,8 @@ struct DdsNode::Impl : public dds::DomainParticipantListener {
     std::lock_guard<std::mutex> lock(discovery_mutex);
     const std::string key = guid_key(info.info.guid());
     if (info.status == Status::DISCOVERED_WRITER) {
-      endpoints[key] = {info.info.topicName().to_string(), info.info.typeName().to_string(), true};
+      endpoints[key] = {info.info.topicName().to_string(), info.info.typeName().to_string(), true,
+                        info.info.m_qos.m_durability.kind != dds::VOLATILE_DURABILITY_QOS};
     } else if (info.status == Status::REMOVED_WRITER) {
       endpoints.erase(key);
     }
@@ -112,7 +114,7 @@ struct DdsNode::Impl : public dds::DomainParticipantListener {
     std::lock_guard<std::mutex> lock(discovery_mutex);
     const std::string key = guid_key(info.info.guid());
     if (info.status == Status::DISCOVERED_READER) {
-      endpoints[key] = {info.info.topicName().to_string(), info.info.typeName().to_string(), false};
+      endpoints[key] = {info.info.topicName().to_string(), info.info.typeName().to_string(), false, false};
     } else if (info.status == Status::REMOVED_READER) {
       endpoints.erase(key);
     }
@@ -263,6 +265,7 @@ std::vector<DdsNode::DiscoveredTopic> DdsNode::discovered_topics() const {
       entry.name = endpoint.topic;
       entry.type = endpoint.type;
       (endpoint.writer ? entry.writers : entry.readers) += 1;
+      entry.transient_local = entry.transient_local || endpoint.transient_local;
     }
   }
   std::vector<DiscoveredTopic> out;

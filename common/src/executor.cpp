@@ -80,7 +80,8 @@ void Executor::spin() {
   }
 }
 
-bool Executor::spin_until(const std::function<bool()>& done, std::chrono::nanoseconds timeout) {
+bool Executor::spin_until(const std::function<bool()>& done, std::chrono::nanoseconds timeout,
+                          std::chrono::nanoseconds poll) {
   const auto deadline = Clock::now() + timeout;
   while (!done()) {
     const auto now = Clock::now();
@@ -88,7 +89,7 @@ bool Executor::spin_until(const std::function<bool()>& done, std::chrono::nanose
     std::unique_lock<std::mutex> lock(mutex_);
     if (stopped_) return done();
     if (!run_one(lock)) {
-      auto wake_at = deadline;
+      auto wake_at = std::min(deadline, Clock::now() + poll);
       for (const auto& [id, timer] : timers_) wake_at = std::min(wake_at, timer.due);
       wake_.wait_until(lock, wake_at, [&] { return stopped_ || !tasks_.empty(); });
     }

@@ -59,7 +59,10 @@ void Heartbeat::publish_now() {
 namespace {
 
 void print_usage(const std::string& service) {
-  std::cerr << "usage: " << service << " --config FILE [--log-level debug|info|warn|error] [--print-config]\n";
+  std::cerr << "usage: " << service
+            << " --config FILE [--override FILE]... [--log-level debug|info|warn|error] [--print-config]\n"
+               "  --override FILE  merges FILE over the config (a value given again replaces it)\n"
+               "  --print-config   prints the effective config, defaults included, and exits\n";
 }
 
 const pb::ServiceSettings& service_settings(const gp::Message& config) {
@@ -78,12 +81,15 @@ int run_service(int argc, char** argv, const std::string& service, gp::Message* 
   StopSignal stop_signal;  // first: before any thread exists
   log::set_program_name(service);
   std::string config_path;
+  std::vector<std::string> overrides;
   std::string log_level;
   bool print_config = false;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--config" && i + 1 < argc) {
       config_path = argv[++i];
+    } else if (arg == "--override" && i + 1 < argc) {
+      overrides.push_back(argv[++i]);
     } else if (arg == "--log-level" && i + 1 < argc) {
       log_level = argv[++i];
     } else if (arg == "--print-config") {
@@ -104,7 +110,7 @@ int run_service(int argc, char** argv, const std::string& service, gp::Message* 
 
   std::unique_ptr<ConfigFile> config_file;
   try {
-    config_file = std::make_unique<ConfigFile>(ConfigFile::load(config_path, config));
+    config_file = std::make_unique<ConfigFile>(ConfigFile::load(config_path, config, overrides));
   } catch (const ConfigError& error) {
     std::cerr << service << ": invalid config: " << error.what() << "\n";
     return 2;
@@ -144,8 +150,9 @@ int run_service(int argc, char** argv, const std::string& service, gp::Message* 
 
   Heartbeat heartbeat(*node, service, settings.instance(), settings.heartbeat_period_s());
   std::shared_ptr<void> instance;
+  // Services keep a reference to the context: it lives until they are destroyed, below.
+  ServiceContext context{service, settings.instance(), config_path, executor, diagnostics, *node, *config_file};
   try {
-    ServiceContext context{service, settings.instance(), config_path, executor, diagnostics, *node, *config_file};
     instance = make_service(context);
   } catch (const ConfigError& error) {
     PF_LOG(Error) << "invalid config: " << error.what();

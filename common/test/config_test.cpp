@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include "common.pb.h"
 
 namespace proxfusion {
@@ -76,6 +78,33 @@ TEST(ResolvePath, RelativePathsAreRelativeToTheConfigFolder) {
   EXPECT_EQ(resolve_path(directory_of("/a/b/c.textproto"), "../d.xml"), "/a/b/../d.xml");
   EXPECT_EQ(resolve_path("/a", "/abs.xml"), "/abs.xml");
   EXPECT_EQ(resolve_path("", "rel.xml"), "rel.xml");
+}
+
+}  // namespace
+}  // namespace proxfusion
+
+namespace proxfusion {
+namespace {
+
+TEST(ConfigFile, OverridesReplaceScalarsAndMergeSubMessages) {
+  const std::string dir = ::testing::TempDir();
+  const std::string base = dir + "/base.textproto", over = dir + "/over.textproto";
+  { std::ofstream(base) << "instance: \"a\"\ndds { domain_id: 3 participant_profile: \"lan\" }\n"; }
+  { std::ofstream(over) << "dds { domain_id: 7 }\n"; }
+  pb::ServiceSettings settings;
+  ConfigFile::load(base, &settings, {over});
+  EXPECT_EQ(settings.instance(), "a");
+  EXPECT_EQ(settings.dds().domain_id(), 7u);
+  EXPECT_EQ(settings.dds().participant_profile(), "lan");
+}
+
+TEST(ConfigFile, OverrideBreakingARuleIsRejected) {
+  const std::string dir = ::testing::TempDir();
+  const std::string base = dir + "/base2.textproto", over = dir + "/over2.textproto";
+  { std::ofstream(base) << "instance: \"a\"\n"; }
+  { std::ofstream(over) << "heartbeat_period_s: 0\n"; }
+  pb::ServiceSettings settings;
+  EXPECT_THROW(ConfigFile::load(base, &settings, {over}), ConfigError);
 }
 
 }  // namespace

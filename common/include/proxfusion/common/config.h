@@ -9,6 +9,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace google::protobuf {
 class Message;
@@ -26,6 +27,10 @@ class ConfigFile {
   /// Parses `path` into `message` (which keeps its schema defaults for absent fields) and checks the
   /// schema rules. Throws ConfigError naming file, line and field on the first problem.
   static ConfigFile load(const std::string& path, google::protobuf::Message* message);
+  /// Same, then merges each override file over it in order: a scalar given again replaces the
+  /// value, a sub-message merges, a repeated field appends. Rules are checked on the result.
+  static ConfigFile load(const std::string& path, google::protobuf::Message* message,
+                         const std::vector<std::string>& override_paths);
   /// Same for text held in memory; `name` is used in messages in place of a file name.
   static ConfigFile parse(const std::string& text, const std::string& name,
                           google::protobuf::Message* message);

@@ -31,9 +31,11 @@ class Executor {
   /// Runs what is ready, waiting at most `max_wait` for something to become ready. Returns false
   /// once stopped.
   bool spin_once(std::chrono::nanoseconds max_wait);
-  /// Runs tasks and timers until `done()` returns true (checked after every task) or `timeout`
-  /// passes or stop() is called. Returns done().
-  bool spin_until(const std::function<bool()>& done, std::chrono::nanoseconds timeout);
+  /// Runs tasks and timers until `done()` returns true or `timeout` passes or stop() is called.
+  /// done() is checked after every task and at least every `poll` (for conditions on state that
+  /// changes without a task, e.g. DDS matching). Returns done().
+  bool spin_until(const std::function<bool()>& done, std::chrono::nanoseconds timeout,
+                  std::chrono::nanoseconds poll = std::chrono::milliseconds(10));
 
   /// Makes spin() return; callable from any thread (including a signal-waiting thread).
   void stop();

@@ -34,6 +34,7 @@ class DdsNode : public Node {
     std::string type;
     int writers = 0;
     int readers = 0;
+    bool transient_local = false;  ///< some writer keeps its last samples for late joiners
   };
   /// Topics seen on the domain (from other participants' endpoints), sorted by name.
   std::vector<DiscoveredTopic> discovered_topics() const;

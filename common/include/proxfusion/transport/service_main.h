@@ -9,7 +9,8 @@
 //         });
 //   }
 //
-// run_service: blocks SIGINT/SIGTERM (clean stop), parses `--config FILE [--log-level L]`, loads and
+// run_service: blocks SIGINT/SIGTERM (clean stop), parses `--config FILE [--override FILE]...
+// [--log-level L]`, loads and
 // validates the config (exit 2 naming file, line and field), creates the DDS node from the config's
 // `service.dds` settings and the environment overrides (exit 3 on failure), starts the diagnostics
 // heartbeat, builds the service (exit 4 if that throws), spins the executor on this thread until

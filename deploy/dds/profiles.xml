@@ -1,0 +1,236 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!--
+  Fast DDS profiles of proxfusion. Services pick a participant profile by name
+  (config: service.dds.participant_profile, or PROXFUSION_DDS_PARTICIPANT_PROFILE) and an
+  endpoint profile per topic by the names in common/include/proxfusion/transport/qos.h.
+
+  Participant profiles
+    lan        default: shared memory between processes on one host, UDPv4 (multicast discovery)
+               to everything else on the LAN, so ROS 2 machines on the same domain see the topics.
+    loopback   one machine, nothing leaves it: shared memory plus UDPv4 on 127.0.0.1 only
+               (integration tests, the demo); peers configured like ROS 2 with
+               ROS_LOCALHOST_ONLY=1 see the topics.
+    local      one machine, shared memory only, whole clouds in one message (no 64 KB
+               fragments): the lowest latency for large samples, invisible to UDP-only peers.
+    Discovery server: for networks without multicast, keep "lan" and set
+    ROS_DISCOVERY_SERVER=<host>:11811 (Fast DDS turns the participant into a discovery client);
+    deploy/docker-compose.discovery.yml shows it.
+
+  Large data (640x480 XYZRGB clouds are ~4.9 MB): the shared-memory segment holds several
+  clouds in flight, and large-sample topics use DYNAMIC_REUSABLE history memory so that no
+  writer preallocates for the largest possible sample. Figures: tools/bench, README "Performance".
+-->
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>proxfusion_shm</transport_id>
+        <type>SHM</type>
+        <!-- 64 MiB: room for ~12 clouds in flight; pages are only used when touched. -->
+        <segment_size>67108864</segment_size>
+        <port_queue_capacity>1024</port_queue_capacity>
+      </transport_descriptor>
+      <!-- Shared memory that carries whole clouds in one message: only usable where shared
+           memory is the participant's only transport (Fast DDS fragments to the smallest
+           max message size of a participant's transports, 64 KB as soon as UDP is present). -->
+      <transport_descriptor>
+        <transport_id>proxfusion_shm_large_messages</transport_id>
+        <type>SHM</type>
+        <segment_size>67108864</segment_size>
+        <maxMessageSize>16777216</maxMessageSize>
+        <port_queue_capacity>1024</port_queue_capacity>
+      </transport_descriptor>
+      <transport_descriptor>
+        <transport_id>proxfusion_udp</transport_id>
+        <type>UDPv4</type>
+        <sendBufferSize>4194304</sendBufferSize>
+        <receiveBufferSize>4194304</receiveBufferSize>
+      </transport_descriptor>
+      <transport_descriptor>
+        <transport_id>proxfusion_udp_loopback</transport_id>
+        <type>UDPv4</type>
+        <interfaceWhiteList>
+          <address>127.0.0.1</address>
+        </interfaceWhiteList>
+        <sendBufferSize>4194304</sendBufferSize>
+        <receiveBufferSize>4194304</receiveBufferSize>
+        <!-- Initial peers on 127.0.0.1 are probed for this many participants per host. -->
+        <maxInitialPeersRange>64</maxInitialPeersRange>
+      </transport_descriptor>
+    </transport_descriptors>
+
+    <participant profile_name="lan">
+      <rtps>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <userTransports>
+          <transport_id>proxfusion_shm</transport_id>
+          <transport_id>proxfusion_udp</transport_id>
+        </userTransports>
+      </rtps>
+    </participant>
+
+    <participant profile_name="local">
+      <rtps>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <userTransports>
+          <transport_id>proxfusion_shm_large_messages</transport_id>
+        </userTransports>
+      </rtps>
+    </participant>
+
+    <participant profile_name="loopback">
+      <rtps>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <userTransports>
+          <transport_id>proxfusion_shm</transport_id>
+          <transport_id>proxfusion_udp_loopback</transport_id>
+        </userTransports>
+        <builtin>
+          <initialPeersList>
+            <locator>
+              <udpv4>
+                <address>127.0.0.1</address>
+              </udpv4>
+            </locator>
+          </initialPeersList>
+        </builtin>
+      </rtps>
+    </participant>
+
+    <!-- ===================================================================== endpoints -->
+    <!-- sensor: small samples at ~100 Hz; the latest matter, a lost one does not. -->
+    <data_writer profile_name="sensor">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>50</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="sensor">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>50</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_reader>
+
+    <!-- sensor_large: images and point clouds. -->
+    <data_writer profile_name="sensor_large">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>2</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+      <historyMemoryPolicy>DYNAMIC_REUSABLE</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="sensor_large">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>2</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+      <historyMemoryPolicy>DYNAMIC_REUSABLE</historyMemoryPolicy>
+    </data_reader>
+
+    <!-- state: arm and gripper state; every sample matters (a completed motion is one sample). -->
+    <data_writer profile_name="state">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>200</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod>
+      </times>
+    </data_writer>
+    <data_reader profile_name="state">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>200</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_reader>
+
+    <!-- command: commands, goals, feedback, results, requests and replies. -->
+    <data_writer profile_name="command">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>100</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod>
+      </times>
+    </data_writer>
+    <data_reader profile_name="command">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>100</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_reader>
+
+    <!-- latched: last value for late joiners (extrinsics, calibration, diagnostics, truth). -->
+    <data_writer profile_name="latched">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>200000000</nanosec></heartbeatPeriod>
+      </times>
+    </data_writer>
+    <data_reader profile_name="latched">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_reader>
+
+    <data_writer profile_name="latched_large">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>200000000</nanosec></heartbeatPeriod>
+      </times>
+      <historyMemoryPolicy>DYNAMIC_REUSABLE</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="latched_large">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+      <historyMemoryPolicy>DYNAMIC_REUSABLE</historyMemoryPolicy>
+    </data_reader>
+  </profiles>
+</dds>

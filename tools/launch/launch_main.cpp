@@ -1,0 +1,84 @@
+// proxfusion-launch: runs a proxfusion system as plain processes on one machine.
+//
+//   proxfusion-launch deploy/launch/scene_calibration.textproto [--domain N] [--log-dir DIR]
+//                     [--bin-dir DIR] [--env KEY=VALUE]...
+//
+// Each service gets its config, its log file (<log_dir>/<name>.log) and the system's DDS domain;
+// a crashed service is restarted per its policy. SIGINT/SIGTERM stop everything. The exit code is
+// that of the service marked exit_ends_system, or 0.
+#include <unistd.h>
+
+#include <climits>
+#include <cstdlib>
+#include <iostream>
+
+#include "launch.pb.h"
+#include "proxfusion/common/config.h"
+#include "proxfusion/common/log.h"
+#include "proxfusion/common/stop_signal.h"
+#include "proxfusion/launch/supervisor.h"
+
+namespace {
+
+std::string self_dir() {
+  char path[PATH_MAX];
+  const ssize_t n = readlink("/proc/self/exe", path, sizeof(path) - 1);
+  if (n <= 0) return ".";
+  path[n] = '\0';
+  return proxfusion::directory_of(path);
+}
+
+int usage() {
+  std::cerr << "usage: proxfusion-launch SYSTEM.textproto [--domain N] [--log-dir DIR] [--bin-dir DIR] "
+               "[--env KEY=VALUE]...\n";
+  return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  proxfusion::StopSignal stop_signal;
+  proxfusion::log::set_program_name("launch");
+  std::string system_path;
+  proxfusion::launch::SupervisorOptions options;
+  options.bin_dirs.push_back(self_dir());
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--domain" && i + 1 < argc) {
+      options.domain_id = std::atoi(argv[++i]);
+    } else if (arg == "--log-dir" && i + 1 < argc) {
+      options.log_dir = argv[++i];
+    } else if (arg == "--bin-dir" && i + 1 < argc) {
+      options.bin_dirs.insert(options.bin_dirs.begin(), argv[++i]);
+    } else if (arg == "--env" && i + 1 < argc) {
+      options.extra_env.push_back(argv[++i]);
+    } else if (arg == "--help" || arg == "-h") {
+      usage();
+      return 0;
+    } else if (system_path.empty() && arg[0] != '-') {
+      system_path = arg;
+    } else {
+      std::cerr << "proxfusion-launch: unknown argument '" << arg << "'\n";
+      return usage();
+    }
+  }
+  if (system_path.empty()) return usage();
+
+  proxfusion::pb::LaunchSystem system;
+  try {
+    proxfusion::ConfigFile::load(system_path, &system);
+  } catch (const proxfusion::ConfigError& error) {
+    std::cerr << "proxfusion-launch: invalid system file: " << error.what() << "\n";
+    return 2;
+  }
+  options.system_dir = proxfusion::directory_of(system_path);
+  options.report = [](const std::string& line) { PF_LOG(Info) << line; };
+  try {
+    proxfusion::launch::Supervisor supervisor(system, options);
+    stop_signal.on_stop([&supervisor] { supervisor.stop(); });
+    return supervisor.run();
+  } catch (const std::exception& error) {
+    PF_LOG(Error) << error.what();
+    return 2;
+  }
+}
