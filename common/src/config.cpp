@@ -107,21 +107,25 @@ std::string format_number(double v) {
 
 // Checks the (proxfusion.pb.rules) options of every field of `msg`, recursively; calls `fail` with
 // the field path and the reason of the first violation.
+// `present`: the message itself appears in the file. In an absent sub-message only the numeric
+// defaults are checked (a required field of an absent block is not missing).
 template <class Fail>
-void check_rules(const gp::Message& msg, const std::string& prefix, const Fail& fail) {
+void check_rules(const gp::Message& msg, const std::string& prefix, const Fail& fail, bool present = true) {
   const gp::Descriptor* d = msg.GetDescriptor();
   const gp::Reflection* r = msg.GetReflection();
   for (int i = 0; i < d->field_count(); ++i) {
     const gp::FieldDescriptor* field = d->field(i);
+    // An unset member of a oneof is not part of the config at all.
+    if (field->containing_oneof() && !r->HasField(msg, field)) continue;
     const std::string path = prefix.empty() ? field->name() : prefix + "." + field->name();
     const bool has_rules = field->options().HasExtension(pb::rules);
     const pb::FieldRules& rules = field->options().GetExtension(pb::rules);
     const int count = field->is_repeated() ? r->FieldSize(msg, field) : 1;
     if (has_rules) {
-      if (rules.required() && !field->is_repeated() && !r->HasField(msg, field)) {
+      if (present && rules.required() && !field->is_repeated() && !r->HasField(msg, field)) {
         fail(prefix, "field '" + path + "' is required");
       }
-      if (rules.non_empty()) {
+      if (present && rules.non_empty()) {
         const bool empty = field->is_repeated()
                                ? count == 0
                                : (field->cpp_type() == gp::FieldDescriptor::CPPTYPE_STRING &&
@@ -148,11 +152,11 @@ void check_rules(const gp::Message& msg, const std::string& prefix, const Fail& 
     if (field->cpp_type() == gp::FieldDescriptor::CPPTYPE_MESSAGE) {
       if (field->is_repeated()) {
         for (int k = 0; k < count; ++k) {
-          check_rules(r->GetRepeatedMessage(msg, field, k), path + "[" + std::to_string(k) + "]", fail);
+          check_rules(r->GetRepeatedMessage(msg, field, k), path + "[" + std::to_string(k) + "]", fail, present);
         }
       } else {
         // Absent sub-messages are checked too, so that schema defaults obey the rules.
-        check_rules(r->GetMessage(msg, field), path, fail);
+        check_rules(r->GetMessage(msg, field), path, fail, present && r->HasField(msg, field));
       }
     }
   }

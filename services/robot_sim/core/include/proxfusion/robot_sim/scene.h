@@ -1,0 +1,134 @@
+#pragma once
+// The simulated world of one trial: table, floor, objects (meshes with their poses, colours and
+// IR reflectivity), the camera's true pose and intrinsics, and the AR tag's true and nominal
+// mounting on the wrist. Built from a scene file (deploy/scenes/*.textproto) and a seed; the
+// same file and seed always give the same world.
+#include <map>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "proxfusion/common/config.h"
+#include "proxfusion/common/geometry.h"
+#include "proxfusion/robot/gripper_model.h"
+#include "proxfusion/robot_sim/mesh.h"
+#include "scene.pb.h"
+
+namespace proxfusion::sim {
+
+struct Intrinsics {
+  int width = 640;
+  int height = 480;
+  double fx = 570.3, fy = 570.3, cx = 319.5, cy = 239.5;
+};
+
+/// How an object resists the fingers: its volume for contact and pushing, in its own frame.
+struct ContactVolume {
+  enum class Kind { kBox, kCylinder } kind = Kind::kBox;
+  Vector3 half_extents = Vector3::Zero();  ///< box: half sizes; centre at (0, 0, half z)
+  double radius = 0.0;                     ///< cylinder about +z from z = 0
+  double height = 0.0;
+};
+
+struct SimObject {
+  std::string id;
+  std::string type;   ///< "box", "cylinder", "mesh:<file stem>", "basket"
+  std::string label;  ///< what perception should call it ("cube", "mug", ...)
+  std::shared_ptr<const TriangleMesh> mesh;  ///< in the object frame (bottom centre at origin)
+  std::shared_ptr<const MeshBvh> bvh;
+  Isometry3 X_BaseObject = Isometry3::Identity();
+  Isometry3 X_BaseObject_initial = Isometry3::Identity();
+  Eigen::Vector3f color = Eigen::Vector3f::Constant(0.5f);
+  double reflectivity = 0.8;
+  double mass = 0.01;    ///< kg
+  double friction = 0.5;
+  bool fixed = false;
+  ContactVolume contact;
+  Vector3 centroid_in_object = Vector3::Zero();  ///< volume centroid
+
+  Vector3 centroid_in_base() const { return X_BaseObject * centroid_in_object; }
+  /// Distance moved in the table plane since the trial began (m).
+  double displacement() const { return (X_BaseObject.translation() - X_BaseObject_initial.translation()).norm(); }
+};
+
+struct TableGeometry {
+  double top_z = 0.0;
+  double x_min = 0.15, x_max = 1.05, y_min = -0.6, y_max = 0.6;
+  double floor_z = -0.75;
+  Eigen::Vector3f color = Eigen::Vector3f(0.55f, 0.5f, 0.45f);
+  double reflectivity = 0.7;
+  bool contains_xy(double x, double y) const { return x >= x_min && x <= x_max && y >= y_min && y <= y_max; }
+};
+
+struct TagMounting {
+  std::string family = "tag36h11";
+  int id = 0;
+  double size = 0.06;                          ///< black square edge (m)
+  Isometry3 X_WristTag_nominal = Isometry3::Identity();
+  Isometry3 X_WristTag_true = Isometry3::Identity();
+};
+
+struct RobotParameters {
+  robot::GripperGeometry gripper;
+  Vector3 home_position = Vector3(0.35, 0.35, 0.30);
+  double home_yaw = 0.0;
+  double home_width = 0.08;
+  double max_linear_speed = 0.25, default_linear_speed = 0.10;
+  double max_angular_speed = 1.5, default_angular_speed = 0.8;
+  double gripper_speed = 0.05;
+  Vector3 workspace_min = Vector3(0.1, -0.6, -0.05);
+  Vector3 workspace_max = Vector3(1.0, 0.6, 0.8);
+  double push_compression = 0.0015;
+  double grasp_stop_compression = 0.0004;
+};
+
+struct World {
+  std::string scene_name;
+  uint32_t seed = 0;
+  TableGeometry table;
+  std::vector<SimObject> objects;
+  Intrinsics intrinsics;
+  Isometry3 X_BaseCamera = Isometry3::Identity();  ///< true pose of the optical frame
+  double camera_fps = 15.0;
+  TagMounting tag;
+  RobotParameters robot;
+  pb::FingerSensorModel finger_sensors;
+  pb::DepthNoise depth_noise;
+  Vector3 light_direction = Vector3(0.3, 0.2, 1.0).normalized();
+
+  SimObject* find(const std::string& id);
+};
+
+/// Caches meshes by path, so trials do not re-read them.
+class MeshCache {
+ public:
+  std::shared_ptr<const TriangleMesh> load(const std::string& path, double scale);
+
+ private:
+  std::map<std::pair<std::string, double>, std::shared_ptr<const TriangleMesh>> meshes_;
+};
+
+/// Reads and validates a scene file. Throws ConfigError naming file, line and field (unknown
+/// object types and negative sizes through the schema; missing meshes, objects without a shape,
+/// impossible layouts here).
+struct SceneFile {
+  std::shared_ptr<pb::Scene> scene;
+  std::shared_ptr<ConfigFile> config;  ///< field locations for error messages
+  std::string path;
+};
+SceneFile load_scene_file(const std::string& path);
+
+/// Builds the world of a trial. `seed` draws random layouts, poses and the random part of the
+/// tag mounting error. Throws ConfigError (with the file's locations) when the scene cannot be
+/// built, e.g. a mesh that does not exist or a layout that cannot be placed.
+World build_world(const SceneFile& file, uint32_t seed, MeshCache& meshes);
+
+/// Camera looking from `eye` at `target`, image "up" towards base +z (optical frame: z forward,
+/// x right, y down).
+Isometry3 look_at(const Vector3& eye, const Vector3& target);
+
+/// The shared data folder: $PROXFUSION_SHARED_DATA, else the build's default.
+std::string shared_data_dir();
+
+}  // namespace proxfusion::sim

@@ -1,0 +1,330 @@
+#include "proxfusion/robot_sim/scene.h"
+
+#include <sys/stat.h>
+
+#include <cmath>
+#include <cstdlib>
+
+#include "proxfusion/common/config.h"
+
+namespace proxfusion::sim {
+
+namespace {
+
+Isometry3 to_isometry(const pb::Pose& pose) {
+  const Vector3 t(pose.translation().x(), pose.translation().y(), pose.translation().z());
+  if (pose.has_quaternion()) {
+    const auto& q = pose.quaternion();
+    return make_pose(t, Quaternion(q.w(), q.x(), q.y(), q.z()));
+  }
+  return make_pose_rpy(t, pose.rpy().x(), pose.rpy().y(), pose.rpy().z());
+}
+
+Eigen::Vector3f to_color(const pb::Color& c, const Eigen::Vector3f& fallback, bool present) {
+  return present ? Eigen::Vector3f(static_cast<float>(c.r()), static_cast<float>(c.g()), static_cast<float>(c.b()))
+                 : fallback;
+}
+
+Vector3 to_vec(const pb::Vec3& v) { return {v.x(), v.y(), v.z()}; }
+
+bool file_exists(const std::string& path) {
+  struct stat info {};
+  return stat(path.c_str(), &info) == 0 && S_ISREG(info.st_mode);
+}
+
+std::string expand_mesh_path(const std::string& raw, const std::string& scene_dir) {
+  const std::string token = "${PROXFUSION_SHARED_DATA}";
+  if (raw.rfind(token, 0) == 0) return shared_data_dir() + raw.substr(token.size());
+  return resolve_path(scene_dir, raw);
+}
+
+// Height of an object's top surface above its own origin.
+double object_height(const SimObject& object) {
+  return object.contact.kind == ContactVolume::Kind::kBox ? 2.0 * object.contact.half_extents.z()
+                                                          : object.contact.height;
+}
+
+struct Builder {
+  const SceneFile& file;
+  const ConfigFile& config;
+  MeshCache& meshes;
+  std::mt19937_64 rng;
+
+  SimObject make_object(const pb::SceneObject& spec, const std::string& field) {
+    SimObject object;
+    object.id = spec.id();
+    object.label = spec.label();
+    object.reflectivity = spec.reflectivity();
+    object.mass = spec.mass();
+    object.friction = spec.friction();
+    object.fixed = spec.fixed();
+    object.color = to_color(spec.color(), Eigen::Vector3f(0.6f, 0.45f, 0.3f), spec.has_color());
+    switch (spec.shape_case()) {
+      case pb::SceneObject::kBox: {
+        const Vector3 size(spec.box().size_x(), spec.box().size_y(), spec.box().size_z());
+        object.type = "box";
+        object.mesh = std::make_shared<TriangleMesh>(make_box(size));
+        object.contact.kind = ContactVolume::Kind::kBox;
+        object.contact.half_extents = 0.5 * size;
+        object.centroid_in_object = Vector3(0, 0, 0.5 * size.z());
+        break;
+      }
+      case pb::SceneObject::kCylinder: {
+        const auto& c = spec.cylinder();
+        object.type = "cylinder";
+        object.mesh = std::make_shared<TriangleMesh>(make_cylinder(c.radius(), c.height(), static_cast<int>(c.segments())));
+        object.contact.kind = ContactVolume::Kind::kCylinder;
+        object.contact.radius = c.radius();
+        object.contact.height = c.height();
+        object.centroid_in_object = Vector3(0, 0, 0.5 * c.height());
+        break;
+      }
+      case pb::SceneObject::kMesh: {
+        const std::string path = expand_mesh_path(spec.mesh().path(), directory_of(file.path));
+        if (!file_exists(path)) config.fail(field + ".mesh.path", "no mesh file at " + path);
+        try {
+          object.mesh = meshes.load(path, spec.mesh().scale());
+        } catch (const std::exception& error) {
+          config.fail(field + ".mesh.path", error.what());
+        }
+        std::string stem = path.substr(path.find_last_of('/') + 1);
+        stem = stem.substr(0, stem.find('.'));
+        object.type = "mesh:" + stem;
+        const auto [lo, hi] = object.mesh->bounds();
+        double radius = spec.mesh().contact_radius();
+        if (radius <= 0) {
+          radius = 0;
+          for (const auto& v : object.mesh->vertices) radius = std::max(radius, std::hypot(double(v.x()), double(v.y())));
+        }
+        object.contact.kind = ContactVolume::Kind::kCylinder;
+        object.contact.radius = radius;
+        object.contact.height = hi.z();
+        object.centroid_in_object = 0.5 * (lo + hi).cast<double>();
+        break;
+      }
+      case pb::SceneObject::kBasket: {
+        const auto& b = spec.basket();
+        const Vector3 size(b.size_x(), b.size_y(), b.size_z());
+        if (2 * b.wall_thickness() >= std::min(size.x(), size.y())) {
+          config.fail(field + ".basket.wall_thickness", "walls thicker than half the basket");
+        }
+        object.type = "basket";
+        object.mesh = std::make_shared<TriangleMesh>(make_basket(size, b.wall_thickness()));
+        object.contact.kind = ContactVolume::Kind::kBox;
+        object.contact.half_extents = 0.5 * size;
+        object.centroid_in_object = Vector3(0, 0, 0.5 * size.z());
+        object.fixed = true;  // fingers go inside it; its walls are obstacles, not pushable
+        break;
+      }
+      case pb::SceneObject::SHAPE_NOT_SET:
+        config.fail(field, "object '" + spec.id() + "' has no shape (box, cylinder, mesh or basket)");
+    }
+    object.bvh = std::make_shared<MeshBvh>(object.mesh);
+    object.X_BaseObject = to_isometry(spec.pose());
+    return object;
+  }
+
+  void rest_on(SimObject& object, const pb::SceneObject& spec, const World& world, const std::string& field) {
+    if (!spec.on_table() && spec.stacked_on().empty()) return;
+    const double yaw = spec.pose().has_quaternion() ? yaw_of(object.X_BaseObject.linear()) : spec.pose().rpy().z();
+    double z = world.table.top_z;
+    if (!spec.stacked_on().empty()) {
+      const SimObject* below = nullptr;
+      for (const auto& o : world.objects) {
+        if (o.id == spec.stacked_on()) below = &o;
+      }
+      if (!below) config.fail(field + ".stacked_on", "no object '" + spec.stacked_on() + "' listed before it");
+      z = below->X_BaseObject.translation().z() + object_height(*below);
+    }
+    const Vector3 p(object.X_BaseObject.translation().x(), object.X_BaseObject.translation().y(), z);
+    object.X_BaseObject = Isometry3::Identity();
+    object.X_BaseObject.linear() = rotation_z(yaw);
+    object.X_BaseObject.translation() = p;
+  }
+};
+
+}  // namespace
+
+SimObject* World::find(const std::string& id) {
+  for (auto& object : objects) {
+    if (object.id == id) return &object;
+  }
+  return nullptr;
+}
+
+std::shared_ptr<const TriangleMesh> MeshCache::load(const std::string& path, double scale) {
+  auto& slot = meshes_[{path, scale}];
+  if (!slot) slot = std::make_shared<TriangleMesh>(load_obj(path, scale));
+  return slot;
+}
+
+std::string shared_data_dir() {
+  if (const char* env = std::getenv("PROXFUSION_SHARED_DATA"); env && *env) return env;
+#ifdef PROXFUSION_SHARED_DATA_DIR
+  return PROXFUSION_SHARED_DATA_DIR;
+#else
+  return "../shared/data";
+#endif
+}
+
+Isometry3 look_at(const Vector3& eye, const Vector3& target) {
+  const Vector3 z = (target - eye).normalized();
+  Vector3 x = z.cross(Vector3::UnitZ());  // right, for a camera whose up is base +z
+  if (x.norm() < 1e-9) x = Vector3::UnitY();
+  x.normalize();
+  const Vector3 y = z.cross(x);  // down
+  Isometry3 X = Isometry3::Identity();
+  X.linear().col(0) = x;
+  X.linear().col(1) = y;
+  X.linear().col(2) = z;
+  X.translation() = eye;
+  return X;
+}
+
+SceneFile load_scene_file(const std::string& path) {
+  SceneFile file;
+  file.path = path;
+  file.scene = std::make_shared<pb::Scene>();
+  // Schema rules (sizes, ranges) and unknown fields (e.g. an unknown object type) fail here.
+  file.config = std::make_shared<ConfigFile>(ConfigFile::load(path, file.scene.get()));
+  return file;
+}
+
+World build_world(const SceneFile& file, uint32_t seed, MeshCache& meshes) {
+  const ConfigFile& config = *file.config;
+  const pb::Scene& scene = *file.scene;
+  Builder builder{file, config, meshes, std::mt19937_64(seed)};
+  World world;
+  world.scene_name = scene.name();
+  world.seed = seed;
+
+  const auto& t = scene.table();
+  world.table.top_z = t.top_z();
+  world.table.x_min = t.center_x() - 0.5 * t.size_x();
+  world.table.x_max = t.center_x() + 0.5 * t.size_x();
+  world.table.y_min = t.center_y() - 0.5 * t.size_y();
+  world.table.y_max = t.center_y() + 0.5 * t.size_y();
+  world.table.floor_z = t.top_z() - t.height_above_floor();
+  world.table.color = to_color(t.color(), world.table.color, t.has_color());
+  world.table.reflectivity = t.reflectivity();
+
+  for (int i = 0; i < scene.object_size(); ++i) {
+    const std::string field = "object[" + std::to_string(i) + "]";
+    SimObject object = builder.make_object(scene.object(i), field);
+    if (world.find(object.id)) config.fail(field + ".id", "id '" + object.id + "' is used twice");
+    builder.rest_on(object, scene.object(i), world, field);
+    world.objects.push_back(std::move(object));
+  }
+
+  for (int i = 0; i < scene.random_pose_size(); ++i) {
+    const auto& rp = scene.random_pose(i);
+    SimObject* object = world.find(rp.object_id());
+    if (!object) config.fail("random_pose[" + std::to_string(i) + "].object_id", "no object '" + rp.object_id() + "'");
+    std::uniform_real_distribution<double> jitter(-rp.xy_jitter(), rp.xy_jitter());
+    std::uniform_real_distribution<double> yaw(rp.yaw_min(), rp.yaw_max());
+    const double dx = jitter(builder.rng), dy = jitter(builder.rng), a = yaw(builder.rng);
+    object->X_BaseObject.translation() += Vector3(dx, dy, 0);
+    object->X_BaseObject.linear() = rotation_z(a) * object->X_BaseObject.linear();
+  }
+
+  for (int i = 0; i < scene.random_layout_size(); ++i) {
+    const auto& layout = scene.random_layout(i);
+    const std::string field = "random_layout[" + std::to_string(i) + "]";
+    std::uniform_real_distribution<double> ux(layout.x_min(), layout.x_max());
+    std::uniform_real_distribution<double> uy(layout.y_min(), layout.y_max());
+    std::uniform_real_distribution<double> uyaw(layout.yaw_min(), layout.yaw_max());
+    const size_t first = world.objects.size();
+    for (uint32_t k = 0; k < layout.count(); ++k) {
+      pb::SceneObject spec = layout.template_object();
+      spec.set_id(layout.template_object().id() + "_" + std::to_string(k));
+      bool placed = false;
+      for (int attempt = 0; attempt < 20000 && !placed; ++attempt) {
+        const double x = ux(builder.rng), y = uy(builder.rng);
+        bool clear = true;
+        for (const auto& other : world.objects) {
+          const Vector3 q = other.X_BaseObject.translation();
+          if (std::hypot(q.x() - x, q.y() - y) < layout.min_spacing()) clear = false;
+        }
+        if (!clear) continue;
+        spec.mutable_pose()->mutable_translation()->set_x(x);
+        spec.mutable_pose()->mutable_translation()->set_y(y);
+        spec.mutable_pose()->mutable_rpy()->set_z(uyaw(builder.rng));
+        placed = true;
+      }
+      if (!placed) {
+        config.fail(field + ".count", "cannot place " + std::to_string(layout.count()) + " objects " +
+                                          std::to_string(layout.min_spacing()) + " m apart in the region");
+      }
+      SimObject object = builder.make_object(spec, field + ".template_object");
+      builder.rest_on(object, spec, world, field + ".template_object");
+      world.objects.push_back(std::move(object));
+    }
+    (void)first;
+  }
+  for (auto& object : world.objects) object.X_BaseObject_initial = object.X_BaseObject;
+
+  // Camera.
+  const auto& cam = scene.camera();
+  const auto& in = cam.intrinsics();
+  world.intrinsics.width = static_cast<int>(in.width());
+  world.intrinsics.height = static_cast<int>(in.height());
+  world.intrinsics.fx = in.fx();
+  world.intrinsics.fy = in.fy();
+  world.intrinsics.cx = in.cx() >= 0 ? in.cx() : 0.5 * (in.width() - 1);
+  world.intrinsics.cy = in.cy() >= 0 ? in.cy() : 0.5 * (in.height() - 1);
+  const Vector3 eye = cam.has_eye() ? to_vec(cam.eye()) : Vector3(1.25, 0.0, 0.65);
+  const Vector3 target = cam.has_target() ? to_vec(cam.target()) : Vector3(0.55, 0.0, 0.0);
+  if ((eye - target).norm() < 0.05) config.fail("camera.eye", "camera eye and target coincide");
+  world.X_BaseCamera = look_at(eye, target);
+  world.camera_fps = cam.fps();
+
+  // Tag: true mounting = nominal * fixed error * random error from the seed.
+  const auto& tag = scene.tag();
+  world.tag.family = tag.family();
+  if (world.tag.family != "tag36h11") config.fail("tag.family", "the simulator renders tag36h11 only");
+  world.tag.id = static_cast<int>(tag.id());
+  world.tag.size = tag.size();
+  world.tag.X_WristTag_nominal = to_isometry(tag.nominal_mounting());
+  Isometry3 error = to_isometry(tag.mounting_error());
+  if (tag.random_translation() > 0 || tag.random_rotation_deg() > 0) {
+    std::normal_distribution<double> n(0.0, 1.0);
+    Vector3 dt(n(builder.rng), n(builder.rng), n(builder.rng));
+    Vector3 axis(n(builder.rng), n(builder.rng), n(builder.rng));
+    Isometry3 random = Isometry3::Identity();
+    random.translation() = tag.random_translation() * dt.normalized();
+    random.linear() = Eigen::AngleAxisd(tag.random_rotation_deg() * M_PI / 180.0, axis.normalized()).toRotationMatrix();
+    error = error * random;
+  }
+  world.tag.X_WristTag_true = world.tag.X_WristTag_nominal * error;
+
+  // Robot.
+  const auto& r = scene.robot();
+  if (r.has_gripper()) world.robot.gripper = robot::from_proto(r.gripper().geometry());
+  else world.robot.gripper = robot::from_proto(pb::GripperGeometry());
+  if (r.has_home_position()) world.robot.home_position = to_vec(r.home_position());
+  world.robot.home_yaw = r.home_yaw();
+  world.robot.home_width = std::clamp(r.home_width(), world.robot.gripper.min_width, world.robot.gripper.max_width);
+  world.robot.max_linear_speed = r.max_linear_speed();
+  world.robot.default_linear_speed = std::min(r.default_linear_speed(), r.max_linear_speed());
+  world.robot.max_angular_speed = r.max_angular_speed();
+  world.robot.default_angular_speed = std::min(r.default_angular_speed(), r.max_angular_speed());
+  world.robot.gripper_speed = r.gripper_speed();
+  if (r.has_workspace_min()) world.robot.workspace_min = to_vec(r.workspace_min());
+  if (r.has_workspace_max()) world.robot.workspace_max = to_vec(r.workspace_max());
+  world.robot.push_compression = r.push_compression();
+  world.robot.grasp_stop_compression = r.grasp_stop_compression();
+  if (world.robot.gripper.X_WristTool.isApprox(Isometry3::Identity()) && !r.gripper().geometry().has_wrist_to_tool()) {
+    // Default: the palm is 0.10 m below the wrist along the fingers.
+    world.robot.gripper.X_WristTool.translation() = Vector3(0, 0, 0.10);
+  }
+
+  world.finger_sensors = scene.finger_sensors();
+  if (world.finger_sensors.c_max() < world.finger_sensors.c_min()) {
+    config.fail("finger_sensors.c_max", "must be >= c_min");
+  }
+  world.depth_noise = scene.depth_noise();
+  if (scene.has_light_direction()) world.light_direction = to_vec(scene.light_direction()).normalized();
+  return world;
+}
+
+}  // namespace proxfusion::sim

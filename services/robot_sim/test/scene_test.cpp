@@ -1,0 +1,94 @@
+#include "proxfusion/robot_sim/scene.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "sim_test_helpers.h"
+
+namespace proxfusion::sim {
+namespace {
+
+std::string write_scene(const std::string& name, const std::string& text) {
+  const std::string path = std::string(::testing::TempDir()) + "/" + name + ".textproto";
+  std::ofstream(path) << text;
+  return path;
+}
+
+std::string error_building(const std::string& path) {
+  try {
+    MeshCache meshes;
+    build_world(load_scene_file(path), 1, meshes);
+  } catch (const ConfigError& error) {
+    return error.what();
+  }
+  return {};
+}
+
+TEST(SceneFile, UnknownObjectTypeNamesFileLineAndField) {
+  const std::string path = write_scene("unknown", "name: \"x\"\nobject {\n  id: \"ball\"\n  sphere { radius: 0.1 }\n}\n");
+  const std::string error = error_building(path);
+  EXPECT_NE(error.find(path + ":4:"), std::string::npos) << error;
+  EXPECT_NE(error.find("sphere"), std::string::npos) << error;
+}
+
+TEST(SceneFile, NegativeSizeNamesFileLineAndField) {
+  const std::string path =
+      write_scene("negative", "name: \"x\"\nobject {\n  id: \"cube\"\n  box { size_x: -0.1 size_y: 0.1 size_z: 0.1 }\n}\n");
+  const std::string error = error_building(path);
+  EXPECT_NE(error.find(path + ":4:"), std::string::npos) << error;
+  EXPECT_NE(error.find("object[0].box.size_x"), std::string::npos) << error;
+}
+
+TEST(SceneFile, MissingMeshNamesFileLineAndField) {
+  const std::string path =
+      write_scene("missing", "name: \"x\"\nobject {\n  id: \"mug\"\n  mesh {\n    path: \"/nonexistent/mug.obj\"\n  }\n}\n");
+  const std::string error = error_building(path);
+  EXPECT_NE(error.find(path + ":5:"), std::string::npos) << error;
+  EXPECT_NE(error.find("object[0].mesh.path"), std::string::npos) << error;
+}
+
+TEST(SceneFile, ObjectWithoutAShapeIsRejected) {
+  const std::string path = write_scene("shapeless", "name: \"x\"\nobject {\n  id: \"ghost\"\n}\n");
+  EXPECT_NE(error_building(path).find("has no shape"), std::string::npos);
+}
+
+TEST(SceneFile, ImpossibleLayoutIsRejected) {
+  const std::string path = write_scene("crowded", R"(name: "x"
+random_layout {
+  template_object { id: "cube" box { size_x: 0.025 size_y: 0.025 size_z: 0.025 } }
+  count: 50 x_min: 0.5 x_max: 0.6 y_min: 0 y_max: 0.1 min_spacing: 0.1
+})");
+  EXPECT_NE(error_building(path).find("cannot place"), std::string::npos);
+}
+
+TEST(SceneFile, TheSameSeedGivesTheSameLayoutAndAnotherSeedAnother) {
+  const World a = testing::load_world("cubes", 3), b = testing::load_world("cubes", 3), c = testing::load_world("cubes", 4);
+  ASSERT_EQ(a.objects.size(), 7u);
+  for (size_t i = 0; i < a.objects.size(); ++i) {
+    EXPECT_TRUE(a.objects[i].X_BaseObject.isApprox(b.objects[i].X_BaseObject));
+  }
+  EXPECT_FALSE(a.objects[0].X_BaseObject.isApprox(c.objects[0].X_BaseObject));
+  EXPECT_FALSE(a.tag.X_WristTag_true.isApprox(c.tag.X_WristTag_true));
+}
+
+TEST(SceneFile, CubesRestOnTheTableAndAreSpacedForTheGripper) {
+  const World world = testing::load_world("cubes", 2);
+  for (size_t i = 0; i < world.objects.size(); ++i) {
+    EXPECT_NEAR(world.objects[i].X_BaseObject.translation().z(), world.table.top_z, 1e-12);
+    EXPECT_NEAR(world.objects[i].centroid_in_base().z(), 0.0125, 1e-12);
+    for (size_t j = 0; j < i; ++j) {
+      const Vector3 d = world.objects[i].X_BaseObject.translation() - world.objects[j].X_BaseObject.translation();
+      EXPECT_GE(d.head<2>().norm(), 0.13);
+    }
+  }
+}
+
+TEST(SceneFile, StackedBlocksRestOnEachOther) {
+  const World world = testing::load_world("staircase");
+  EXPECT_NEAR(world.objects[1].X_BaseObject.translation().z(), 0.03, 1e-12);
+  EXPECT_NEAR(world.objects[2].X_BaseObject.translation().z(), 0.06, 1e-12);
+}
+
+}  // namespace
+}  // namespace proxfusion::sim
