@@ -1,10 +1,10 @@
 # robot_sim: the simulated robot, camera, fingers and scene (the embedded default).
 proxfusion_add_library(robot_sim_core
   SOURCES core/src/mesh.cpp core/src/scene.cpp core/src/renderer.cpp core/src/depth_noise.cpp
-          core/src/finger_sensor_model.cpp core/src/simulation.cpp
+          core/src/finger_sensor_model.cpp core/src/simulation.cpp core/src/render_files.cpp
   PUBLIC_INCLUDE "${CMAKE_CURRENT_SOURCE_DIR}/core/include"
   PUBLIC_LINK proxfusion_common proxfusion_robot_model proxfusion_proto
-  PRIVATE_LINK apriltag::apriltag apriltag::apriltag-utils)
+  PRIVATE_LINK apriltag::apriltag apriltag::apriltag-utils opencv_core opencv_imgproc opencv_imgcodecs)
 target_compile_definitions(robot_sim_core PRIVATE PROXFUSION_SHARED_DATA_DIR="${PROXFUSION_SHARED_DATA_DIR}")
 # The renderer and the physics loops are the simulator's hot paths.
 target_compile_options(robot_sim_core PRIVATE -O3)
@@ -16,3 +16,11 @@ if(PROXFUSION_BUILD_TESTS)
     LINK robot_sim_core apriltag::apriltag apriltag::apriltag-utils
     LABELS unit TIMEOUT 300)
 endif()
+
+proxfusion_add_library(robot_sim_adapter
+  SOURCES adapter/src/sim_service.cpp
+  PUBLIC_INCLUDE "${CMAKE_CURRENT_SOURCE_DIR}/adapter/include"
+  PUBLIC_LINK robot_sim_core proxfusion_dds)
+proxfusion_add_service(robot_sim SOURCES main.cpp LINK robot_sim_adapter)
+
+proxfusion_add_benchmark(robot_sim_render_bench SOURCES bench/render_bench.cpp LINK robot_sim_core)

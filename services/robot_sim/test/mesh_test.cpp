@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 namespace proxfusion::sim {
 namespace {
 
@@ -56,5 +58,23 @@ TEST(Mesh, ObjWithABadFaceNamesTheLine) {
   }
 }
 
+}  // namespace
+}  // namespace proxfusion::sim
+
+namespace proxfusion::sim {
+namespace {
+TEST(Mesh, GeneratedShapesAreClosedAndWoundOutward) {
+  EXPECT_TRUE(make_box(Vector3(0.1, 0.2, 0.3)).closed_outward);
+  EXPECT_TRUE(make_cylinder(0.1, 0.2, 16).closed_outward);
+  TriangleMesh inside_out = make_box(Vector3(0.1, 0.1, 0.1));
+  for (auto& t : inside_out.triangles) std::swap(t[1], t[2]);
+  const std::string path = std::string(::testing::TempDir()) + "/inside_out.obj";
+  {
+    std::ofstream out(path);
+    for (const auto& v : inside_out.vertices) out << "v " << v.x() << " " << v.y() << " " << v.z() << "\n";
+    for (const auto& t : inside_out.triangles) out << "f " << t[0] + 1 << " " << t[1] + 1 << " " << t[2] + 1 << "\n";
+  }
+  EXPECT_FALSE(load_obj(path).closed_outward);  // wound inward: must be drawn double-sided
+}
 }  // namespace
 }  // namespace proxfusion::sim

@@ -41,7 +41,8 @@ double DepthNoiseModel::quantisation_step(double z) const {
 void DepthNoiseModel::ideal_to_mm(const RenderOutput& ideal, std::vector<uint16_t>* depth_mm) {
   depth_mm->resize(ideal.depth.size());
   for (size_t i = 0; i < ideal.depth.size(); ++i) {
-    (*depth_mm)[i] = static_cast<uint16_t>(std::clamp(std::lround(ideal.depth[i] * 1000.0f), 0l, 65535l));
+    const float mm = ideal.depth[i] * 1000.0f + 0.5f;
+    (*depth_mm)[i] = mm <= 0.0f ? 0 : (mm >= 65535.0f ? 65535 : static_cast<uint16_t>(mm));
   }
 }
 
@@ -60,48 +61,64 @@ void DepthNoiseModel::apply(const RenderOutput& ideal, uint64_t frame_seed, std:
   const float edge_jump = static_cast<float>(config_.edge_jump());
   const float edge_dropout = static_cast<float>(config_.edge_dropout());
   const float min_range = static_cast<float>(config_.min_range()), max_range = static_cast<float>(config_.max_range());
-  const double disparity_scale = config_.baseline() * intrinsics_.fx * config_.subpixel();  // subpixel units * m
+  const double disparity_scale = config_.baseline() * intrinsics_.fx * config_.subpixel();  // sub-pixel steps * m
   const float color_sigma = static_cast<float>(config_.color_sigma());
   const uint64_t base = splitmix64(frame_seed);
 
+  // Colour: a sequential xorshift stream (cheap; its quality is ample for sensor noise).
+  uint64_t stream = base | 1;
+  const size_t n = static_cast<size_t>(w) * h;
+  for (size_t pixel = 0; pixel < n; ++pixel) {
+    stream ^= stream << 13;
+    stream ^= stream >> 7;
+    stream ^= stream << 17;
+    for (int c = 0; c < 3; ++c) {
+      const float noisy = static_cast<float>(ideal.rgb[3 * pixel + c]) + color_sigma * normal_table_[(stream >> (12 * c)) & 4095];
+      (*rgb)[3 * pixel + c] = static_cast<uint8_t>(noisy < 0.f ? 0.f : (noisy > 255.f ? 255.f : noisy + 0.5f));
+    }
+  }
+  const float axial_a = static_cast<float>(config_.axial_a()), axial_b = static_cast<float>(config_.axial_b());
+  const float axial_z0 = static_cast<float>(config_.axial_z0());
+  const float scale = static_cast<float>(disparity_scale);
+  const float* depth = ideal.depth.data();
   for (int v = 0; v < h; ++v) {
     for (int u = 0; u < w; ++u) {
       const size_t pixel = static_cast<size_t>(v) * w + u;
+      // One hash a pixel: 12 bits each for the lateral offsets and the axial noise, 24 for a uniform.
       const uint64_t r1 = splitmix64(base ^ (pixel * 0x2545f4914f6cdd1dull));
-      const uint64_t r2 = splitmix64(r1);
-      // Colour noise (three channels from r2).
-      for (int c = 0; c < 3; ++c) {
-        const float n = normal_table_[(r2 >> (12 * c)) & 4095];
-        (*rgb)[3 * pixel + c] =
-            static_cast<uint8_t>(std::clamp(static_cast<float>(ideal.rgb[3 * pixel + c]) + color_sigma * n, 0.0f, 255.0f));
-      }
       // Lateral jitter: where this pixel actually samples the surface.
       const int su = std::clamp(u + lateral_table_[r1 & 4095], 0, w - 1);
       const int sv = std::clamp(v + lateral_table_[(r1 >> 12) & 4095], 0, h - 1);
       const size_t source = static_cast<size_t>(sv) * w + su;
-      const float z = ideal.depth[source];
+      const float z = depth[source];
       if (z <= 0.0f || z < min_range || z > max_range) continue;
-      const float uniform = static_cast<float>((r1 >> 40) & 0xffffff) / 16777216.0f;
+      const float uniform = static_cast<float>((r1 >> 40) & 0xffffff) * (1.0f / 16777216.0f);
       // Grazing surfaces: the dot pattern smears and the return is lost.
       const float c = ideal.cos_view[source];
       if (c < cos_start) {
         const float p_drop = c <= cos_end ? 1.0f : (cos_start - c) / (cos_start - cos_end);
         if (uniform < p_drop) continue;
       }
-      // Shadow behind a depth edge: a nearer neighbour hides this pixel from the projector.
+      // Shadow behind a depth edge: a nearer neighbour hides this pixel from the projector
+      // (0 = nothing there, which never hides anything).
       float nearest = z;
-      if (su > 0 && ideal.depth[source - 1] > 0) nearest = std::min(nearest, ideal.depth[source - 1]);
-      if (su + 1 < w && ideal.depth[source + 1] > 0) nearest = std::min(nearest, ideal.depth[source + 1]);
-      if (sv > 0 && ideal.depth[source - w] > 0) nearest = std::min(nearest, ideal.depth[source - w]);
-      if (sv + 1 < h && ideal.depth[source + w] > 0) nearest = std::min(nearest, ideal.depth[source + w]);
+      const auto nearer = [&](size_t q) {
+        const float d = depth[q];
+        if (d > 0.0f && d < nearest) nearest = d;
+      };
+      if (su > 0) nearer(source - 1);
+      if (su + 1 < w) nearer(source + 1);
+      if (sv > 0) nearer(source - w);
+      if (sv + 1 < h) nearer(source + w);
       if (z - nearest > edge_jump && uniform < edge_dropout) continue;
-      // Axial noise, then quantisation in disparity.
-      const double noisy = z + axial_sigma(z) * normal_table_[(r1 >> 24) & 4095];
-      if (noisy <= 0.0) continue;
-      const double disparity = std::round(disparity_scale / noisy);
-      if (disparity <= 0.0) continue;
-      const double quantised = disparity_scale / disparity;
-      (*depth_mm)[pixel] = static_cast<uint16_t>(std::clamp(std::lround(quantised * 1000.0), 0l, 65535l));
+      // Axial noise, then quantisation in disparity (rounded to the nearest sub-pixel step).
+      const float dz = z - axial_z0;
+      const float noisy = z + (axial_a + axial_b * dz * dz) * normal_table_[(r1 >> 24) & 4095];
+      if (noisy <= 0.0f) continue;
+      const float disparity = static_cast<float>(static_cast<int32_t>(scale / noisy + 0.5f));
+      if (disparity <= 0.0f) continue;
+      const float quantised_mm = 1000.0f * scale / disparity;
+      (*depth_mm)[pixel] = quantised_mm >= 65535.0f ? 65535 : static_cast<uint16_t>(quantised_mm + 0.5f);
     }
   }
 }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <numeric>
 #include <sstream>
 #include <stdexcept>
@@ -31,6 +32,25 @@ Eigen::Vector3f TriangleMesh::normal(size_t t) const {
   const float norm = n.norm();
   return norm > 0 ? Eigen::Vector3f(n / norm) : Eigen::Vector3f::UnitZ();
 }
+
+namespace {
+bool is_closed_outward(const TriangleMesh& mesh) {
+  std::map<std::pair<int, int>, int> directed;
+  for (const auto& t : mesh.triangles) {
+    for (int e = 0; e < 3; ++e) {
+      if (++directed[{t[e], t[(e + 1) % 3]}] > 1) return false;  // an edge twice in one direction
+    }
+  }
+  for (const auto& [edge, count] : directed) {
+    if (!directed.count({edge.second, edge.first})) return false;  // a border: not closed
+  }
+  double volume = 0.0;
+  for (const auto& t : mesh.triangles) {
+    volume += mesh.vertices[t[0]].cast<double>().dot(mesh.vertices[t[1]].cast<double>().cross(mesh.vertices[t[2]].cast<double>()));
+  }
+  return volume > 0.0;
+}
+}  // namespace
 
 TriangleMesh load_obj(const std::string& path, double scale) {
   std::ifstream in(path);
@@ -65,6 +85,7 @@ TriangleMesh load_obj(const std::string& path, double scale) {
     }
   }
   if (mesh.triangles.empty()) throw std::runtime_error(path + ": mesh has no faces");
+  mesh.closed_outward = is_closed_outward(mesh);
   return mesh;
 }
 
@@ -82,6 +103,7 @@ TriangleMesh make_box_at(const Vector3& size, const Vector3& center) {
     mesh.triangles.emplace_back(q[0], q[1], q[2]);
     mesh.triangles.emplace_back(q[0], q[2], q[3]);
   }
+  mesh.closed_outward = true;
   return mesh;
 }
 
@@ -107,6 +129,7 @@ TriangleMesh make_cylinder(double radius, double height, int segments) {
     mesh.triangles.emplace_back(bottom, b0, a0);
     mesh.triangles.emplace_back(top, a1, b1);
   }
+  mesh.closed_outward = true;
   return mesh;
 }
 
@@ -117,6 +140,7 @@ TriangleMesh make_basket(const Vector3& size, double wall) {
   mesh.append(make_box_at(Vector3(wall, size.y(), size.z()), Vector3(-0.5 * (size.x() - wall), 0, zc)));
   mesh.append(make_box_at(Vector3(size.x() - 2 * wall, wall, size.z()), Vector3(0, 0.5 * (size.y() - wall), zc)));
   mesh.append(make_box_at(Vector3(size.x() - 2 * wall, wall, size.z()), Vector3(0, -0.5 * (size.y() - wall), zc)));
+  mesh.closed_outward = true;  // a union of closed boxes
   return mesh;
 }
 

@@ -67,6 +67,7 @@ void Renderer::render(const std::vector<RenderItem>& items, const Isometry3& X_B
   out->rgb.assign(3 * n, 0);
   shade_.assign(n, 0.0f);
   item_index_.assign(n, -1);
+  inv_depth_.assign(n, 0.0f);  // 1/z: larger is nearer; 0 = nothing yet
 
   const Isometry3 X_CameraBase = X_BaseCamera.inverse();
   const Vector3 light_C = (X_CameraBase.linear() * light).normalized();
@@ -92,6 +93,7 @@ void Renderer::render(const std::vector<RenderItem>& items, const Isometry3& X_B
   }
   for (size_t p = 0; p < n; ++p) {
     const int16_t k = item_index_[p];
+    if (k >= 0) out->depth[p] = 1.0f / inv_depth_[p];
     out->id[p] = k < 0 ? kNoItem : static_cast<int16_t>(items[k].id);
     float r, g, b;
     if (k < 0) {
@@ -182,21 +184,44 @@ void Renderer::raster_triangle(const Eigen::Vector3f (&p)[3], int16_t index, flo
   const float e0u = (s[2].v - s[1].v), e0v = -(s[2].u - s[1].u);
   const float e1u = (s[0].v - s[2].v), e1v = -(s[0].u - s[2].u);
   const float e2u = (s[1].v - s[0].v), e2v = -(s[1].u - s[0].u);
+  // Normalise so that inside means all three edge functions >= 0.
+  const float sign = area > 0 ? 1.0f : -1.0f;
+  const float eu[3] = {sign * e0u, sign * e1u, sign * e2u};
+  const float ev[3] = {sign * e0v, sign * e1v, sign * e2v};
+  const ScreenVertex* origin[3] = {&s[1], &s[2], &s[0]};
+  const float inv_area_abs = sign * inv_area;
   for (int v = v0; v <= v1; ++v) {
     const float fv = static_cast<float>(v);
-    float w0 = (static_cast<float>(u0) - s[1].u) * e0u + (fv - s[1].v) * e0v;
-    float w1 = (static_cast<float>(u0) - s[2].u) * e1u + (fv - s[2].v) * e1v;
-    float w2 = (static_cast<float>(u0) - s[0].u) * e2u + (fv - s[0].v) * e2v;
+    // Each edge function is linear along the row: w_i(u) = c_i + eu_i u. Intersect the three
+    // half-lines to get the covered span, instead of testing every pixel of the bounding box.
+    float lo = static_cast<float>(u0), hi = static_cast<float>(u1);
+    float c[3];
+    bool empty = false;
+    for (int i = 0; i < 3; ++i) {
+      c[i] = -origin[i]->u * eu[i] + (fv - origin[i]->v) * ev[i];
+      if (eu[i] > 1e-12f) {
+        lo = std::max(lo, -c[i] / eu[i]);
+      } else if (eu[i] < -1e-12f) {
+        hi = std::min(hi, -c[i] / eu[i]);
+      } else if (c[i] < 0.0f) {
+        empty = true;
+      }
+    }
+    if (empty) continue;
+    const int ua = std::max(u0, static_cast<int>(std::ceil(lo)));
+    const int ub = std::min(u1, static_cast<int>(std::floor(hi)));
     const size_t row = static_cast<size_t>(v) * w;
-    for (int u = u0; u <= u1; ++u, w0 += e0u, w1 += e1u, w2 += e2u) {
-      const float b0 = w0 * inv_area, b1 = w1 * inv_area, b2 = w2 * inv_area;
-      if (b0 < 0.f || b1 < 0.f || b2 < 0.f) continue;
+    for (int u = ua; u <= ub; ++u) {
+      const float fu = static_cast<float>(u);
+      // Clamp tiny negatives from rounding at the span ends.
+      const float b0 = std::max(0.0f, (c[0] + eu[0] * fu) * inv_area_abs);
+      const float b1 = std::max(0.0f, (c[1] + eu[1] * fu) * inv_area_abs);
+      const float b2 = std::max(0.0f, (c[2] + eu[2] * fu) * inv_area_abs);
       const float inv_z = b0 * s[0].inv_z + b1 * s[1].inv_z + b2 * s[2].inv_z;
-      const float z = 1.0f / inv_z;
       const size_t pixel = row + u;
-      float& depth = out->depth[pixel];
-      if (depth != 0.0f && depth <= z) continue;
-      depth = z;
+      float& nearest = inv_depth_[pixel];
+      if (inv_z <= nearest) continue;
+      nearest = inv_z;
       out->cos_view[pixel] = cos_view_value;
       shade_[pixel] = shade;
       item_index_[pixel] = index;

@@ -483,6 +483,7 @@ std::vector<RenderItem> Simulation::robot_items() const {
   palm.X_BaseItem = X_BaseTool_;
   palm.color = dark;
   palm.id = kIdRobot;
+  palm.double_sided = false;
   items.push_back(palm);
   for (const auto& box : finger_boxes(X_BaseTool_, width_)) {
     RenderItem finger;
@@ -490,6 +491,7 @@ std::vector<RenderItem> Simulation::robot_items() const {
     finger.X_BaseItem = box.X_BaseFinger;
     finger.color = pad;
     finger.id = kIdRobot;
+    finger.double_sided = false;
     items.push_back(finger);
   }
   const Isometry3 X_BaseWrist = X_BaseTool_ * world_.robot.gripper.X_WristTool.inverse();
@@ -498,6 +500,7 @@ std::vector<RenderItem> Simulation::robot_items() const {
   wrist.X_BaseItem = X_BaseWrist;
   wrist.color = red;
   wrist.id = kIdRobot;
+  wrist.double_sided = false;
   items.push_back(wrist);
   // The forearm leaves the wrist upwards and back towards the robot's base.
   const Vector3 wrist_origin = X_BaseWrist.translation();
@@ -506,6 +509,7 @@ std::vector<RenderItem> Simulation::robot_items() const {
   forearm.X_BaseItem = frame_along(wrist_origin + Vector3(0, 0, 0.035), wrist_origin + kForearmOffset);
   forearm.color = red;
   forearm.id = kIdRobot;
+  forearm.double_sided = false;
   items.push_back(forearm);
   const Isometry3 X_BaseTag = X_BaseWrist * world_.tag.X_WristTag_true;
   RenderItem plate;
@@ -513,6 +517,7 @@ std::vector<RenderItem> Simulation::robot_items() const {
   plate.X_BaseItem = X_BaseTag;
   plate.color = Eigen::Vector3f(0.85f, 0.85f, 0.85f);
   plate.id = kIdRobot;
+  plate.double_sided = false;
   items.push_back(plate);
   RenderItem tag;
   tag.mesh = &tag_quad_;
@@ -531,11 +536,13 @@ std::vector<RenderItem> Simulation::scene_items() const {
   floor.mesh = &floor_mesh_;
   floor.color = Eigen::Vector3f(0.35f, 0.33f, 0.3f);
   floor.id = kIdFloor;
+  floor.double_sided = false;
   items.push_back(floor);
   RenderItem table;
   table.mesh = &table_mesh_;
   table.color = world_.table.color;
   table.id = kIdTable;
+  table.double_sided = false;
   items.push_back(table);
   for (size_t o = 0; o < world_.objects.size(); ++o) {
     RenderItem item;
@@ -543,6 +550,7 @@ std::vector<RenderItem> Simulation::scene_items() const {
     item.X_BaseItem = world_.objects[o].X_BaseObject;
     item.color = world_.objects[o].color;
     item.id = static_cast<int>(o);
+    item.double_sided = !world_.objects[o].mesh->closed_outward;
     items.push_back(item);
   }
   const auto robot = robot_items();

@@ -13,6 +13,10 @@ namespace proxfusion::sim {
 struct TriangleMesh {
   std::vector<Eigen::Vector3f> vertices;
   std::vector<Eigen::Vector3i> triangles;  ///< counter-clockwise seen from outside
+  /// Closed and wound outward: back faces can be culled. The generators set it; load_obj sets it
+  /// when every edge is shared by exactly two triangles in opposite directions and the volume is
+  /// positive.
+  bool closed_outward = false;
 
   void append(const TriangleMesh& other);
   /// Axis-aligned bounds (min, max) of the vertices.

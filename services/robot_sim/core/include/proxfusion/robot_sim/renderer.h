@@ -64,6 +64,7 @@ class Renderer {
 
   Intrinsics intrinsics_;
   std::vector<float> shade_;            // per pixel, for the colour pass
+  std::vector<float> inv_depth_;        // per pixel, the z-buffer (1/z)
   std::vector<int16_t> item_index_;     // per pixel, index into items
   std::vector<Eigen::Vector3f> vertex_cache_;
 };
