@@ -24,3 +24,7 @@ proxfusion_add_library(robot_sim_adapter
 proxfusion_add_service(robot_sim SOURCES main.cpp LINK robot_sim_adapter)
 
 proxfusion_add_benchmark(robot_sim_render_bench SOURCES bench/render_bench.cpp LINK robot_sim_core)
+
+if(PROXFUSION_BUILD_TESTS)
+  proxfusion_add_test(robot_sim_service_test SOURCES test/sim_service_test.cpp LINK robot_sim_adapter LABELS unit)
+endif()
