@@ -1,0 +1,274 @@
+#include "proxfusion/calibration/calibration_service.h"
+
+#include <cmath>
+#include <cstdlib>
+#include <deque>
+#include <map>
+
+#include "proxfusion/calibration/correction.h"
+#include "proxfusion/calibration/state_store.h"
+#include "proxfusion/common/log.h"
+#include "proxfusion/msgs/convert.h"
+#include "proxfusion/transport/qos.h"
+
+namespace proxfusion::calibration {
+
+namespace ids = proxfusion_msgs::msg;
+
+namespace {
+
+bool finite(const geometry_msgs::msg::Point& p) {
+  return std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z());
+}
+
+Vector3 from_vec(const pb::Vec3& v) { return {v.x(), v.y(), v.z()}; }
+void to_vec(const Vector3& v, pb::Vec3* out) {
+  out->set_x(v.x());
+  out->set_y(v.y());
+  out->set_z(v.z());
+}
+
+uint8_t to_msg(UpdateType type) { return static_cast<uint8_t>(type); }
+
+std::string state_folder(const pb::CalibrationConfig& config) {
+  if (const char* env = std::getenv("PROXFUSION_STATE_DIR"); env && *env) return env;
+  return config.state_dir();
+}
+
+}  // namespace
+
+struct CalibrationService::Impl {
+  ServiceContext& context;
+  pb::CalibrationConfig config;
+  StateStore store;
+  std::vector<CentroidPair> pairs;
+  uint32_t revision = 0;
+  bool have_raw = false;
+  Isometry3 X_BaseCamera_raw = Isometry3::Identity();
+  StampNs raw_stamp = 0;
+  std::string camera_frame = "camera_color_optical_frame";
+  Correction correction;
+  std::map<std::string, ids::CalibrationResult> results_by_goal;
+  std::deque<std::string> goal_order;  // bounded memory of answered goals
+
+  Publisher<geometry_msgs::msg::TransformStamped> corrected_pub;
+  Publisher<ids::CalibrationStatus> status_pub;
+  Publisher<ids::CalibrationFeedback> feedback_pub;
+  Publisher<ids::CalibrationResult> result_pub;
+  Subscription raw_sub, goal_sub, cancel_sub;
+
+  Impl(ServiceContext& ctx, const pb::CalibrationConfig& cfg)
+      : context(ctx), config(cfg), store(state_folder(cfg) + "/calibration.state.textproto") {}
+
+  CorrectionOptions options() const {
+    CorrectionOptions o;
+    o.min_spread = config.correction().min_spread();
+    o.collinear_tolerance = config.correction().collinear_tolerance();
+    return o;
+  }
+
+  void restore() {
+    pb::CalibrationState state;
+    std::string why;
+    switch (store.load(&state, &why)) {
+      case StateStore::LoadStatus::kMissing:
+        PF_LOG(Info) << "no calibration state at " << store.path() << ": starting without a correction";
+        return;
+      case StateStore::LoadStatus::kCorruptMovedAside:
+        context.diagnostics.count("state/corrupt");
+        PF_LOG(Error) << why << "; starting without a correction";
+        return;
+      case StateStore::LoadStatus::kLoaded:
+        break;
+    }
+    for (const auto& p : state.pair()) {
+      pairs.push_back({p.object_id(), from_vec(p.vision_centroid_camera()), from_vec(p.touch_centroid_base())});
+    }
+    revision = state.revision();
+    if (state.has_raw_extrinsics()) {
+      const auto& pose = state.raw_extrinsics();
+      X_BaseCamera_raw = make_pose(from_vec(pose.translation()),
+                                   Quaternion(pose.quaternion().w(), pose.quaternion().x(), pose.quaternion().y(),
+                                              pose.quaternion().z()));
+      raw_stamp = state.raw_extrinsics_stamp_ns();
+      have_raw = true;
+    }
+    PF_LOG(Info) << "restored " << pairs.size() << " pairs (revision " << revision << ") from " << store.path();
+  }
+
+  void persist() {
+    pb::CalibrationState state;
+    for (const auto& p : pairs) {
+      auto* out = state.add_pair();
+      out->set_object_id(p.object_id);
+      to_vec(p.p_CameraObject, out->mutable_vision_centroid_camera());
+      to_vec(p.p_BaseObject, out->mutable_touch_centroid_base());
+    }
+    state.set_revision(revision);
+    if (have_raw) {
+      to_vec(X_BaseCamera_raw.translation(), state.mutable_raw_extrinsics()->mutable_translation());
+      const Quaternion q(X_BaseCamera_raw.linear());
+      auto* quat = state.mutable_raw_extrinsics()->mutable_quaternion();
+      quat->set_w(q.w());
+      quat->set_x(q.x());
+      quat->set_y(q.y());
+      quat->set_z(q.z());
+      state.set_raw_extrinsics_stamp_ns(raw_stamp);
+    }
+    try {
+      store.save(state);
+    } catch (const std::exception& error) {
+      // The correction stays in effect in memory; the next change tries again.
+      context.diagnostics.count("state/write_failed");
+      PF_LOG_THROTTLED(Error, 5.0) << "cannot persist calibration: " << error.what();
+    }
+  }
+
+  void recompute_and_publish() {
+    correction = have_raw ? compute_correction(pairs, X_BaseCamera_raw, options()) : Correction{};
+    if (correction.degenerate) context.diagnostics.count("degenerate_sets");
+    if (correction.type == UpdateType::kRigidTransformation &&
+        correction.rms_residual > config.correction().max_rms_residual()) {
+      context.diagnostics.set_health(Health::kWarn, "rigid fit residual " + std::to_string(correction.rms_residual) + " m");
+    } else if (have_raw) {
+      context.diagnostics.set_health(Health::kOk);
+    }
+    if (!have_raw) {
+      context.diagnostics.set_health(Health::kWarn, "no raw extrinsics yet");
+      return;
+    }
+    const Isometry3 corrected = correction.T * X_BaseCamera_raw;
+    corrected_pub.publish(msgs::to_transform_stamped(corrected, raw_stamp, "base", camera_frame));
+    ids::CalibrationStatus status;
+    status.header(msgs::make_header(raw_stamp, "base"));
+    status.update(to_msg(correction.type));
+    status.pair_count(static_cast<uint32_t>(pairs.size()));
+    status.degenerate(correction.degenerate);
+    status.rms_residual(correction.rms_residual);
+    status.residuals(correction.residuals);
+    status.correction(msgs::to_transform(correction.T));
+    status.raw_extrinsics(msgs::to_transform_stamped(X_BaseCamera_raw, raw_stamp, "base", camera_frame));
+    status.corrected_extrinsics(msgs::to_transform_stamped(corrected, raw_stamp, "base", camera_frame));
+    status.revision(revision);
+    status_pub.publish(status);
+  }
+
+  void on_raw(const geometry_msgs::msg::TransformStamped& raw) {
+    // Unusable extrinsics are dropped; the last good ones stay in effect.
+    if (!msgs::is_valid(raw.transform())) {
+      context.diagnostics.count("malformed/" + config.topics().raw_extrinsics());
+      PF_LOG_THROTTLED(Warn, 5.0) << "raw extrinsics with a non-finite or non-unit transform dropped";
+      return;
+    }
+    X_BaseCamera_raw = msgs::to_eigen(raw.transform());
+    raw_stamp = msgs::to_stamp(raw.header().stamp());
+    if (!raw.child_frame_id().empty()) camera_frame = raw.child_frame_id();
+    have_raw = true;
+    ++revision;
+    persist();
+    recompute_and_publish();
+  }
+
+  void answer(const ids::CalibrationResult& result) {
+    results_by_goal[result.goal_id()] = result;
+    goal_order.push_back(result.goal_id());
+    while (goal_order.size() > 256) {
+      results_by_goal.erase(goal_order.front());
+      goal_order.pop_front();
+    }
+    result_pub.publish(result);
+  }
+
+  void on_goal(const ids::CalibrationGoal& goal) {
+    const auto seen = results_by_goal.find(goal.goal_id());
+    if (seen != results_by_goal.end()) {
+      context.diagnostics.count("goals/repeated");
+      result_pub.publish(seen->second);
+      return;
+    }
+    ids::CalibrationFeedback feedback;
+    feedback.goal_id(goal.goal_id());
+    feedback.status(ids::GoalStatus_Constants::ACCEPTED);
+    ids::CalibrationResult result;
+    result.header(msgs::make_header(raw_stamp, "base"));
+    result.goal_id(goal.goal_id());
+    const auto reject = [&](const std::string& why) {
+      context.diagnostics.count("goals/rejected");
+      PF_LOG_THROTTLED(Warn, 2.0) << "calibration goal " << goal.goal_id() << " rejected: " << why;
+      result.status(ids::GoalStatus_Constants::REJECTED);
+      result.message(why);
+      answer(result);
+    };
+    if (goal.goal_id().empty()) return reject("goal without an id");
+    switch (goal.command()) {
+      case ids::CalibrationGoal_Constants::ADD_PAIRS: {
+        if (goal.pairs().empty()) return reject("ADD_PAIRS without pairs");
+        for (const auto& p : goal.pairs()) {
+          if (!finite(p.vision_centroid_camera()) || !finite(p.touch_centroid_base())) {
+            return reject("pair '" + p.object_id() + "' is not finite");
+          }
+        }
+        feedback_pub.publish(feedback);
+        for (const auto& p : goal.pairs()) {
+          CentroidPair pair{p.object_id(), msgs::to_eigen(p.vision_centroid_camera()), msgs::to_eigen(p.touch_centroid_base())};
+          bool replaced = false;
+          for (auto& held : pairs) {
+            if (!pair.object_id.empty() && held.object_id == pair.object_id) {
+              held = pair;
+              replaced = true;
+            }
+          }
+          if (!replaced) pairs.push_back(pair);
+        }
+        break;
+      }
+      case ids::CalibrationGoal_Constants::CLEAR:
+        feedback_pub.publish(feedback);
+        pairs.clear();
+        break;
+      case ids::CalibrationGoal_Constants::RECOMPUTE:
+        feedback_pub.publish(feedback);
+        break;
+      default:
+        return reject("unknown command " + std::to_string(goal.command()));
+    }
+    ++revision;
+    persist();
+    recompute_and_publish();
+    result.status(ids::GoalStatus_Constants::SUCCEEDED);
+    result.update(to_msg(correction.type));
+    result.pair_count(static_cast<uint32_t>(pairs.size()));
+    result.degenerate(correction.degenerate);
+    result.rms_residual(correction.rms_residual);
+    result.correction(msgs::to_transform(correction.T));
+    result.message(!have_raw ? "pairs held; no raw extrinsics yet, so no correction is published"
+                             : (correction.degenerate ? correction.message : std::string(to_string(correction.type))));
+    context.diagnostics.count("goals/succeeded");
+    answer(result);
+  }
+};
+
+CalibrationService::CalibrationService(ServiceContext& context, const pb::CalibrationConfig& config)
+    : impl_(std::make_unique<Impl>(context, config)) {
+  Impl& s = *impl_;
+  const auto& t = config.topics();
+  s.corrected_pub = context.node.advertise<geometry_msgs::msg::TransformStamped>(t.corrected_extrinsics(), qos::kLatched);
+  s.status_pub = context.node.advertise<ids::CalibrationStatus>(t.status(), qos::kLatched);
+  s.feedback_pub = context.node.advertise<ids::CalibrationFeedback>(t.feedback(), qos::kCommand);
+  s.result_pub = context.node.advertise<ids::CalibrationResult>(t.result(), qos::kCommand);
+  s.restore();
+  s.recompute_and_publish();
+  s.raw_sub = context.node.subscribe<geometry_msgs::msg::TransformStamped>(
+      t.raw_extrinsics(), qos::kLatched, [&s](const geometry_msgs::msg::TransformStamped& m) { s.on_raw(m); });
+  s.goal_sub = context.node.subscribe<ids::CalibrationGoal>(
+      t.goal(), qos::kCommand, [&s](const ids::CalibrationGoal& g) { s.on_goal(g); }, SubscribeOptions{64});
+  s.cancel_sub = context.node.subscribe<ids::CalibrationCancel>(
+      t.cancel(), qos::kCommand, [&context](const ids::CalibrationCancel&) {
+        // Calibration goals finish as soon as they arrive: there is never one to cancel.
+        context.diagnostics.count("goals/cancel_ignored");
+      });
+}
+
+CalibrationService::~CalibrationService() = default;
+
+}  // namespace proxfusion::calibration
