@@ -104,7 +104,8 @@ TEST(Simulation, DescendingIntoTheTableIsACollisionFault) {
   EXPECT_EQ(state.status, ArmStatus::kFault);
   EXPECT_EQ(state.last_result, ArmResult::kCollision);
   EXPECT_NE(state.fault_message.find("table"), std::string::npos);
-  EXPECT_GE(state.X_BaseTool.translation().z(), sim.world().robot.gripper.finger_length - 0.001);
+  // Stopped where it was, at most the tip pad's compression into the table.
+  EXPECT_GE(state.X_BaseTool.translation().z(), sim.world().robot.gripper.finger_length - 0.0016);
   EXPECT_EQ(sim.collisions(), 1u);
 }
 

@@ -11,6 +11,7 @@ constexpr double kDisturbedThreshold = 0.001;  // m moved before ground truth ca
 constexpr double kRigidAllowance = 0.0003;     // m a rigid finger part may overlap before it pushes
 constexpr double kSensorBackoff = 0.005;       // m behind the pad the sensor rays start (inside the finger)
 constexpr double kElastomer = 0.003;           // m of soft pad over the inner face of a finger
+constexpr double kTipCompression = 0.0015;     // m the fingertip pad may be pressed into a fixed surface
 constexpr int kIdRobot = -2, kIdTable = -3, kIdFloor = -4, kIdTag = -5;
 // Where the forearm goes from the wrist: up and back towards the robot's base (base frame, m).
 const Vector3 kForearmOffset(-0.15, 0.0, 0.30);
@@ -50,6 +51,7 @@ double signed_distance(const ContactVolume& volume, const Vector3& p, Vector3* n
 struct SamplePoint {
   Vector3 p;
   bool pad;
+  bool tip = false;  // on the fingertip face, which carries the tip sensor's elastomer
 };
 std::vector<SamplePoint> finger_samples(const Vector3& half, int pad_sign) {
   std::vector<SamplePoint> points;
@@ -67,12 +69,16 @@ std::vector<SamplePoint> finger_samples(const Vector3& half, int pad_sign) {
   };
   grid(0, pad_sign, 4, 14, true);    // pad (inner face), dense: this is what touches
   grid(0, -pad_sign, 3, 10, false);  // outer face
+  const size_t tip_first = points.size();
   grid(2, 1.0, 4, 3, false);         // fingertip
+  for (size_t i = tip_first; i < points.size(); ++i) points[i].tip = true;
   grid(1, 1.0, 10, 2, false);        // sides
   grid(1, -1.0, 10, 2, false);
-  // The elastomer is kElastomer thick over the pad face: rigid parts start behind it.
+  // The elastomer is kElastomer thick over the pad face and kTipCompression over the tip:
+  // other faces' points start behind them.
   for (auto& s : points) {
     if (!s.pad && s.p.x() * pad_sign > half.x() - kElastomer) s.p.x() = pad_sign * (half.x() - kElastomer);
+    if (!s.tip && s.p.z() > half.z() - kTipCompression) s.p.z() = half.z() - kTipCompression;
   }
   return points;
 }
@@ -259,10 +265,12 @@ bool Simulation::resolve_contacts(const Isometry3& X_BaseTool, double width, boo
   for (int k = 0; k < 2; ++k) {
     const FingerBox& box = boxes[k];
     const auto samples = finger_samples(box.half, box.pad_sign);
-    // The table top.
+    // The table top. The fingertip's elastomer lets the tip press kTipCompression into it (that
+    // is how a tip sensor touches the table); any other part below the top is a collision.
     for (const auto& s : samples) {
       const Vector3 p = box.X_BaseFinger * s.p;
-      if (p.z() < table.top_z - 1e-4 && table.contains_xy(p.x(), p.y())) {
+      const double allowed = s.tip ? kTipCompression : 1e-4;
+      if (p.z() < table.top_z - allowed && table.contains_xy(p.x(), p.y())) {
         *fault = std::string(k == 0 ? "left" : "right") + " finger hit the table";
         return false;
       }

@@ -1,0 +1,274 @@
+#include "proxfusion/exploration/find_object_centroid.h"
+
+#include <algorithm>
+#include <cmath>
+#include <optional>
+
+namespace proxfusion::exploration {
+
+namespace {
+
+constexpr int kLeftInner = 6;    // inner sensor of the left finger nearest the tip
+constexpr int kRightInner = 14;  // its partner on the right finger
+
+// A failed step of the behaviour (not an exception to the caller: it becomes a result).
+struct Failure {
+  std::string why;
+};
+
+// Guarded motions in the object's frame F: origin at the estimate, axes turned by `yaw`;
+// (u, v) in the table plane, z the fingertip height in base.
+class Mover {
+ public:
+  Mover(Hand& hand, const Vector3& origin, const CentroidParameters& p, CentroidResult* result)
+      : hand_(hand), origin_(origin), p_(p), result_(result), R_(rotation_z(p.yaw)) {}
+
+  Vector3 to_base(double u, double v, double tip_z) const {
+    const Vector3 planar = origin_ + R_ * Vector3(u, v, 0.0);
+    return Vector3(planar.x(), planar.y(), tip_z + p_.gripper.finger_length);
+  }
+  Vector3 to_frame(const Vector3& p_base) const {
+    const Vector3 local = R_.transpose() * (p_base - Vector3(origin_.x(), origin_.y(), 0.0));
+    return Vector3(local.x(), local.y(), p_base.z());
+  }
+
+  void go(double u, double v, double tip_z, double speed) {
+    if (++result_->guarded_steps > p_.max_steps) throw Failure{"gave up after " + std::to_string(p_.max_steps) + " motions"};
+    const MotionOutcome outcome = hand_.move_to(robot::tool_pose_pointing_down(to_base(u, v, tip_z), p_.yaw), speed);
+    if (outcome == MotionOutcome::kCollision) throw Failure{"the arm reported a collision"};
+    if (outcome == MotionOutcome::kRejected) throw Failure{"the arm rejected a motion (outside its workspace?)"};
+    if (outcome == MotionOutcome::kPreempted) throw Failure{"a motion was preempted by another command"};
+    u_ = u;
+    v_ = v;
+    tip_z_ = tip_z;
+  }
+  void gripper(double width, bool stop_on_contact, double speed, MotionOutcome* outcome = nullptr) {
+    const MotionOutcome o = hand_.set_gripper(width, stop_on_contact, speed);
+    if (o == MotionOutcome::kRejected) throw Failure{"the gripper rejected width " + std::to_string(width)};
+    if (outcome) *outcome = o;
+  }
+
+  double u() const { return u_; }
+  double v() const { return v_; }
+  double tip_z() const { return tip_z_; }
+
+ private:
+  Hand& hand_;
+  Vector3 origin_;
+  const CentroidParameters& p_;
+  CentroidResult* result_;
+  Eigen::Matrix3d R_;
+  double u_ = 0, v_ = 0, tip_z_ = 0;
+};
+
+// Whether an inner reading sees the cube (not merely the other finger's pad at the far side).
+bool sees_cube(const FingerReading& r, int sensor, double limit) { return r.valid[sensor] && r.x[sensor] < limit; }
+
+// 1. Descend until the tips see the table at eps_table, then touch it. Returns the table height
+//    (base z of the fingertip pads at contact).
+double descend(Hand& hand, Mover& m, const CentroidParameters& p, double floor_z) {
+  for (;;) {
+    const FingerReading r = hand.fingers();
+    const bool left = r.valid[robot::kLeftTip], right = r.valid[robot::kRightTip];
+    double step = p.coarse_step * 2;
+    double speed = p.fast_speed;
+    if (left || right) {
+      const double z_left = r.point(robot::kLeftTip).z(), z_right = r.point(robot::kRightTip).z();
+      // Both tips should see the same table; one much higher sees the top of something: a false
+      // bottom. The cube is under a finger, so this estimate is no good.
+      if (left && right && std::abs(z_left - z_right) > 0.012) {
+        throw Failure{"false bottom: the tips see surfaces " + std::to_string(std::abs(z_left - z_right)) + " m apart"};
+      }
+      const double x = left && right ? std::min(r.x[robot::kLeftTip], r.x[robot::kRightTip])
+                                     : (left ? r.x[robot::kLeftTip] : r.x[robot::kRightTip]);
+      if (x <= p.eps_table + 0.001) break;
+      step = std::clamp(0.6 * (x - p.eps_table), p.fine_step, 2 * p.coarse_step);
+      speed = p.slow_speed * 2;
+    }
+    if (m.tip_z() - step < floor_z) throw Failure{"no table under the fingers down to " + std::to_string(floor_z) + " m"};
+    m.go(m.u(), m.v(), m.tip_z() - step, speed);
+  }
+  // Proximity put the tips eps_table above the table, but Equation 1 reads long or short with
+  // the table's reflectivity; contact does not. Touch the table with the tips for its height,
+  // then lift back to eps_table.
+  const double hover = m.tip_z();
+  for (double travelled = 0.0; travelled < 2.0 * p.eps_table + 0.005; travelled += p.fine_step) {
+    const FingerReading r = hand.fingers();
+    if (r.contact[robot::kLeftTip] || r.contact[robot::kRightTip]) {
+      const double table = m.tip_z();
+      m.go(m.u(), m.v(), table + p.eps_table, p.slow_speed);
+      return table;
+    }
+    m.go(m.u(), m.v(), m.tip_z() - p.fine_step, p.slow_speed);
+  }
+  throw Failure{"the tips did not touch the table within " + std::to_string(2.0 * p.eps_table + 0.005) +
+                " m below where proximity placed it (hovered at " + std::to_string(hover) + ")"};
+}
+
+// 2. Sweep along v until sensors 6/14 see the cube between the fingers; returns the middle of the
+//    stretch over which they see it.
+std::optional<double> find_line(Hand& hand, Mover& m, const CentroidParameters& p, double see_limit) {
+  const double half = p.search_radius + p.sweep_margin;
+  const double u = m.u();
+  std::optional<double> first_seen, last_seen;
+  // From the middle out, alternating sides, so a good estimate is confirmed at once.
+  std::vector<double> order;
+  for (double v = 0.0; v <= half + 1e-9; v += p.coarse_step) {
+    order.push_back(v);
+    if (v > 0) order.push_back(-v);
+  }
+  for (double v : order) {
+    m.go(u, v, m.tip_z(), p.slow_speed * 2);
+    const FingerReading r = hand.fingers();
+    if (sees_cube(r, kLeftInner, see_limit) || sees_cube(r, kRightInner, see_limit)) {
+      first_seen = v;
+      break;
+    }
+  }
+  if (!first_seen) return std::nullopt;
+  // Walk both ways from where it was first seen to where it is lost.
+  double lo = *first_seen, hi = *first_seen;
+  for (double v = *first_seen + p.coarse_step; v <= half + 0.03; v += p.coarse_step) {
+    m.go(u, v, m.tip_z(), p.slow_speed * 2);
+    const FingerReading r = hand.fingers();
+    if (!(sees_cube(r, kLeftInner, see_limit) || sees_cube(r, kRightInner, see_limit))) break;
+    hi = v;
+  }
+  for (double v = *first_seen - p.coarse_step; v >= -half - 0.03; v -= p.coarse_step) {
+    m.go(u, v, m.tip_z(), p.slow_speed * 2);
+    const FingerReading r = hand.fingers();
+    if (!(sees_cube(r, kLeftInner, see_limit) || sees_cube(r, kRightInner, see_limit))) break;
+    lo = v;
+  }
+  last_seen = hi;
+  return 0.5 * (lo + *last_seen);
+}
+
+// 3. Along +u until sensor 6 reports contact, slowing as x6 falls. Returns false at the bounded
+//    search distance (the paper's timeout).
+bool approach_contact(Hand& hand, Mover& m, const CentroidParameters& p, double max_travel) {
+  const double start = m.u();
+  for (;;) {
+    const FingerReading r = hand.fingers();
+    if (r.contact[kLeftInner]) return true;
+    double step = p.coarse_step;
+    double speed = p.slow_speed * 2;
+    if (r.valid[kLeftInner]) {
+      // Proximity says how far the face is (Equation 1 reads a few mm long on darker surfaces, so
+      // the last steps are small enough that contact is caught before the pad pushes).
+      step = std::clamp(0.4 * (r.x[kLeftInner] - 0.003), p.fine_step, p.coarse_step);
+      speed = p.slow_speed;
+    }
+    if (m.u() + step - start > max_travel) return false;
+    m.go(m.u() + step, m.v(), m.tip_z(), speed);
+  }
+}
+
+}  // namespace
+
+CentroidResult find_object_centroid(Hand& hand, const Vector3& estimate, double size, const CentroidParameters& p) {
+  CentroidResult result;
+  const double half_free = 0.5 * (p.open_width - size);  // pad to cube face when centred
+  // Starting points of successive attempts, in the object frame: the estimate, then shifted
+  // along u and v by the search radius.
+  const std::vector<std::pair<double, double>> starts = {
+      {0.0, 0.0}, {0.0, 2.0 * p.search_radius}, {0.0, -2.0 * p.search_radius}, {-p.search_radius, 0.0}, {p.search_radius, 0.0}};
+  std::string last_failure = "not attempted";
+  for (int attempt = 0; attempt < std::min<int>(p.max_attempts, static_cast<int>(starts.size())); ++attempt) {
+    result.attempts = attempt + 1;
+    Mover m(hand, estimate + rotation_z(p.yaw) * Vector3(starts[attempt].first, starts[attempt].second, 0.0), p, &result);
+    try {
+      hand.report("approach", result.attempts);
+      const double start_tip = estimate.z() + 0.5 * size + p.approach_height;
+      m.go(0.0, 0.0, start_tip + 0.03, p.fast_speed);  // above, before the fingers open wide
+      m.gripper(p.open_width, false, 0.05);
+      m.go(0.0, 0.0, start_tip, p.fast_speed);
+
+      hand.report("descend", result.attempts);
+      const double table = descend(hand, m, p, estimate.z() - 0.5 * size - 0.04);
+      result.table_height = table;
+
+      hand.report("find_line", result.attempts);
+      const double see_limit = p.open_width - size + 0.01;  // farther is the other finger's pad
+      const auto line = find_line(hand, m, p, see_limit);
+      if (!line) throw Failure{"the inner sensors never saw the cube between the fingers"};
+      m.go(m.u(), *line, m.tip_z(), p.slow_speed * 2);
+
+      hand.report("approach_x", result.attempts);
+      // From u = 0 the cube lies between the pads wherever it is within the search radius, so the
+      // left pad can close in on it without the right one passing over it.
+      if (!approach_contact(hand, m, p, 2.0 * half_free + 0.01)) {
+        throw Failure{"no contact on sensor 6 within the search distance"};
+      }
+
+      hand.report("center", result.attempts);
+      // The left pad touches the -u face; the centre is half the free space back.
+      m.go(m.u() - half_free, m.v(), m.tip_z(), p.slow_speed);
+      for (int k = 0; k < 8; ++k) {
+        const FingerReading r = hand.fingers();
+        if (!r.valid[kLeftInner] || !r.valid[kRightInner]) throw Failure{"lost sight of the cube while centring"};
+        const double error = r.x[kLeftInner] - r.x[kRightInner];
+        if (std::abs(error) <= p.centre_tolerance) break;
+        m.go(m.u() + 0.5 * error, m.v(), m.tip_z(), p.slow_speed);
+      }
+
+      hand.report("grasp_x", result.attempts);
+      MotionOutcome closed;
+      m.gripper(p.gripper.min_width, true, 0.01, &closed);
+      if (closed != MotionOutcome::kContact) throw Failure{"the gripper closed on nothing"};
+      FingerReading r = hand.fingers();
+      if (!r.valid[kLeftInner] || !r.valid[kRightInner]) throw Failure{"no reading from sensors 6 and 14 in the grasp"};
+      const Vector3 P0 = r.point(kLeftInner), P1 = r.point(kRightInner);
+      const double u_centre = 0.5 * (m.to_frame(P0).x() + m.to_frame(P1).x());
+
+      hand.report("edges_y", result.attempts);
+      m.gripper(size + 2.0 * p.edge_gap, false, 0.02);
+      m.go(u_centre, m.v(), m.tip_z(), p.slow_speed);
+      const auto clear = [&](const FingerReading& reading) {
+        return !sees_cube(reading, kLeftInner, p.eps_cube) && !sees_cube(reading, kRightInner, p.eps_cube);
+      };
+      // Along v until both sensors are clear of the cube: coarse steps, then one back and fine.
+      const double coarse_edge_step = 8.0 * p.edge_step;
+      const auto find_edge = [&](double direction) {
+        for (int k = 0; k < 100 && !clear(hand.fingers()); ++k) m.go(m.u(), m.v() + direction * coarse_edge_step, m.tip_z(), p.slow_speed);
+        m.go(m.u(), m.v() - direction * coarse_edge_step, m.tip_z(), p.slow_speed);
+        for (int k = 0; k < 100 && !clear(hand.fingers()); ++k) m.go(m.u(), m.v() + direction * p.edge_step, m.tip_z(), p.slow_speed);
+        const FingerReading at = hand.fingers();
+        return std::make_pair(m.v() - direction * 0.5 * p.edge_step, 0.5 * (at.S[kLeftInner].translation() + at.S[kRightInner].translation()));
+      };
+      const auto [v_plus, P2] = find_edge(+1.0);
+      m.go(m.u(), v_plus - size, m.tip_z(), p.slow_speed);  // back across the cube
+      const auto [v_minus, P3] = find_edge(-1.0);
+      const double v_centre = 0.5 * (v_plus + v_minus);
+
+      // Leave the cube as it was: open, lift.
+      m.gripper(p.open_width, false, 0.05);
+      m.go(m.u(), m.v(), start_tip, p.slow_speed * 2);
+
+      const Vector3 planar = m.to_base(u_centre, v_centre, 0.0);
+      result.centroid = Vector3(planar.x(), planar.y(), table + 0.5 * size);
+      result.contact_points = {P0, P1, P2, P3};
+      result.found = true;
+      result.message = "found";
+      return result;
+    } catch (const Failure& failure) {
+      last_failure = failure.why;
+      hand.report("retry: " + failure.why, result.attempts);
+      // Back out upwards before the next attempt (a failed move leaves the arm where it stopped).
+      try {
+        hand.set_gripper(p.open_width, false, 0.05);
+        const Isometry3 now = hand.tool_pose();
+        Vector3 up = now.translation();
+        up.z() = std::max(up.z(), estimate.z() + 0.5 * size + p.approach_height + 0.03 + p.gripper.finger_length);
+        hand.move_to(robot::tool_pose_pointing_down(up, p.yaw), p.slow_speed * 2);
+      } catch (const BehaviourStopped&) {
+        throw;
+      }
+    }
+  }
+  result.found = false;
+  result.message = last_failure;
+  return result;
+}
+
+}  // namespace proxfusion::exploration

@@ -1,0 +1,62 @@
+#include "proxfusion/exploration/find_object_centroid.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "sim_hand.h"
+
+namespace proxfusion::exploration {
+namespace {
+
+sim::World cubes_world(uint32_t seed) {
+  sim::MeshCache meshes;
+  return sim::build_world(sim::load_scene_file(std::string(PROXFUSION_SOURCE_DIR) + "/deploy/scenes/cubes.textproto"),
+                          seed, meshes);
+}
+
+CentroidParameters parameters(const sim::World& world) {
+  CentroidParameters p;
+  p.gripper = world.robot.gripper;
+  return p;
+}
+
+// Vision estimates off by up to the search radius in any direction: the fingers find the true
+// centre to within a couple of millimetres, and no cube moves.
+TEST(FindObjectCentroid, FindsEveryCubeFromAnEstimateOffByUpToTheSearchRadius) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> angle(-M_PI, M_PI), radius(0.0, 0.03), dz(-0.01, 0.01);
+  for (uint32_t seed : {1u, 2u}) {
+    sim::Simulation sim(cubes_world(seed), 0);
+    testing::SimHand hand(sim);
+    for (size_t i = 0; i < sim.world().objects.size(); ++i) {
+      const Vector3 truth = sim.world().objects[i].centroid_in_base();
+      const double a = angle(rng), r = radius(rng);
+      const Vector3 estimate = truth + Vector3(r * std::cos(a), r * std::sin(a), dz(rng));
+      const CentroidResult result = find_object_centroid(hand, estimate, 0.025, parameters(sim.world()));
+      ASSERT_TRUE(result.found) << "seed " << seed << " cube " << i << ": " << result.message;
+      const Vector3 error = result.centroid - truth;
+      EXPECT_LT(error.head<2>().norm(), 0.002) << "seed " << seed << " cube " << i << " error " << error.transpose();
+      EXPECT_LT(std::abs(error.z()), 0.003) << "seed " << seed << " cube " << i;
+      EXPECT_FALSE(sim.disturbed(i)) << "seed " << seed << " cube " << i << " moved "
+                                     << sim.world().objects[i].displacement();
+      EXPECT_EQ(sim.collisions(), 0u);
+      EXPECT_EQ(result.contact_points.size(), 4u);
+    }
+  }
+}
+
+TEST(FindObjectCentroid, ReportsNotFoundWhenNothingIsThere) {
+  sim::Simulation sim(cubes_world(1), 0);
+  testing::SimHand hand(sim);
+  // A spot on the table far from every cube.
+  CentroidParameters p = parameters(sim.world());
+  p.max_attempts = 1;
+  const CentroidResult result = find_object_centroid(hand, Vector3(0.9, 0.45, 0.0125), 0.025, p);
+  EXPECT_FALSE(result.found);
+  EXPECT_NE(result.message.find("never saw"), std::string::npos) << result.message;
+  EXPECT_EQ(sim.collisions(), 0u);
+}
+
+}  // namespace
+}  // namespace proxfusion::exploration
