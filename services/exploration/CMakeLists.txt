@@ -9,3 +9,9 @@ if(PROXFUSION_BUILD_TESTS)
   proxfusion_add_test(exploration_core_test SOURCES test/find_object_centroid_test.cpp
     LINK exploration_core robot_sim_core LABELS unit TIMEOUT 300)
 endif()
+
+proxfusion_add_library(exploration_adapter
+  SOURCES adapter/src/exploration_service.cpp
+  PUBLIC_INCLUDE "${CMAKE_CURRENT_SOURCE_DIR}/adapter/include"
+  PUBLIC_LINK exploration_core proxfusion_dds)
+proxfusion_add_service(exploration SOURCES main.cpp LINK exploration_adapter)
