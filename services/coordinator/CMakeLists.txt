@@ -1,0 +1,17 @@
+# coordinator: sequences the experiments across the services and writes the reports.
+proxfusion_add_library(coordinator_core
+  SOURCES core/src/scene_calibration_report.cpp
+  PUBLIC_INCLUDE "${CMAKE_CURRENT_SOURCE_DIR}/core/include"
+  PUBLIC_LINK proxfusion_common proxfusion_proto
+  PRIVATE_LINK opencv_core opencv_imgproc opencv_imgcodecs)
+
+proxfusion_add_library(coordinator_adapter
+  SOURCES adapter/src/coordinator_service.cpp
+  PUBLIC_INCLUDE "${CMAKE_CURRENT_SOURCE_DIR}/adapter/include"
+  PUBLIC_LINK coordinator_core proxfusion_dds proxfusion_robot_model)
+proxfusion_add_service(coordinator SOURCES main.cpp LINK coordinator_adapter)
+
+if(PROXFUSION_BUILD_TESTS)
+  proxfusion_add_test(coordinator_core_test SOURCES test/scene_calibration_report_test.cpp
+    LINK coordinator_core LABELS unit)
+endif()
