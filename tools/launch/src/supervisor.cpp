@@ -122,14 +122,16 @@ int Supervisor::run() {
       const int code = entry.process->exit_code().value_or(-1);
       options_.report(entry.spec.name() + " exited with code " + std::to_string(code));
       entry.process.reset();
-      if (entry.spec.exit_ends_system()) {
-        stop_all();
-        return code;
-      }
       const bool failed = code != 0;
       const bool restart = entry.spec.restart() == pb::LaunchService::ALWAYS ||
                            (entry.spec.restart() == pb::LaunchService::ON_FAILURE && failed);
-      if (!restart || entry.restarts >= static_cast<int>(entry.spec.max_restarts())) {
+      const bool may_restart = restart && entry.restarts < static_cast<int>(entry.spec.max_restarts());
+      // A service that ends the system does so when it finishes, or fails for good.
+      if (entry.spec.exit_ends_system() && (!failed || !may_restart)) {
+        stop_all();
+        return code;
+      }
+      if (!may_restart) {
         if (restart) options_.report(entry.spec.name() + " reached its restart limit; not restarting");
         entry.finished = true;
         continue;

@@ -70,3 +70,21 @@ TEST(Supervisor, RejectsDuplicateNamesAndUnknownOrder) {
 
 }  // namespace
 }  // namespace proxfusion::launch
+
+namespace proxfusion::launch {
+namespace {
+TEST(Supervisor, AFailingMainServiceIsRestartedBeforeItEndsTheSystem) {
+  const std::string marker = std::string(::testing::TempDir()) + "/second_life_" + std::to_string(getpid());
+  std::remove(marker.c_str());
+  // First life fails; the second finds the marker and exits cleanly, which ends the system.
+  const auto system = parse(R"(
+    service { name: "main" executable: "/bin/sh" args: "-c"
+              args: "if [ -f )" + marker + R"( ]; then exit 0; fi; touch )" + marker + R"(; exit 3"
+              exit_ends_system: true restart_backoff_s: 0 max_restarts: 2 }
+  )");
+  Supervisor supervisor(system, options_in("main_restart"));
+  EXPECT_EQ(supervisor.run(), 0);
+  EXPECT_EQ(supervisor.restarts("main"), 1);
+}
+}  // namespace
+}  // namespace proxfusion::launch
