@@ -1,7 +1,7 @@
 # `proxfusion`, the user's front door. Commands of other issues add their sources here and link
 # the core library they drive.
 proxfusion_add_service(proxfusion
-  SOURCES main.cpp cli_common.cpp cmd_topics.cpp cmd_echo.cpp cmd_sim_render.cpp
+  SOURCES main.cpp cli_common.cpp cmd_topics.cpp cmd_echo.cpp cmd_sim_render.cpp cmd_health.cpp
   LINK proxfusion_dds proxfusion_idlcodec robot_sim_core)
 target_compile_definitions(proxfusion PRIVATE
   PROXFUSION_SOURCE_DIR="${PROXFUSION_SOURCE_DIR}"

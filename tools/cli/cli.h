@@ -21,5 +21,6 @@ bool take_flag(Args& args, const std::string& name);
 int run_topics(Args args);
 int run_echo(Args args);
 int run_sim_render(Args args);
+int run_health(Args args);
 
 }  // namespace proxfusion::cli

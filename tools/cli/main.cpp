@@ -17,6 +17,7 @@ struct Command {
 const Command kCommands[] = {
     {"topics", "list the topics seen on the DDS domain, with their types", proxfusion::cli::run_topics},
     {"echo", "print the samples of a topic as text", proxfusion::cli::run_echo},
+    {"health", "check a service's heartbeat (exit 0 when OK or WARN)", proxfusion::cli::run_health},
     {"sim-render", "render one simulated RGB-D frame of a scene to files", proxfusion::cli::run_sim_render},
 };
 

@@ -1,0 +1,58 @@
+# The whole system on the simulated robot, one container per service.
+#   docker compose -f deploy/docker-compose.yml up --build
+# Host networking and IPC: DDS discovers by multicast on the host's network (other robots and
+# ROS 2 machines on the LAN see the topics; profile "lan") and processes on one host exchange
+# samples through shared memory. For networks without multicast see
+# docker-compose.discovery.yml. Scale a camera chain by adding services with their own config
+# (camera id and topic names); restart one service with `docker compose restart calibration`:
+# state persists in the `proxfusion-state` volume.
+x-service: &service
+  network_mode: host
+  ipc: host
+  restart: unless-stopped
+  environment:
+    PROXFUSION_DOMAIN_ID: "${PROXFUSION_DOMAIN_ID:-0}"
+    PROXFUSION_DDS_PARTICIPANT_PROFILE: "lan"
+  volumes:
+    - proxfusion-state:/var/lib/proxfusion
+    - ${PROXFUSION_SHARED_DATA:-../../shared/data}:/opt/proxfusion/shared-data:ro
+
+services:
+  robot_sim:
+    <<: *service
+    build: { context: .., dockerfile: docker/Dockerfile, target: robot_sim }
+    image: proxfusion/robot_sim
+  camera_capture:
+    <<: *service
+    build: { context: .., dockerfile: docker/Dockerfile, target: camera_capture }
+    image: proxfusion/camera_capture
+  artag_extrinsics:
+    <<: *service
+    build: { context: .., dockerfile: docker/Dockerfile, target: artag_extrinsics }
+    image: proxfusion/artag_extrinsics
+  perception:
+    <<: *service
+    build: { context: .., dockerfile: docker/Dockerfile, target: perception }
+    image: proxfusion/perception
+  finger_sensing:
+    <<: *service
+    build: { context: .., dockerfile: docker/Dockerfile, target: finger_sensing }
+    image: proxfusion/finger_sensing
+  calibration:
+    <<: *service
+    build: { context: .., dockerfile: docker/Dockerfile, target: calibration }
+    image: proxfusion/calibration
+  exploration:
+    <<: *service
+    build: { context: .., dockerfile: docker/Dockerfile, target: exploration }
+    image: proxfusion/exploration
+  coordinator:
+    <<: *service
+    build: { context: .., dockerfile: docker/Dockerfile, target: coordinator }
+    image: proxfusion/coordinator
+    # The experiment ends; do not run it again in a loop.
+    restart: on-failure
+    depends_on: [robot_sim, camera_capture, artag_extrinsics, perception, finger_sensing, calibration, exploration]
+
+volumes:
+  proxfusion-state:
