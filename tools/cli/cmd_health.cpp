@@ -3,6 +3,7 @@
 // arrives in time; prints the heartbeat's health, message and counters. Container health checks
 // use it.
 #include <iostream>
+#include <optional>
 
 #include "cli.h"
 #include "proxfusion/transport/qos.h"
