@@ -1,0 +1,31 @@
+# artag_extrinsics: the camera-to-robot transform X_BaseCamera from an AprilTag on the wrist.
+
+# ---- core: detection, tag pose, time pairing with the wrist, windowed robust average (no DDS)
+proxfusion_add_library(artag_extrinsics_core
+  SOURCES core/src/tag_detector.cpp core/src/tag_pose.cpp core/src/extrinsics.cpp
+  PUBLIC_LINK proxfusion_common opencv_core
+  PRIVATE_LINK apriltag::apriltag apriltag::apriltag-utils opencv_imgproc opencv_calib3d
+  PUBLIC_INCLUDE "${CMAKE_CURRENT_SOURCE_DIR}/core/include")
+
+# ---- synthetic tag images for tests and benchmarks (no DDS)
+proxfusion_add_library(artag_extrinsics_testing
+  SOURCES test/support/tag_render.cpp test/support/cases.cpp
+  PUBLIC_LINK artag_extrinsics_core
+  PRIVATE_LINK opencv_imgproc
+  PUBLIC_INCLUDE "${CMAKE_CURRENT_SOURCE_DIR}/test/support/include")
+
+if(PROXFUSION_BUILD_TESTS)
+  proxfusion_add_test(artag_extrinsics_core_test
+    SOURCES test/tag_frame_test.cpp test/extrinsics_test.cpp
+    LINK artag_extrinsics_testing opencv_imgproc
+    LABELS unit)
+  # One test case per reference photo (libapriltag's own regression data).
+  proxfusion_add_test(artag_tag_reference_test
+    SOURCES test/tag_detector_reference_test.cpp
+    LINK artag_extrinsics_core apriltag::apriltag-utils opencv_imgcodecs
+    LABELS unit)
+  proxfusion_add_test(artag_tag_pose_accuracy_test
+    SOURCES test/tag_pose_accuracy_test.cpp
+    LINK artag_extrinsics_testing
+    LABELS unit)
+endif()
