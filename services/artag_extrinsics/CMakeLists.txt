@@ -14,6 +14,15 @@ proxfusion_add_library(artag_extrinsics_testing
   PRIVATE_LINK opencv_imgproc
   PUBLIC_INCLUDE "${CMAKE_CURRENT_SOURCE_DIR}/test/support/include")
 
+# ---- adapter: IDL <-> core, subscriptions and the latched outputs
+proxfusion_add_library(artag_extrinsics_adapter
+  SOURCES adapter/src/artag_extrinsics_adapter.cpp
+  PUBLIC_LINK artag_extrinsics_core proxfusion_transport
+  PRIVATE_LINK proxfusion_proto opencv_imgproc
+  PUBLIC_INCLUDE "${CMAKE_CURRENT_SOURCE_DIR}/adapter/include")
+
+proxfusion_add_service(artag_extrinsics SOURCES main.cpp LINK artag_extrinsics_adapter proxfusion_dds proxfusion_proto)
+
 if(PROXFUSION_BUILD_TESTS)
   proxfusion_add_test(artag_extrinsics_core_test
     SOURCES test/tag_frame_test.cpp test/extrinsics_test.cpp
@@ -23,6 +32,10 @@ if(PROXFUSION_BUILD_TESTS)
   proxfusion_add_test(artag_tag_reference_test
     SOURCES test/tag_detector_reference_test.cpp
     LINK artag_extrinsics_core apriltag::apriltag-utils opencv_imgcodecs
+    LABELS unit)
+  proxfusion_add_test(artag_extrinsics_adapter_test
+    SOURCES test/artag_extrinsics_adapter_test.cpp
+    LINK artag_extrinsics_adapter artag_extrinsics_testing proxfusion_proto
     LABELS unit)
   proxfusion_add_test(artag_tag_pose_accuracy_test
     SOURCES test/tag_pose_accuracy_test.cpp

@@ -1,0 +1,180 @@
+// The adapter over the in-process transport: images, camera_info and arm states in; latched
+// extrinsics, quality and detections out; bad input counted.
+#include "proxfusion/artag_extrinsics/artag_extrinsics_adapter.h"
+
+#include <gtest/gtest.h>
+
+#include "artag_extrinsics.pb.h"
+#include "proxfusion/artag_extrinsics/testing/cases.h"
+#include "proxfusion/common/config.h"
+#include "proxfusion/msgs/convert.h"
+#include "proxfusion/topics.h"
+#include "proxfusion/transport/fake_node.h"
+#include "proxfusion/transport/qos.h"
+
+namespace proxfusion::artag_extrinsics {
+namespace {
+
+using namespace std::chrono_literals;
+
+sensor_msgs::msg::Image image_msg(const cv::Mat& rgb, StampNs stamp) {
+  sensor_msgs::msg::Image m;
+  m.header(msgs::make_header(stamp, "camera_color_optical_frame"));
+  m.width(static_cast<uint32_t>(rgb.cols));
+  m.height(static_cast<uint32_t>(rgb.rows));
+  m.encoding("rgb8");
+  m.step(static_cast<uint32_t>(rgb.cols * 3));
+  m.data().assign(rgb.data, rgb.data + rgb.total() * 3);
+  return m;
+}
+
+sensor_msgs::msg::CameraInfo info_msg(const PinholeCamera& c) {
+  sensor_msgs::msg::CameraInfo m;
+  m.header(msgs::make_header(0, "camera_color_optical_frame"));
+  m.width(640);
+  m.height(480);
+  m.distortion_model("plumb_bob");
+  m.d(std::vector<double>(5, 0.0));
+  m.k({c.fx, 0.0, c.cx, 0.0, c.fy, c.cy, 0.0, 0.0, 1.0});
+  return m;
+}
+
+proxfusion_msgs::msg::ArmState arm_msg(StampNs stamp, const Isometry3& X_BaseWrist) {
+  proxfusion_msgs::msg::ArmState m;
+  m.header(msgs::make_header(stamp, "base"));
+  m.wrist_pose(msgs::to_pose(X_BaseWrist));
+  m.tool_pose(msgs::to_pose(X_BaseWrist));
+  return m;
+}
+
+struct Bench {
+  Bench() {
+    EstimatorSettings settings;
+    settings.X_WristTag = testing::default_nominal_mounting();
+    adapter = std::make_unique<ArtagExtrinsicsAdapter>(service, settings, AdapterTopics{});
+    image_pub = test.advertise<sensor_msgs::msg::Image>(topics::kColorImage, qos::kSensorLarge);
+    info_pub = test.advertise<sensor_msgs::msg::CameraInfo>(topics::kCameraInfo, qos::kLatched);
+    arm_pub = test.advertise<proxfusion_msgs::msg::ArmState>(topics::kArmState, qos::kState);
+    subs.push_back(test.subscribe<proxfusion_msgs::msg::TagDetectionArray>(
+        topics::kTagDetections, qos::kSensor, [this](const auto& m) { detections.push_back(m); }));
+  }
+  bool spin_until(const std::function<bool()>& done) { return executor.spin_until(done, 5s); }
+  // Arm states bracketing the frame, then the image; waits until the image is processed.
+  void play(const testing::ExtrinsicsFrame& f) {
+    arm_pub.publish(arm_msg(f.stamp - 5'000'000, f.X_BaseWrist));
+    arm_pub.publish(arm_msg(f.stamp + 5'000'000, f.X_BaseWrist));
+    const size_t before = detections.size();
+    image_pub.publish(image_msg(f.color, f.stamp));
+    EXPECT_TRUE(spin_until([&] { return detections.size() > before; }));
+  }
+
+  FakeBus bus;
+  Executor executor;
+  Diagnostics service_diagnostics, test_diagnostics;
+  FakeNode service{bus, executor, service_diagnostics};
+  FakeNode test{bus, executor, test_diagnostics};
+  std::unique_ptr<ArtagExtrinsicsAdapter> adapter;
+  Publisher<sensor_msgs::msg::Image> image_pub;
+  Publisher<sensor_msgs::msg::CameraInfo> info_pub;
+  Publisher<proxfusion_msgs::msg::ArmState> arm_pub;
+  std::vector<Subscription> subs;
+  std::vector<proxfusion_msgs::msg::TagDetectionArray> detections;
+};
+
+TEST(ArtagExtrinsicsAdapter, PublishesLatchedExtrinsicsFromImagesAndArmStates) {
+  const Isometry3 mount = testing::default_nominal_mounting();
+  const auto c = testing::synthetic_extrinsics_case("adapter", mount, mount, 14, 5);
+  Bench b;
+  b.info_pub.publish(info_msg(c.camera));
+  for (const auto& f : c.frames) b.play(f);
+  ASSERT_TRUE(b.adapter->estimate().has_value());
+  EXPECT_EQ(b.service_diagnostics.health(), Health::kOk);
+
+  // A subscriber that joins now still gets the last extrinsics and quality.
+  std::vector<geometry_msgs::msg::TransformStamped> transforms;
+  std::vector<proxfusion_msgs::msg::ExtrinsicsQuality> qualities;
+  auto t_sub = b.test.subscribe<geometry_msgs::msg::TransformStamped>(
+      topics::kRawExtrinsics, qos::kLatched, [&](const auto& m) { transforms.push_back(m); });
+  auto q_sub = b.test.subscribe<proxfusion_msgs::msg::ExtrinsicsQuality>(
+      topics::kRawExtrinsicsQuality, qos::kLatched, [&](const auto& m) { qualities.push_back(m); });
+  ASSERT_TRUE(b.spin_until([&] { return !transforms.empty() && !qualities.empty(); }));
+  EXPECT_EQ(transforms.back().header().frame_id(), "base");
+  EXPECT_EQ(transforms.back().child_frame_id(), "camera_color_optical_frame");
+  EXPECT_EQ(msgs::to_stamp(transforms.back().header().stamp()), c.frames.back().stamp);
+  const PoseDifference error = pose_difference(msgs::to_eigen(transforms.back().transform()), c.X_BaseCamera_true);
+  EXPECT_LT(error.translation, 0.01);
+  EXPECT_LT(error.rotation, 0.01);
+  EXPECT_GE(qualities.back().frames_used(), 10u);
+  EXPECT_EQ(qualities.back().tag_id(), 0);
+  EXPECT_GT(qualities.back().reprojection_error_px(), 0.0);
+
+  // Detections: one per image, our tag with its pose and corners in the library's order.
+  ASSERT_EQ(b.detections.size(), c.frames.size());
+  ASSERT_EQ(b.detections.back().detections().size(), 1u);
+  const auto& d = b.detections.back().detections()[0];
+  EXPECT_TRUE(d.pose_valid());
+  EXPECT_EQ(d.family(), "tag36h11");
+  EXPECT_LT(d.corners()[0], d.corners()[2]);  // corner 0 left of corner 1 (upright tag)
+}
+
+TEST(ArtagExtrinsicsAdapter, BadInputIsCountedAndTheLastExtrinsicsStay) {
+  const Isometry3 mount = testing::default_nominal_mounting();
+  const auto c = testing::synthetic_extrinsics_case("adapter_bad", mount, mount, 12, 6);
+  Bench b;
+  // An image before any camera_info.
+  b.image_pub.publish(image_msg(c.frames[0].color, c.frames[0].stamp));
+  ASSERT_TRUE(b.spin_until([&] { return b.service_diagnostics.value("images/no_camera_info") == 1; }));
+  // Zero intrinsics are not intrinsics.
+  sensor_msgs::msg::CameraInfo zero = info_msg(c.camera);
+  zero.k({0.0, 0.0, 319.5, 0.0, 0.0, 239.5, 0.0, 0.0, 1.0});
+  b.info_pub.publish(zero);
+  ASSERT_TRUE(b.spin_until([&] { return b.service_diagnostics.value("malformed/rt/camera/color/camera_info") == 1; }));
+  b.info_pub.publish(info_msg(c.camera));
+  for (const auto& f : c.frames) b.play(f);
+  ASSERT_TRUE(b.adapter->estimate().has_value());
+  const Isometry3 good = b.adapter->estimate()->X_BaseCamera;
+
+  sensor_msgs::msg::Image truncated = image_msg(c.frames[0].color, c.frames.back().stamp + 1);
+  truncated.data().resize(100);
+  b.image_pub.publish(truncated);
+  ASSERT_TRUE(b.spin_until([&] { return b.service_diagnostics.value("malformed/rt/camera/color/image_raw") == 1; }));
+  sensor_msgs::msg::Image depth_like = image_msg(c.frames[0].color, c.frames.back().stamp + 2);
+  depth_like.encoding("16UC1");
+  depth_like.step(640 * 2);
+  depth_like.data().resize(640 * 480 * 2);
+  b.image_pub.publish(depth_like);
+  ASSERT_TRUE(b.spin_until([&] { return b.service_diagnostics.value("malformed/rt/camera/color/image_raw") == 2; }));
+  proxfusion_msgs::msg::ArmState nan_state = arm_msg(c.frames.back().stamp + 3, Isometry3::Identity());
+  nan_state.wrist_pose().position().x(std::nan(""));
+  b.arm_pub.publish(nan_state);
+  ASSERT_TRUE(b.spin_until([&] { return b.service_diagnostics.value("malformed/rt/robot/arm/state") == 1; }));
+  // No tag in view.
+  testing::ExtrinsicsFrame empty = c.frames[0];
+  empty.stamp = c.frames.back().stamp + 100'000'000;
+  empty.color = cv::Mat(480, 640, CV_8UC3, cv::Scalar(90, 110, 100));
+  b.play(empty);
+  EXPECT_EQ(b.service_diagnostics.value("tags/none_in_view"), 1u);
+  EXPECT_TRUE(b.adapter->estimate()->X_BaseCamera.isApprox(good));
+}
+
+TEST(ArtagExtrinsicsAdapter, TheShippedConfigLoadsAndStatesTheNominalMountingTheTestsUse) {
+  pb::ArtagExtrinsicsConfig config;
+  ConfigFile::load(std::string(PROXFUSION_SOURCE_DIR) + "/deploy/config/artag_extrinsics.textproto", &config);
+  const EstimatorSettings s = estimator_settings(config);
+  EXPECT_TRUE(s.X_WristTag.isApprox(testing::default_nominal_mounting(), 1e-12));
+  EXPECT_EQ(s.tag_id, 0);
+  EXPECT_DOUBLE_EQ(s.tag_size, 0.06);
+  EXPECT_EQ(s.detector.family, "tag36h11");
+  const AdapterTopics t = adapter_topics(config);
+  EXPECT_EQ(t.extrinsics, topics::kRawExtrinsics);
+  EXPECT_EQ(t.image, topics::kColorImage);
+  EXPECT_EQ(t.arm_state, topics::kArmState);
+}
+
+TEST(ArtagExtrinsicsAdapter, AConfigWithoutTheMountingIsRefused) {
+  pb::ArtagExtrinsicsConfig config;
+  EXPECT_THROW(ConfigFile::parse("tag_id: 0\n", "no_mount.textproto", &config), ConfigError);
+}
+
+}  // namespace
+}  // namespace proxfusion::artag_extrinsics
