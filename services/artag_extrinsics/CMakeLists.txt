@@ -42,3 +42,6 @@ if(PROXFUSION_BUILD_TESTS)
     LINK artag_extrinsics_testing
     LABELS unit)
 endif()
+
+proxfusion_add_benchmark(artag_extrinsics_bench SOURCES bench/tag_detection_bench.cpp
+  LINK artag_extrinsics_testing opencv_imgproc opencv_imgcodecs)

@@ -20,5 +20,7 @@ bool take_flag(Args& args, const std::string& name);
 
 int run_topics(Args args);
 int run_echo(Args args);
+/// Detects AprilTags in an image file (artag_extrinsics' detector); see cmd_detect_tags.cpp.
+int run_detect_tags(Args args);
 
 }  // namespace proxfusion::cli

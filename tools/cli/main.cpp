@@ -17,6 +17,8 @@ struct Command {
 const Command kCommands[] = {
     {"topics", "list the topics seen on the DDS domain, with their types", proxfusion::cli::run_topics},
     {"echo", "print the samples of a topic as text", proxfusion::cli::run_echo},
+    {"detect-tags", "detect AprilTags in an image file (ids, corners, margin, pose with intrinsics)",
+     proxfusion::cli::run_detect_tags},
 };
 
 int help() {

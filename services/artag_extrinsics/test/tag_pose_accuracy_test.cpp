@@ -1,6 +1,6 @@
 // Tag pose error against a known truth, on synthesized 640x480 images (tag36h11, 6 cm, Xtion-like
 // pinhole fx = fy = 570.3, blur sigma 0.5 px, noise sigma 2 grey levels; detector: the service's
-// defaults, quad_decimate 1, refine_edges on). The same evaluation runs on any TagPoseCase, so a
+// defaults, quad_decimate 1.5, refine_edges on, unless a test says otherwise). The same evaluation runs on any TagPoseCase, so a
 // simulator-render variant only supplies other cases (testing/cases.h).
 #include <gtest/gtest.h>
 
@@ -26,8 +26,8 @@ double percentile(std::vector<double> v, double q) {
   return v[std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size() - 1) + 0.5))];
 }
 
-Summary score(const std::vector<TagPoseCase>& cases, const char* label) {
-  TagDetector detector(DetectorSettings{});
+Summary score(const std::vector<TagPoseCase>& cases, const std::string& label, const DetectorSettings& settings = {}) {
+  TagDetector detector(settings);
   Summary s;
   std::vector<double> t, a;
   for (const TagPoseCase& c : cases) {
@@ -46,7 +46,7 @@ Summary score(const std::vector<TagPoseCase>& cases, const char* label) {
   std::printf(
       "%s: found %zu/%zu; translation error median %.1f mm, p95 %.1f mm; angle error median %.2f deg, p95 %.2f deg; "
       "worst corner %.2f px\n",
-      label, s.found, s.cases, 1000 * s.median_translation, 1000 * s.p95_translation, s.median_angle_deg,
+      label.c_str(), s.found, s.cases, 1000 * s.median_translation, 1000 * s.p95_translation, s.median_angle_deg,
       s.p95_angle_deg, s.max_corner_px);
   return s;
 }
@@ -60,6 +60,25 @@ TEST(TagPoseAccuracy, AtOneMetreTheTranslationIsWithinMillimetresAndTheAngleWith
   EXPECT_LT(s.median_angle_deg, 1.0);
   EXPECT_LT(s.p95_angle_deg, 5.0);
   EXPECT_LT(s.max_corner_px, 0.5);
+}
+
+// The shipped quad_decimate (1.5) against full resolution and 2; and how far each reaches.
+TEST(TagPoseAccuracy, DecimatedQuadDetectionWithRefinedEdgesKeepsTheAccuracy) {
+  const auto cases = testing::synthetic_tag_pose_cases(1.0, 50.0 * M_PI / 180.0, 60, 11);
+  for (double decimate : {1.0, 2.0}) {
+    DetectorSettings settings;
+    settings.quad_decimate = decimate;
+    const Summary s = score(cases, "1.0 m, quad_decimate " + std::to_string(decimate).substr(0, 3), settings);
+    EXPECT_EQ(s.found, s.cases);
+    EXPECT_LT(s.median_translation, 0.003);
+    EXPECT_LT(s.median_angle_deg, 1.0);
+  }
+  for (double decimate : {1.0, 1.5, 2.0}) {
+    DetectorSettings settings;
+    settings.quad_decimate = decimate;
+    score(testing::synthetic_tag_pose_cases(1.5, 50.0 * M_PI / 180.0, 40, 14),
+          "1.5 m, quad_decimate " + std::to_string(decimate).substr(0, 3), settings);
+  }
 }
 
 TEST(TagPoseAccuracy, CloserIsMorePrecise) {

@@ -17,7 +17,10 @@ namespace proxfusion::artag_extrinsics {
 
 struct DetectorSettings {
   std::string family = "tag36h11";
-  double quad_decimate = 1.0;  ///< 1: full resolution
+  /// Quad search on an image decimated by this factor; corners are then refined at full
+  /// resolution (refine_edges). 1.5: 4 ms instead of 21 ms per 640x480 frame, the same pose
+  /// accuracy at 1 m, and the 6 cm tag still found at 1.5 m (README "Figures").
+  double quad_decimate = 1.5;
   double quad_sigma = 0.0;     ///< px of Gaussian blur before quad detection
   bool refine_edges = true;
   double decode_sharpening = 0.25;

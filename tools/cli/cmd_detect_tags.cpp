@@ -1,0 +1,150 @@
+// proxfusion detect-tags IMAGE [--camera-info FILE | --fx F --fy F --cx C --cy C] [--tag-size M]
+//                              [--family F] [--quad-decimate D] [--no-refine-edges] [--threads N] [--json]
+// Runs the detector of artag_extrinsics on one image file and prints every detection: id, the
+// four corners in pixels (libapriltag's order and pixel convention), the decision margin and,
+// with intrinsics and a tag size, the tag pose in the camera's optical frame.
+#include <google/protobuf/util/json_util.h>
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <optional>
+#include <opencv2/imgcodecs.hpp>
+#include <stdexcept>
+
+#include "artag_extrinsics.pb.h"
+#include "cli.h"
+#include "proxfusion/artag_extrinsics/tag_pose.h"
+#include "proxfusion/camera_capture/replay.h"
+
+namespace proxfusion::cli {
+
+namespace {
+
+constexpr const char* kUsage =
+    "usage: proxfusion detect-tags IMAGE [--camera-info FILE | --fx F --fy F --cx C --cy C] [--tag-size M]\n"
+    "                              [--family F] [--quad-decimate D] [--no-refine-edges] [--threads N] [--json]\n";
+
+double number(const std::string& name, const std::string& text) {
+  try {
+    size_t used = 0;
+    const double value = std::stod(text, &used);
+    if (used == text.size()) return value;
+  } catch (const std::exception&) {
+  }
+  throw std::invalid_argument(name + " needs a number (got '" + text + "')");
+}
+
+}  // namespace
+
+int run_detect_tags(Args args) {
+  const bool json = take_flag(args, "--json");
+  const bool no_refine = take_flag(args, "--no-refine-edges");
+  const std::string info_file = take_option(args, "--camera-info", "");
+  const std::string fx = take_option(args, "--fx", ""), fy = take_option(args, "--fy", "");
+  const std::string cx = take_option(args, "--cx", ""), cy = take_option(args, "--cy", "");
+  const std::string tag_size_text = take_option(args, "--tag-size", "");
+  artag_extrinsics::DetectorSettings settings;
+  settings.family = take_option(args, "--family", settings.family);
+  settings.quad_decimate = number("--quad-decimate", take_option(args, "--quad-decimate", std::to_string(settings.quad_decimate)));
+  settings.threads = static_cast<int>(number("--threads", take_option(args, "--threads", "1")));
+  settings.refine_edges = !no_refine;
+  if (args.size() != 1 || args[0].rfind("--", 0) == 0) {
+    std::cerr << kUsage;
+    return 2;
+  }
+  const std::string image_path = args[0];
+
+  std::optional<artag_extrinsics::PinholeCamera> camera;
+  const int given = !fx.empty() + !fy.empty() + !cx.empty() + !cy.empty();
+  if (!info_file.empty() && given > 0) throw std::invalid_argument("give --camera-info or --fx --fy --cx --cy, not both");
+  if (given > 0 && given < 4) throw std::invalid_argument("--fx, --fy, --cx and --cy go together");
+  if (given == 4) {
+    camera = artag_extrinsics::PinholeCamera{number("--fx", fx), number("--fy", fy), number("--cx", cx),
+                                             number("--cy", cy), {}};
+    if (!(camera->fx > 0.0) || !(camera->fy > 0.0)) throw std::invalid_argument("--fx and --fy must be positive");
+  } else if (!info_file.empty()) {
+    const camera_capture::Intrinsics k = camera_capture::read_camera_info_json(info_file);
+    camera = artag_extrinsics::PinholeCamera{k.fx, k.fy, k.cx, k.cy, k.d};
+  }
+  const double tag_size = tag_size_text.empty() ? 0.0 : number("--tag-size", tag_size_text);
+  if (!tag_size_text.empty() && !(tag_size > 0.0)) throw std::invalid_argument("--tag-size must be positive (m)");
+
+  const cv::Mat gray = cv::imread(image_path, cv::IMREAD_GRAYSCALE);
+  if (gray.empty()) throw std::runtime_error(image_path + ": cannot read as an image");
+  artag_extrinsics::TagDetector detector(settings);
+  const auto start = std::chrono::steady_clock::now();
+  const std::vector<artag_extrinsics::TagDetection> detections = detector.detect(gray);
+  const double detect_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+
+  pb::DetectTagsReport report;
+  report.set_image(image_path);
+  report.set_width(static_cast<uint32_t>(gray.cols));
+  report.set_height(static_cast<uint32_t>(gray.rows));
+  report.mutable_detector()->set_family(settings.family);
+  report.mutable_detector()->set_quad_decimate(settings.quad_decimate);
+  report.mutable_detector()->set_refine_edges(settings.refine_edges);
+  report.mutable_detector()->set_threads(static_cast<uint32_t>(settings.threads));
+  report.mutable_detector()->set_quad_sigma(settings.quad_sigma);
+  report.mutable_detector()->set_decode_sharpening(settings.decode_sharpening);
+  report.mutable_detector()->set_max_hamming(static_cast<uint32_t>(settings.max_hamming));
+  report.set_tag_size(tag_size);
+  report.set_detect_ms(detect_ms);
+  for (const auto& d : detections) {
+    pb::DetectedTagReport* out = report.add_detections();
+    out->set_id(d.id);
+    out->set_family(d.family);
+    for (const auto& c : d.corners) {
+      pb::PixelPoint* p = out->add_corners();
+      p->set_x(c.x());
+      p->set_y(c.y());
+    }
+    out->mutable_center()->set_x(d.center.x());
+    out->mutable_center()->set_y(d.center.y());
+    out->set_decision_margin(d.decision_margin);
+    out->set_hamming(d.hamming);
+    artag_extrinsics::TagPose pose;
+    if (camera && tag_size > 0.0 && artag_extrinsics::estimate_tag_pose(d, *camera, tag_size, &pose)) {
+      pb::TagPoseReport* p = out->mutable_pose();
+      const Vector3 t = pose.X_CameraTag.translation();
+      const Quaternion q(pose.X_CameraTag.linear());
+      p->mutable_translation()->set_x(t.x());
+      p->mutable_translation()->set_y(t.y());
+      p->mutable_translation()->set_z(t.z());
+      p->mutable_rotation()->set_w(q.w());
+      p->mutable_rotation()->set_x(q.x());
+      p->mutable_rotation()->set_y(q.y());
+      p->mutable_rotation()->set_z(q.z());
+      p->set_reprojection_error_px(pose.reprojection_error_px);
+      p->set_view_angle_deg(pose.view_angle * 180.0 / M_PI);
+      p->set_object_space_error(pose.object_space_error);
+    }
+  }
+
+  if (json) {
+    google::protobuf::util::JsonPrintOptions options;
+    options.add_whitespace = true;
+    options.always_print_primitive_fields = true;
+    std::string text;
+    const auto status = google::protobuf::util::MessageToJsonString(report, &text, options);
+    if (!status.ok()) throw std::runtime_error("JSON: " + status.ToString());
+    std::cout << text;
+    return 0;
+  }
+  std::printf("%s: %dx%d, %d tag(s) of %s in %.1f ms\n", image_path.c_str(), gray.cols, gray.rows,
+              report.detections_size(), settings.family.c_str(), detect_ms);
+  for (const auto& d : report.detections()) {
+    std::printf("id %d  margin %.1f  corners", d.id(), d.decision_margin());
+    for (const auto& c : d.corners()) std::printf(" (%.2f %.2f)", c.x(), c.y());
+    if (d.has_pose()) {
+      const auto& p = d.pose();
+      std::printf("  t (%.4f %.4f %.4f) m  q (w %.4f x %.4f y %.4f z %.4f)  reproj %.2f px", p.translation().x(),
+                  p.translation().y(), p.translation().z(), p.rotation().w(), p.rotation().x(), p.rotation().y(),
+                  p.rotation().z(), p.reprojection_error_px());
+    }
+    std::printf("\n");
+  }
+  return 0;
+}
+
+}  // namespace proxfusion::cli
