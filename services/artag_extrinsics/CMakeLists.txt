@@ -45,3 +45,11 @@ endif()
 
 proxfusion_add_benchmark(artag_extrinsics_bench SOURCES bench/tag_detection_bench.cpp
   LINK artag_extrinsics_testing opencv_imgproc opencv_imgcodecs)
+
+# The camera chain over loopback DDS with the real camera_capture and artag_extrinsics.
+if(PROXFUSION_BUILD_TESTS)
+  proxfusion_add_test(camera_chain_integration_test
+    SOURCES test/camera_chain_integration_test.cpp
+    LINK proxfusion_test_harness artag_extrinsics_testing
+    LABELS integration DEPENDS camera_capture artag_extrinsics TIMEOUT 240)
+endif()
