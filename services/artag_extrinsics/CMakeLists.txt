@@ -52,4 +52,9 @@ if(PROXFUSION_BUILD_TESTS)
     SOURCES test/camera_chain_integration_test.cpp
     LINK proxfusion_test_harness artag_extrinsics_testing
     LABELS integration DEPENDS camera_capture artag_extrinsics TIMEOUT 240)
+  # The `proxfusion detect-tags` command (tools/cli/cmd_detect_tags.cpp), run as a process.
+  proxfusion_add_test(detect_tags_cli_test
+    SOURCES test/detect_tags_cli_test.cpp
+    LINK artag_extrinsics_testing proxfusion_proto opencv_imgcodecs opencv_imgproc
+    LABELS unit DEPENDS proxfusion)
 endif()

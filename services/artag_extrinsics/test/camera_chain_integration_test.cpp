@@ -135,16 +135,22 @@ TEST(CameraChain, SimFramesBecomeLatchedExtrinsicsAndBadInputIsCountedWithoutSto
   EXPECT_LT(error.rotation, 0.5 * M_PI / 180.0);
   EXPECT_GT(clouds, 0u);
 
-  // A subscriber that joins now still receives them (reliable, TRANSIENT_LOCAL).
+  // A subscriber that joins now, in a participant of its own created only now, still receives
+  // them (reliable, TRANSIENT_LOCAL).
+  DdsOptions late_options = node.options();
+  late_options.participant_name = "test/late_joiner";
+  Diagnostics late_diagnostics;
+  DdsNode late_node(late_options, system.executor(), late_diagnostics);
   std::vector<geometry_msgs::msg::TransformStamped> late;
-  auto late_sub = node.subscribe<geometry_msgs::msg::TransformStamped>(
+  auto late_sub = late_node.subscribe<geometry_msgs::msg::TransformStamped>(
       topics::kRawExtrinsics, qos::kLatched, [&](const geometry_msgs::msg::TransformStamped& t) { late.push_back(t); });
   std::vector<proxfusion_msgs::msg::ExtrinsicsQuality> late_quality;
-  auto late_quality_sub = node.subscribe<proxfusion_msgs::msg::ExtrinsicsQuality>(
+  auto late_quality_sub = late_node.subscribe<proxfusion_msgs::msg::ExtrinsicsQuality>(
       topics::kRawExtrinsicsQuality, qos::kLatched,
       [&](const proxfusion_msgs::msg::ExtrinsicsQuality& q) { late_quality.push_back(q); });
-  ASSERT_TRUE(system.wait_for([&] { return !late.empty() && !late_quality.empty(); }, 20s)) << system.logs();
+  ASSERT_TRUE(system.wait_for([&] { return !late.empty() && !late_quality.empty(); }, 30s)) << system.logs();
   EXPECT_GE(late_quality.back().frames_used(), 10u);
+  EXPECT_EQ(msgs::to_stamp(late.back().header().stamp()), msgs::to_stamp(extrinsics.back().header().stamp()));
 
   // A malformed frame (depth shorter than its header says): camera_capture counts it and goes on.
   proxfusion_msgs::msg::RgbdFrame bad = rgbd_frame(scene.frames[0].color, stamp + 1, sequence++, scene.camera);
