@@ -8,8 +8,8 @@
 #include <chrono>
 #include <cstdio>
 #include <iostream>
-#include <optional>
 #include <opencv2/imgcodecs.hpp>
+#include <optional>
 #include <stdexcept>
 
 #include "artag_extrinsics.pb.h"
@@ -46,7 +46,8 @@ int run_detect_tags(Args args) {
   const std::string tag_size_text = take_option(args, "--tag-size", "");
   artag_extrinsics::DetectorSettings settings;
   settings.family = take_option(args, "--family", settings.family);
-  settings.quad_decimate = number("--quad-decimate", take_option(args, "--quad-decimate", std::to_string(settings.quad_decimate)));
+  settings.quad_decimate =
+      number("--quad-decimate", take_option(args, "--quad-decimate", std::to_string(settings.quad_decimate)));
   settings.threads = static_cast<int>(number("--threads", take_option(args, "--threads", "1")));
   settings.refine_edges = !no_refine;
   if (args.size() != 1 || args[0].rfind("--", 0) == 0) {
@@ -57,11 +58,12 @@ int run_detect_tags(Args args) {
 
   std::optional<artag_extrinsics::PinholeCamera> camera;
   const int given = !fx.empty() + !fy.empty() + !cx.empty() + !cy.empty();
-  if (!info_file.empty() && given > 0) throw std::invalid_argument("give --camera-info or --fx --fy --cx --cy, not both");
+  if (!info_file.empty() && given > 0)
+    throw std::invalid_argument("give --camera-info or --fx --fy --cx --cy, not both");
   if (given > 0 && given < 4) throw std::invalid_argument("--fx, --fy, --cx and --cy go together");
   if (given == 4) {
-    camera = artag_extrinsics::PinholeCamera{number("--fx", fx), number("--fy", fy), number("--cx", cx),
-                                             number("--cy", cy), {}};
+    camera = artag_extrinsics::PinholeCamera{
+        number("--fx", fx), number("--fy", fy), number("--cx", cx), number("--cy", cy), {}};
     if (!(camera->fx > 0.0) || !(camera->fy > 0.0)) throw std::invalid_argument("--fx and --fy must be positive");
   } else if (!info_file.empty()) {
     const camera_capture::Intrinsics k = camera_capture::read_camera_info_json(info_file);

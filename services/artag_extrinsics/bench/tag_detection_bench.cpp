@@ -32,7 +32,8 @@ cv::Mat frame(uint32_t seed) {
   testing::RenderOptions options;
   options.seed = seed;
   Isometry3 X = Isometry3::Identity();
-  X.linear() = (Eigen::AngleAxisd(M_PI, Vector3::UnitX()) * Eigen::AngleAxisd(0.4, Vector3::UnitY())).toRotationMatrix();
+  X.linear() =
+      (Eigen::AngleAxisd(M_PI, Vector3::UnitX()) * Eigen::AngleAxisd(0.4, Vector3::UnitY())).toRotationMatrix();
   X.translation() = Vector3(0.05, -0.03, 1.0);
   testing::draw_tag(rgb, testing::TagTarget{}, X, PinholeCamera{}, options);
   testing::apply_sensor_effects(rgb, options);

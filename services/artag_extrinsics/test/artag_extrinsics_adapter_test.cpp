@@ -93,8 +93,8 @@ TEST(ArtagExtrinsicsAdapter, PublishesLatchedExtrinsicsFromImagesAndArmStates) {
   // A subscriber that joins now still gets the last extrinsics and quality.
   std::vector<geometry_msgs::msg::TransformStamped> transforms;
   std::vector<proxfusion_msgs::msg::ExtrinsicsQuality> qualities;
-  auto t_sub = b.test.subscribe<geometry_msgs::msg::TransformStamped>(
-      topics::kRawExtrinsics, qos::kLatched, [&](const auto& m) { transforms.push_back(m); });
+  auto t_sub = b.test.subscribe<geometry_msgs::msg::TransformStamped>(topics::kRawExtrinsics, qos::kLatched,
+                                                                      [&](const auto& m) { transforms.push_back(m); });
   auto q_sub = b.test.subscribe<proxfusion_msgs::msg::ExtrinsicsQuality>(
       topics::kRawExtrinsicsQuality, qos::kLatched, [&](const auto& m) { qualities.push_back(m); });
   ASSERT_TRUE(b.spin_until([&] { return !transforms.empty() && !qualities.empty(); }));

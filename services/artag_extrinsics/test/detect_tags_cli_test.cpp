@@ -61,7 +61,8 @@ TEST(DetectTagsCli, GivesThePoseWithIntrinsicsFromACameraInfoFileAndATagSize) {
   char dir_template[] = "/tmp/detect_tags_cli_XXXXXX";
   const std::string dir = mkdtemp(dir_template);
   Isometry3 X = Isometry3::Identity();
-  X.linear() = (Eigen::AngleAxisd(M_PI, Vector3::UnitX()) * Eigen::AngleAxisd(0.3, Vector3::UnitY())).toRotationMatrix();
+  X.linear() =
+      (Eigen::AngleAxisd(M_PI, Vector3::UnitX()) * Eigen::AngleAxisd(0.3, Vector3::UnitY())).toRotationMatrix();
   X.translation() = Vector3(0.04, -0.02, 0.8);
   const cv::Mat rgb = testing::render_tag(testing::TagTarget{}, X, PinholeCamera{});
   cv::Mat bgr;

@@ -47,7 +47,7 @@ TEST(ExtrinsicsWindow, RejectsOutliersInTranslationAndInRotation) {
   s.min_frames = 5;
   ExtrinsicsWindow window(s);
   for (int i = 0; i < 20; ++i) window.add(frame_at(i, Vector3(1.0 + 0.0005 * (i % 5), 2.0, 0.5), 0.001 * (i % 3)));
-  window.add(frame_at(20, Vector3(1.15, 2.0, 0.5)));             // 15 cm off
+  window.add(frame_at(20, Vector3(1.15, 2.0, 0.5)));              // 15 cm off
   window.add(frame_at(21, Vector3(1.0, 2.0, 0.5), 20.0 * kDeg));  // a flipped-pose-like rotation
   const auto result = window.estimate();
   ASSERT_EQ(result.status, ExtrinsicsWindow::Status::kOk);
@@ -241,8 +241,9 @@ void report(const char* label, const ExtrinsicsOutcome& o) {
       "%s: %zu frames used, %zu rejected, reprojection %.2f px, spread %.1f mm / %.2f deg; error to truth %.1f mm / "
       "%.2f deg; to the mounting error's prediction %.1f mm / %.2f deg\n",
       label, o.estimate->frames_used, o.estimate->frames_rejected, o.estimate->reprojection_error_px,
-      1000 * o.estimate->translation_spread_m, o.estimate->rotation_spread_rad / kDeg, 1000 * o.error_to_truth.translation,
-      o.error_to_truth.rotation / kDeg, 1000 * o.error_to_predicted.translation, o.error_to_predicted.rotation / kDeg);
+      1000 * o.estimate->translation_spread_m, o.estimate->rotation_spread_rad / kDeg,
+      1000 * o.error_to_truth.translation, o.error_to_truth.rotation / kDeg, 1000 * o.error_to_predicted.translation,
+      o.error_to_predicted.rotation / kDeg);
 }
 
 TEST(ExtrinsicsTruth, WithTheNominalMountingRightTheCameraPoseErrorIsSmall) {
@@ -280,8 +281,8 @@ void expect_as_designed(const ExtrinsicsCase& c, const ExtrinsicsOutcome& o, dou
 }
 
 TEST(ExtrinsicsTruth, AMountingErrorShowsUpInTheCameraPoseAsDesigned) {
-  const ExtrinsicsCase c = testing::synthetic_extrinsics_case("mounting_off", mounting_off(),
-                                                              testing::default_nominal_mounting(), 30, 22);
+  const ExtrinsicsCase c =
+      testing::synthetic_extrinsics_case("mounting_off", mounting_off(), testing::default_nominal_mounting(), 30, 22);
   Diagnostics diagnostics;
   const ExtrinsicsOutcome o = testing::run_extrinsics_case(c, EstimatorSettings{}, diagnostics);
   ASSERT_TRUE(o.estimate.has_value());

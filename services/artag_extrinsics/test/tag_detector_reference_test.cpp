@@ -133,8 +133,8 @@ TEST_P(ReferencePhoto, EveryExpectedTagIsFoundWhenOpenCvDecodesTheJpeg) {
     EXPECT_LE(worst[i], 0.25) << "expected tag " << i << " (line " << i + 1 << ")";
     overall = std::max(overall, worst[i]);
   }
-  std::printf("%s: %zu/%zu tags, worst corner difference %.4f px (OpenCV decoding)\n", GetParam(),
-              detections.size(), expected.size(), overall);
+  std::printf("%s: %zu/%zu tags, worst corner difference %.4f px (OpenCV decoding)\n", GetParam(), detections.size(),
+              expected.size(), overall);
 }
 
 INSTANTIATE_TEST_SUITE_P(AprilTagTestData, ReferencePhoto,

@@ -1,7 +1,7 @@
 // Tag pose error against a known truth, on synthesized 640x480 images (tag36h11, 6 cm, Xtion-like
 // pinhole fx = fy = 570.3, blur sigma 0.5 px, noise sigma 2 grey levels; detector: the service's
-// defaults, quad_decimate 1.5, refine_edges on, unless a test says otherwise). The same evaluation runs on any TagPoseCase, so a
-// simulator-render variant only supplies other cases (testing/cases.h).
+// defaults, quad_decimate 1.5, refine_edges on, unless a test says otherwise). The same evaluation runs on any
+// TagPoseCase, so a simulator-render variant only supplies other cases (testing/cases.h).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -82,8 +82,10 @@ TEST(TagPoseAccuracy, DecimatedQuadDetectionWithRefinedEdgesKeepsTheAccuracy) {
 }
 
 TEST(TagPoseAccuracy, CloserIsMorePrecise) {
-  const Summary near = score(testing::synthetic_tag_pose_cases(0.5, 50.0 * M_PI / 180.0, 40, 12), "0.5 m, tilt <= 50 deg");
-  const Summary far = score(testing::synthetic_tag_pose_cases(1.5, 50.0 * M_PI / 180.0, 40, 13), "1.5 m, tilt <= 50 deg");
+  const Summary near =
+      score(testing::synthetic_tag_pose_cases(0.5, 50.0 * M_PI / 180.0, 40, 12), "0.5 m, tilt <= 50 deg");
+  const Summary far =
+      score(testing::synthetic_tag_pose_cases(1.5, 50.0 * M_PI / 180.0, 40, 13), "1.5 m, tilt <= 50 deg");
   EXPECT_EQ(near.found, near.cases);
   EXPECT_LT(near.median_translation, far.median_translation);
   EXPECT_LT(near.median_angle_deg, 1.5);

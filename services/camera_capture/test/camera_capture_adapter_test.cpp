@@ -94,8 +94,8 @@ TEST(CameraCaptureAdapter, PublishesImagesInfoAndPointsWithOneStampAndFrameId) {
   ASSERT_TRUE(b.spin_until([&] { return b.got.clouds.size() == 1 && b.got.infos.size() == 1; }));
   ASSERT_EQ(b.got.colors.size(), 1u);
   ASSERT_EQ(b.got.depths.size(), 1u);
-  for (const std_msgs::msg::Header* h : {&b.got.colors[0].header(), &b.got.depths[0].header(),
-                                         &b.got.infos[0].header(), &b.got.clouds[0].header()}) {
+  for (const std_msgs::msg::Header* h :
+       {&b.got.colors[0].header(), &b.got.depths[0].header(), &b.got.infos[0].header(), &b.got.clouds[0].header()}) {
     EXPECT_EQ(msgs::to_stamp(h->stamp()), stamp);
     EXPECT_EQ(h->frame_id(), "camera_color_optical_frame");
   }

@@ -48,9 +48,8 @@ TEST(CameraCaptureService, ReplaysARecordedFolderOnTheCameraIdsTopicsWithMatchin
   std::set<StampNs> color_stamps, cloud_stamps;
   std::string cloud_frame;
   auto color_sub = system.node().subscribe<sensor_msgs::msg::Image>(
-      "rt/cam1/color/image_raw", qos::kSensorLarge, [&](const sensor_msgs::msg::Image& m) {
-        color_stamps.insert(msgs::to_stamp(m.header().stamp()));
-      });
+      "rt/cam1/color/image_raw", qos::kSensorLarge,
+      [&](const sensor_msgs::msg::Image& m) { color_stamps.insert(msgs::to_stamp(m.header().stamp())); });
   auto cloud_sub = system.node().subscribe<sensor_msgs::msg::PointCloud2>(
       "rt/cam1/points", qos::kSensorLarge, [&](const sensor_msgs::msg::PointCloud2& m) {
         cloud_stamps.insert(msgs::to_stamp(m.header().stamp()));
@@ -78,8 +77,8 @@ TEST(CameraCaptureService, AMissingOpenNI2DeviceIsAClearStartUpErrorAndANonZeroE
 
 TEST(CameraCaptureService, AnUnknownSourceIsAConfigErrorNamingTheField) {
   TestSystem system("camera_capture_bad_source");
-  auto& process = system.start_service("camera_capture", "camera_capture", "camera_capture.textproto",
-                                       "source: \"usb\"");
+  auto& process =
+      system.start_service("camera_capture", "camera_capture", "camera_capture.textproto", "source: \"usb\"");
   ASSERT_TRUE(process.wait_for_exit(30s));
   EXPECT_EQ(process.exit_code(), 2);
   const std::string log = read_log(system, "camera_capture");

@@ -14,8 +14,9 @@ struct Point {
 
 Point point_at(const std::vector<uint8_t>& buffer, int width, int u, int v) {
   Point p;
-  std::memcpy(&p, buffer.data() + (static_cast<size_t>(v) * static_cast<size_t>(width) + static_cast<size_t>(u)) * kPointStep,
-              sizeof p);
+  std::memcpy(
+      &p, buffer.data() + (static_cast<size_t>(v) * static_cast<size_t>(width) + static_cast<size_t>(u)) * kPointStep,
+      sizeof p);
   return p;
 }
 

@@ -149,7 +149,8 @@ TEST(ReplayFolder, AFolderWithoutFramesOrWithInconsistentFilesIsAnError) {
 TEST(ReplaySource, DeliversFramesInOrderAtItsRateAndStopsAtTheEndWithoutLoop) {
   TempFolder dir;
   write_text(dir.path() + "/camera_info.json", kCameraInfo);
-  for (int i = 0; i < 3; ++i) write_frame(dir.path() + "/00000" + std::to_string(i), static_cast<uint8_t>(10 + i), false);
+  for (int i = 0; i < 3; ++i)
+    write_frame(dir.path() + "/00000" + std::to_string(i), static_cast<uint8_t>(10 + i), false);
   ReplaySource source(ReplaySettings{dir.path(), 50.0, false});
   std::mutex mutex;
   std::condition_variable done;

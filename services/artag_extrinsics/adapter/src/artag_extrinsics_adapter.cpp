@@ -80,7 +80,8 @@ std::string check_camera_info(const sensor_msgs::msg::CameraInfo& info) {
   const std::string problem = msgs::validate_camera_info(info);
   if (!problem.empty()) return problem;
   const std::string& model = info.distortion_model();
-  if (model.empty() || model == "none" || model == "plumb_bob" || model == "rational_polynomial" || all_zero(info.d())) {
+  if (model.empty() || model == "none" || model == "plumb_bob" || model == "rational_polynomial" ||
+      all_zero(info.d())) {
     for (double v : info.d()) {
       if (!std::isfinite(v)) return "non-finite distortion coefficient";
     }
@@ -123,7 +124,8 @@ cv::Mat to_gray(const sensor_msgs::msg::Image& image) {
   return gray;
 }
 
-ArtagExtrinsicsAdapter::ArtagExtrinsicsAdapter(Node& node, const EstimatorSettings& settings, const AdapterTopics& topics)
+ArtagExtrinsicsAdapter::ArtagExtrinsicsAdapter(Node& node, const EstimatorSettings& settings,
+                                               const AdapterTopics& topics)
     : node_(node), topics_(topics), estimator_(settings, node.diagnostics()) {
   extrinsics_pub_ = node_.advertise<geometry_msgs::msg::TransformStamped>(topics_.extrinsics, qos::kLatched);
   quality_pub_ = node_.advertise<proxfusion_msgs::msg::ExtrinsicsQuality>(topics_.quality, qos::kLatched);
@@ -132,8 +134,7 @@ ArtagExtrinsicsAdapter::ArtagExtrinsicsAdapter(Node& node, const EstimatorSettin
       topics_.camera_info, qos::kLatched, [this](const sensor_msgs::msg::CameraInfo& m) { on_camera_info(m); });
   // Two images at most wait for the detector: a slow frame makes the service skip to the newest.
   image_sub_ = node_.subscribe<sensor_msgs::msg::Image>(
-      topics_.image, qos::kSensorLarge, [this](const sensor_msgs::msg::Image& m) { on_image(m); },
-      SubscribeOptions{2});
+      topics_.image, qos::kSensorLarge, [this](const sensor_msgs::msg::Image& m) { on_image(m); }, SubscribeOptions{2});
   // Arm states at ~100 Hz: keep every one (the pairing interpolates between them).
   arm_sub_ = node_.subscribe<proxfusion_msgs::msg::ArmState>(
       topics_.arm_state, qos::kState, [this](const proxfusion_msgs::msg::ArmState& m) { on_arm_state(m); },

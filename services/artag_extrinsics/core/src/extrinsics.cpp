@@ -131,7 +131,8 @@ ExtrinsicsWindow::Result ExtrinsicsWindow::estimate() const {
   double best = std::numeric_limits<double>::infinity();
   for (const FrameEstimate& a : frames) {
     double sum = 0.0;
-    for (const FrameEstimate& b : frames) sum += rotation_angle_between(a.X_BaseCamera.linear(), b.X_BaseCamera.linear());
+    for (const FrameEstimate& b : frames)
+      sum += rotation_angle_between(a.X_BaseCamera.linear(), b.X_BaseCamera.linear());
     if (sum < best) {
       best = sum;
       centre.linear() = a.X_BaseCamera.linear();
@@ -220,7 +221,7 @@ ExtrinsicsEstimator::ExtrinsicsEstimator(const EstimatorSettings& settings, Diag
       window_(settings.window) {}
 
 std::vector<PosedDetection> ExtrinsicsEstimator::process_image(StampNs stamp, const cv::Mat& gray,
-                                                                const PinholeCamera& camera) {
+                                                               const PinholeCamera& camera) {
   std::vector<PosedDetection> detections;
   for (const TagDetection& d : detector_.detect(gray)) {
     PosedDetection posed;
@@ -266,7 +267,8 @@ std::vector<PosedDetection> ExtrinsicsEstimator::process_image(StampNs stamp, co
   Observation observation{stamp, ours->pose.X_CameraTag, ours->pose.reprojection_error_px, {}, camera.fx};
   const auto corners = ideal_corners(ours->detection, camera);
   for (size_t i = 0; i < 4; ++i) {
-    observation.normalized[i] = Eigen::Vector2d((corners[i].x() - camera.cx) / camera.fx, (corners[i].y() - camera.cy) / camera.fy);
+    observation.normalized[i] =
+        Eigen::Vector2d((corners[i].x() - camera.cx) / camera.fx, (corners[i].y() - camera.cy) / camera.fy);
   }
   Isometry3 X_BaseWrist;
   switch (wrist_.lookup(stamp, &X_BaseWrist)) {

@@ -26,7 +26,8 @@ TagPoseError evaluate_tag_pose(const TagPoseCase& c, TagDetector& detector) {
   error.view_angle_rad = pose.view_angle;
   const auto truth = true_corners(c.tag, c.X_CameraTag_true, c.camera);
   const auto corners = ideal_corners(*found, c.camera);
-  for (size_t i = 0; i < 4; ++i) error.max_corner_error_px = std::max(error.max_corner_error_px, (corners[i] - truth[i]).norm());
+  for (size_t i = 0; i < 4; ++i)
+    error.max_corner_error_px = std::max(error.max_corner_error_px, (corners[i] - truth[i]).norm());
   return error;
 }
 
@@ -110,8 +111,9 @@ ExtrinsicsCase synthetic_extrinsics_case(const std::string& name, const Isometry
   for (int i = 0; i < frame_count; ++i) {
     ExtrinsicsFrame f;
     f.stamp = start + static_cast<StampNs>(i) * kNsPerSecond / 30;
-    f.X_BaseWrist = wrist_pointing_down(Vector3(0.6 + 0.05 * unit(rng), 0.0 + 0.05 * unit(rng), 0.40 + 0.04 * unit(rng)),
-                                        (15.0 * M_PI / 180.0) * unit(rng));
+    f.X_BaseWrist =
+        wrist_pointing_down(Vector3(0.6 + 0.05 * unit(rng), 0.0 + 0.05 * unit(rng), 0.40 + 0.04 * unit(rng)),
+                            (15.0 * M_PI / 180.0) * unit(rng));
     const Isometry3 X_CameraTag = c.X_BaseCamera_true.inverse() * f.X_BaseWrist * X_WristTag_true;
     RenderOptions o = options;
     o.seed = seed * 1000u + static_cast<uint32_t>(i);

@@ -35,8 +35,8 @@ void draw_tag(cv::Mat& rgb, const TagTarget& tag, const Isometry3& X_CameraTag, 
   // Bounding box of the paper in the image (1x pixels), clipped to the image.
   const double half = n * cell / 2.0;
   double u0 = 1e9, v0 = 1e9, u1 = -1e9, v1 = -1e9;
-  for (const Vector3& corner : {Vector3(-half, -half, 0), Vector3(half, -half, 0), Vector3(half, half, 0),
-                               Vector3(-half, half, 0)}) {
+  for (const Vector3& corner :
+       {Vector3(-half, -half, 0), Vector3(half, -half, 0), Vector3(half, half, 0), Vector3(-half, half, 0)}) {
     const Vector3 p = X_CameraTag * corner;
     if (p.z() <= 1e-6) return;  // paper crosses the camera plane: not a case the tests need
     const Eigen::Vector2d px = project(camera, p);
@@ -110,8 +110,8 @@ void apply_sensor_effects(cv::Mat& rgb, const RenderOptions& options) {
 
 cv::Mat render_tag(const TagTarget& tag, const Isometry3& X_CameraTag, const PinholeCamera& camera,
                    const RenderOptions& options) {
-  cv::Mat rgb(options.height, options.width, CV_8UC3, cv::Scalar(options.background[0], options.background[1],
-                                                                  options.background[2]));
+  cv::Mat rgb(options.height, options.width, CV_8UC3,
+              cv::Scalar(options.background[0], options.background[1], options.background[2]));
   draw_tag(rgb, tag, X_CameraTag, camera, options);
   apply_sensor_effects(rgb, options);
   return rgb;

@@ -80,7 +80,8 @@ std_msgs::msg::Header header_of(const SourceFrame& frame, const std::string& fra
 }
 
 void set_xyzrgb_fields(sensor_msgs::msg::PointCloud2& cloud) {
-  const std::pair<const char*, uint32_t> layout[] = {{"x", kOffsetX}, {"y", kOffsetY}, {"z", kOffsetZ}, {"rgb", kOffsetRgb}};
+  const std::pair<const char*, uint32_t> layout[] = {
+      {"x", kOffsetX}, {"y", kOffsetY}, {"z", kOffsetZ}, {"rgb", kOffsetRgb}};
   cloud.fields().clear();
   for (const auto& [name, offset] : layout) {
     sensor_msgs::msg::PointField field;
@@ -96,23 +97,25 @@ void set_xyzrgb_fields(sensor_msgs::msg::PointCloud2& cloud) {
 
 }  // namespace
 
-SourceFrame to_source_frame(const proxfusion_msgs::msg::RgbdFrame& msg) {
-  SourceFrame frame;
-  frame.stamp = msgs::to_stamp(msg.header().stamp());
-  frame.sequence = msg.sequence_number();
-  frame.intrinsics = to_intrinsics(msg.camera_info(), 0.001);  // 16UC1 depth is in millimetres
-  frame.origin = msg.header().frame_id();
+SourceFrame to_source_frame(const proxfusion_msgs::msg::RgbdFrame& frame) {
+  const proxfusion_msgs::msg::RgbdFrame& msg = frame;
+  SourceFrame out;
+  out.stamp = msgs::to_stamp(msg.header().stamp());
+  out.sequence = msg.sequence_number();
+  out.intrinsics = to_intrinsics(msg.camera_info(), 0.001);  // 16UC1 depth is in millimetres
+  out.origin = msg.header().frame_id();
   const cv::Mat color = view(msg.color(), CV_8UC3);
   if (msg.color().encoding() == "bgr8") {
-    cv::cvtColor(color, frame.images.color, cv::COLOR_BGR2RGB);
+    cv::cvtColor(color, out.images.color, cv::COLOR_BGR2RGB);
   } else {
-    frame.images.color = color.clone();
+    out.images.color = color.clone();
   }
-  frame.images.depth = view(msg.depth(), CV_16UC1).clone();
-  return frame;
+  out.images.depth = view(msg.depth(), CV_16UC1).clone();
+  return out;
 }
 
-sensor_msgs::msg::CameraInfo to_camera_info(const Intrinsics& k, const std_msgs::msg::Header& header) {
+sensor_msgs::msg::CameraInfo to_camera_info(const Intrinsics& intrinsics, const std_msgs::msg::Header& header) {
+  const Intrinsics& k = intrinsics;
   sensor_msgs::msg::CameraInfo info;
   info.header(header);
   info.width(k.width);
@@ -127,7 +130,8 @@ sensor_msgs::msg::CameraInfo to_camera_info(const Intrinsics& k, const std_msgs:
   return info;
 }
 
-sensor_msgs::msg::Image to_image(const cv::Mat& image, const std::string& encoding, const std_msgs::msg::Header& header) {
+sensor_msgs::msg::Image to_image(const cv::Mat& image, const std::string& encoding,
+                                 const std_msgs::msg::Header& header) {
   sensor_msgs::msg::Image msg;
   msg.header(header);
   msg.width(static_cast<uint32_t>(image.cols));
@@ -140,7 +144,8 @@ sensor_msgs::msg::Image to_image(const cv::Mat& image, const std::string& encodi
   if (image.isContinuous()) {
     std::memcpy(msg.data().data(), image.data, msg.data().size());
   } else {
-    for (int y = 0; y < image.rows; ++y) std::memcpy(msg.data().data() + row * static_cast<size_t>(y), image.ptr(y), row);
+    for (int y = 0; y < image.rows; ++y)
+      std::memcpy(msg.data().data() + row * static_cast<size_t>(y), image.ptr(y), row);
   }
   return msg;
 }
@@ -159,7 +164,8 @@ sensor_msgs::msg::PointCloud2 to_point_cloud(const RgbdImage& images, const Intr
   return cloud;
 }
 
-sensor_msgs::msg::PointCloud2 to_point_cloud(const PackedCloud& packed, const std_msgs::msg::Header& header) {
+sensor_msgs::msg::PointCloud2 to_point_cloud(const PackedCloud& cloud_in, const std_msgs::msg::Header& header) {
+  const PackedCloud& packed = cloud_in;
   sensor_msgs::msg::PointCloud2 cloud;
   cloud.header(header);
   cloud.height(packed.height);
@@ -205,7 +211,8 @@ CameraCaptureAdapter::CameraCaptureAdapter(Node& node, const CaptureSettings& se
   color_pub_ = node_.advertise<sensor_msgs::msg::Image>(topics_.color, qos::kSensorLarge);
   depth_pub_ = node_.advertise<sensor_msgs::msg::Image>(topics_.depth, qos::kSensorLarge);
   info_pub_ = node_.advertise<sensor_msgs::msg::CameraInfo>(topics_.camera_info, qos::kLatched);
-  if (settings_.publish_points) points_pub_ = node_.advertise<sensor_msgs::msg::PointCloud2>(topics_.points, qos::kSensorLarge);
+  if (settings_.publish_points)
+    points_pub_ = node_.advertise<sensor_msgs::msg::PointCloud2>(topics_.points, qos::kSensorLarge);
   FrameSource::Callbacks callbacks;
   callbacks.on_frame = [this](SourceFrame&& frame) { on_frame(std::move(frame)); };
   callbacks.on_drop = [this](const std::string& counter, const std::string& reason) { on_drop(counter, reason); };

@@ -58,7 +58,7 @@ class OpenNI2Source : public FrameSource {
     }
   }
   ~OpenNI2Source() override {
-    stop();
+    shutdown();
     close();
   }
 
@@ -70,23 +70,25 @@ class OpenNI2Source : public FrameSource {
     thread_ = std::thread([this] { run(); });
   }
 
-  void stop() override {
+  void stop() override { shutdown(); }
+
+  std::string describe() const override { return "openni2 " + uri_; }
+
+ private:
+  void shutdown() {
     running_ = false;
     if (thread_.joinable()) thread_.join();
     if (color_.isValid()) color_.stop();
     if (depth_.isValid()) depth_.stop();
   }
 
-  std::string describe() const override { return "openni2 " + uri_; }
-
- private:
   void open() {
     const char* uri = settings_.device_uri.empty() ? openni::ANY_DEVICE : settings_.device_uri.c_str();
     if (device_.open(uri) != openni::STATUS_OK) {
-      throw std::runtime_error("no OpenNI2 device" +
-                               (settings_.device_uri.empty() ? std::string(" connected")
-                                                             : " at '" + settings_.device_uri + "'") +
-                               " (" + extended_error() + ")");
+      throw std::runtime_error(
+          "no OpenNI2 device" +
+          (settings_.device_uri.empty() ? std::string(" connected") : " at '" + settings_.device_uri + "'") + " (" +
+          extended_error() + ")");
     }
     uri_ = device_.getDeviceInfo().getUri();
     if (color_.create(device_, openni::SENSOR_COLOR) != openni::STATUS_OK) {
@@ -164,7 +166,8 @@ class OpenNI2Source : public FrameSource {
   }
 
   bool copy(const openni::VideoFrameRef& in, int type, int bytes_per_pixel, cv::Mat& out) const {
-    if (in.getWidth() != static_cast<int>(intrinsics_.width) || in.getHeight() != static_cast<int>(intrinsics_.height)) {
+    if (in.getWidth() != static_cast<int>(intrinsics_.width) ||
+        in.getHeight() != static_cast<int>(intrinsics_.height)) {
       return false;
     }
     out.create(in.getHeight(), in.getWidth(), type);

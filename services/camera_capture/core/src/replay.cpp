@@ -3,8 +3,8 @@
 #include <google/protobuf/util/json_util.h>
 #include <sys/stat.h>
 
-#include <algorithm>
 #include <dirent.h>
+#include <algorithm>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -79,10 +79,17 @@ RgbdImage read_rgbd_pngs(const std::string& color_path, const std::string& depth
   if (color.depth() != CV_8U) throw std::runtime_error(color_path + ": colour must be 8 bits per channel");
   // OpenCV decodes to B G R (A); the published colour is R G B.
   switch (color.channels()) {
-    case 1: cv::cvtColor(color, images.color, cv::COLOR_GRAY2RGB); break;
-    case 3: cv::cvtColor(color, images.color, cv::COLOR_BGR2RGB); break;
-    case 4: cv::cvtColor(color, images.color, cv::COLOR_BGRA2RGB); break;
-    default: throw std::runtime_error(color_path + ": unsupported channel count");
+    case 1:
+      cv::cvtColor(color, images.color, cv::COLOR_GRAY2RGB);
+      break;
+    case 3:
+      cv::cvtColor(color, images.color, cv::COLOR_BGR2RGB);
+      break;
+    case 4:
+      cv::cvtColor(color, images.color, cv::COLOR_BGRA2RGB);
+      break;
+    default:
+      throw std::runtime_error(color_path + ": unsupported channel count");
   }
   images.depth = cv::imread(depth_path, cv::IMREAD_UNCHANGED);
   if (images.depth.empty()) throw std::runtime_error(depth_path + ": cannot read as an image");

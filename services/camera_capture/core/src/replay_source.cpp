@@ -10,14 +10,16 @@ ReplaySource::ReplaySource(const ReplaySettings& settings) : settings_(settings)
   folder_.load(0);  // a recording whose first frame is unreadable is a start-up error
 }
 
-ReplaySource::~ReplaySource() { stop(); }
+ReplaySource::~ReplaySource() { shutdown(); }
 
 void ReplaySource::start(Callbacks callbacks) {
   callbacks_ = std::move(callbacks);
   thread_ = std::thread([this] { run(); });
 }
 
-void ReplaySource::stop() {
+void ReplaySource::stop() { shutdown(); }
+
+void ReplaySource::shutdown() {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     stopping_ = true;
@@ -33,7 +35,8 @@ std::string ReplaySource::describe() const {
 
 void ReplaySource::run() {
   using Clock = std::chrono::steady_clock;
-  const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / settings_.rate_hz));
+  const auto period =
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / settings_.rate_hz));
   auto due = Clock::now();
   uint32_t sequence = 0;
   for (size_t index = 0;; ++index) {

@@ -6,7 +6,8 @@
 
 namespace proxfusion::camera_capture {
 
-std::string validate(const Intrinsics& k) {
+std::string validate(const Intrinsics& intrinsics) {
+  const Intrinsics& k = intrinsics;
   if (k.width == 0 || k.height == 0) return "zero image size";
   for (double v : {k.fx, k.fy, k.cx, k.cy, k.depth_scale}) {
     if (!std::isfinite(v)) return "non-finite intrinsics";
@@ -16,7 +17,8 @@ std::string validate(const Intrinsics& k) {
   return {};
 }
 
-std::string validate(const RgbdImage& images, const Intrinsics& k) {
+std::string validate(const RgbdImage& images, const Intrinsics& intrinsics) {
+  const Intrinsics& k = intrinsics;
   if (images.color.type() != CV_8UC3) return "colour is not 8-bit 3-channel";
   if (images.depth.type() != CV_16UC1) return "depth is not 16-bit single-channel";
   const auto w = static_cast<int>(k.width), h = static_cast<int>(k.height);
@@ -31,7 +33,8 @@ std::string validate(const RgbdImage& images, const Intrinsics& k) {
   return {};
 }
 
-size_t depth_to_xyzrgb(const RgbdImage& images, const Intrinsics& k, uint8_t* out) {
+size_t depth_to_xyzrgb(const RgbdImage& images, const Intrinsics& intrinsics, uint8_t* out) {
+  const Intrinsics& k = intrinsics;
   const int w = images.depth.cols, h = images.depth.rows;
   // Per-column and per-row factors of the back-projection: x = z (u - cx) / fx, y = z (v - cy) / fy.
   std::vector<float> column_factor(static_cast<size_t>(w));

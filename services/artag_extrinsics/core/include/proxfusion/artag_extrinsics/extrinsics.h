@@ -21,7 +21,8 @@
 namespace proxfusion::artag_extrinsics {
 
 /// The transform of one frame.
-inline Isometry3 camera_in_base(const Isometry3& X_BaseWrist, const Isometry3& X_WristTag, const Isometry3& X_CameraTag) {
+inline Isometry3 camera_in_base(const Isometry3& X_BaseWrist, const Isometry3& X_WristTag,
+                                const Isometry3& X_CameraTag) {
   return X_BaseWrist * X_WristTag * X_CameraTag.inverse();
 }
 
@@ -57,15 +58,15 @@ struct FrameEstimate {
 
 struct ExtrinsicsEstimate {
   Isometry3 X_BaseCamera = Isometry3::Identity();
-  StampNs stamp = 0;               ///< newest frame used
-  size_t frames_used = 0;          ///< inliers
-  size_t frames_rejected = 0;      ///< outliers dropped from the window
+  StampNs stamp = 0;           ///< newest frame used
+  size_t frames_used = 0;      ///< inliers
+  size_t frames_rejected = 0;  ///< outliers dropped from the window
   /// RMS over the inliers' corners of the published pose (the joint fit), or the mean per-frame
   /// error without joint refinement.
   double reprojection_error_px = 0.0;
   bool jointly_refined = false;
-  double translation_spread_m = 0.0;   ///< RMS distance of the inliers to the mean
-  double rotation_spread_rad = 0.0;    ///< RMS angle of the inliers to the mean
+  double translation_spread_m = 0.0;  ///< RMS distance of the inliers to the mean
+  double rotation_spread_rad = 0.0;   ///< RMS angle of the inliers to the mean
 };
 
 /// Robust mean of the window: centre = per-axis median translation and the medoid rotation;
@@ -123,7 +124,7 @@ class WristPoseHistory {
 struct EstimatorSettings {
   DetectorSettings detector;
   int tag_id = 0;
-  double tag_size = 0.06;  ///< m, edge of the black square
+  double tag_size = 0.06;                        ///< m, edge of the black square
   Isometry3 X_WristTag = Isometry3::Identity();  ///< NOMINAL mounting
   WindowSettings window;
   double max_view_angle_rad = 65.0 * M_PI / 180.0;
@@ -179,11 +180,11 @@ class ExtrinsicsEstimator {
 
  private:
   struct Observation {
-    StampNs stamp;
-    Isometry3 X_CameraTag;
-    double reprojection_error_px;
+    StampNs stamp = 0;
+    Isometry3 X_CameraTag = Isometry3::Identity();
+    double reprojection_error_px = 0.0;
     std::array<Eigen::Vector2d, 4> normalized;  // corners, normalised image coordinates
-    double focal_px;
+    double focal_px = 0.0;
   };
   void use(const Observation& observation, const Isometry3& X_BaseWrist);
   void resolve_pending();

@@ -21,7 +21,7 @@ struct DetectorSettings {
   /// resolution (refine_edges). 1.5: 4 ms instead of 21 ms per 640x480 frame, the same pose
   /// accuracy at 1 m, and the 6 cm tag still found at 1.5 m (README "Figures").
   double quad_decimate = 1.5;
-  double quad_sigma = 0.0;     ///< px of Gaussian blur before quad detection
+  double quad_sigma = 0.0;  ///< px of Gaussian blur before quad detection
   bool refine_edges = true;
   double decode_sharpening = 0.25;
   int max_hamming = 2;  ///< bit errors corrected

@@ -39,14 +39,15 @@ Intrinsics to_intrinsics(const sensor_msgs::msg::CameraInfo& info, double depth_
 
 sensor_msgs::msg::CameraInfo to_camera_info(const Intrinsics& intrinsics, const std_msgs::msg::Header& header);
 /// `image` CV_8UC3 (encoding "rgb8") or CV_16UC1 ("16UC1"); rows packed (step = width * bpp).
-sensor_msgs::msg::Image to_image(const cv::Mat& image, const std::string& encoding, const std_msgs::msg::Header& header);
+sensor_msgs::msg::Image to_image(const cv::Mat& image, const std::string& encoding,
+                                 const std_msgs::msg::Header& header);
 /// The organized XYZRGB cloud of an RGB-D frame: width x height points, FLOAT32 x y z and the
 /// packed rgb (point_step 16), NaN where depth is missing, is_dense false.
 /// Preconditions: validate(images, intrinsics) is empty.
 sensor_msgs::msg::PointCloud2 to_point_cloud(const RgbdImage& images, const Intrinsics& intrinsics,
                                              const std_msgs::msg::Header& header);
 /// A points-only frame (replayed PCD) in the same layout.
-sensor_msgs::msg::PointCloud2 to_point_cloud(const PackedCloud& cloud, const std_msgs::msg::Header& header);
+sensor_msgs::msg::PointCloud2 to_point_cloud(const PackedCloud& cloud_in, const std_msgs::msg::Header& header);
 
 /// Source "sim": subscribes RgbdFrame on `topic` (qos sensor_large). Callbacks run on the node's
 /// executor. A malformed frame is dropped and reported as "malformed/<topic>".

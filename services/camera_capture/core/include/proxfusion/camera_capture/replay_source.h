@@ -30,6 +30,7 @@ class ReplaySource : public FrameSource {
 
  private:
   void run();
+  void shutdown();  // stop(), callable from the destructor without virtual dispatch
 
   ReplaySettings settings_;
   ReplayFolder folder_;

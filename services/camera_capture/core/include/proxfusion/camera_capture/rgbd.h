@@ -14,12 +14,12 @@ namespace proxfusion::camera_capture {
 /// Pinhole intrinsics of the colour camera; the depth image is registered to it (same size, same
 /// intrinsics), as the simulator renders it and OpenNI2's depth-to-colour registration delivers it.
 struct Intrinsics {
-  uint32_t width = 640;   ///< px
-  uint32_t height = 480;  ///< px
-  double fx = 570.3;      ///< px
-  double fy = 570.3;      ///< px
-  double cx = 319.5;      ///< px, pixel centres at integer coordinates (ROS / OpenCV convention)
-  double cy = 239.5;      ///< px
+  uint32_t width = 640;          ///< px
+  uint32_t height = 480;         ///< px
+  double fx = 570.3;             ///< px
+  double fy = 570.3;             ///< px
+  double cx = 319.5;             ///< px, pixel centres at integer coordinates (ROS / OpenCV convention)
+  double cy = 239.5;             ///< px
   double depth_scale = 0.001;    ///< metres per unit of the 16-bit depth image
   std::string distortion_model;  ///< "plumb_bob" (d = k1 k2 t1 t2 k3) or "" for none
   std::vector<double> d;
@@ -54,12 +54,12 @@ struct PackedCloud {
 /// One frame of a source: either RGB-D images (the usual case) or, for a replayed PCD file, only
 /// points.
 struct SourceFrame {
-  StampNs stamp = 0;           ///< exposure time in the source's clock (ns)
+  StampNs stamp = 0;  ///< exposure time in the source's clock (ns)
   uint32_t sequence = 0;
-  Intrinsics intrinsics;       ///< meaningful when has_images()
+  Intrinsics intrinsics;  ///< meaningful when has_images()
   RgbdImage images;
-  PackedCloud points;          ///< filled only for points-only frames
-  std::string origin;          ///< where it came from (file name, device), for logs
+  PackedCloud points;  ///< filled only for points-only frames
+  std::string origin;  ///< where it came from (file name, device), for logs
 
   bool has_images() const { return !images.color.empty(); }
 };

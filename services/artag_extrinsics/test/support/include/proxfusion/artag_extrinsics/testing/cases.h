@@ -74,9 +74,9 @@ Isometry3 default_nominal_mounting();
 
 struct ExtrinsicsOutcome {
   std::optional<ExtrinsicsEstimate> estimate;
-  PoseDifference error_to_truth;      ///< estimate vs X_BaseCamera_true
+  PoseDifference error_to_truth;                ///< estimate vs X_BaseCamera_true
   Isometry3 predicted = Isometry3::Identity();  ///< what the mounting error alone makes of it
-  PoseDifference error_to_predicted;  ///< estimate vs predicted
+  PoseDifference error_to_predicted;            ///< estimate vs predicted
 };
 
 /// Where the mounting error alone sends the estimate: the window (all frames, no outlier

@@ -24,11 +24,11 @@ struct TagTarget {
 struct RenderOptions {
   int width = 640;
   int height = 480;
-  int supersample = 8;           ///< samples per pixel along each axis
-  double blur_sigma_px = 0.5;    ///< optics (Gaussian, px); 0 for none
-  double noise_sigma = 2.0;      ///< grey levels of additive Gaussian noise; 0 for none
+  int supersample = 8;         ///< samples per pixel along each axis
+  double blur_sigma_px = 0.5;  ///< optics (Gaussian, px); 0 for none
+  double noise_sigma = 2.0;    ///< grey levels of additive Gaussian noise; 0 for none
   uint32_t seed = 1;
-  uint8_t white = 220;           ///< printed white and black, as the camera sees them
+  uint8_t white = 220;  ///< printed white and black, as the camera sees them
   uint8_t black = 25;
   cv::Vec3b background{90, 110, 100};  ///< R G B of everything that is not the tag's paper
 };
