@@ -178,6 +178,8 @@ void ArtagExtrinsicsAdapter::on_image(const sensor_msgs::msg::Image& image) {
   camera_frame_id_ = image.header().frame_id().empty() ? camera_frame_id_ : image.header().frame_id();
   const std::vector<PosedDetection> detections =
       estimator_.process_image(msgs::to_stamp(image.header().stamp()), to_gray(image), *camera_);
+  publish_if_updated();
+  if (detections_pub_.matched_subscribers() == 0) return;  // a debug output: built only when wanted
 
   proxfusion_msgs::msg::TagDetectionArray array;
   array.header(image.header());
@@ -198,7 +200,6 @@ void ArtagExtrinsicsAdapter::on_image(const sensor_msgs::msg::Image& image) {
     array.detections().push_back(msg);
   }
   detections_pub_.publish(array);
-  publish_if_updated();
 }
 
 void ArtagExtrinsicsAdapter::on_arm_state(const proxfusion_msgs::msg::ArmState& state) {
