@@ -1,8 +1,8 @@
 # `proxfusion`, the user's front door. Commands of other issues add their sources here and link
 # the core library they drive.
 proxfusion_add_service(proxfusion
-  SOURCES main.cpp cli_common.cpp cmd_topics.cpp cmd_echo.cpp cmd_sim_render.cpp cmd_health.cpp cmd_detect_tags.cpp
-  LINK proxfusion_dds proxfusion_idlcodec robot_sim_core artag_extrinsics_core camera_capture_core proxfusion_proto
+  SOURCES main.cpp cli_common.cpp cmd_topics.cpp cmd_echo.cpp cmd_sim_render.cpp cmd_health.cpp cmd_arm.cpp cmd_detect_tags.cpp
+  LINK proxfusion_dds proxfusion_idlcodec robot_sim_core proxfusion_robot_model artag_extrinsics_core camera_capture_core proxfusion_proto
        opencv_imgcodecs)
 target_compile_definitions(proxfusion PRIVATE
   PROXFUSION_SOURCE_DIR="${PROXFUSION_SOURCE_DIR}"

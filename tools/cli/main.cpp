@@ -19,6 +19,7 @@ const Command kCommands[] = {
     {"echo", "print the samples of a topic as text", proxfusion::cli::run_echo},
     {"detect-tags", "detect AprilTags in an image file (ids, corners, margin, pose with intrinsics)",
      proxfusion::cli::run_detect_tags},
+    {"arm", "move the tool to X,Y,Z,YAW (base frame) and wait for the arm", proxfusion::cli::run_arm},
     {"health", "check a service's heartbeat (exit 0 when OK or WARN)", proxfusion::cli::run_health},
     {"sim-render", "render one simulated RGB-D frame of a scene to files", proxfusion::cli::run_sim_render},
 };

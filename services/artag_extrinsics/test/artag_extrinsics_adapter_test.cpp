@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include "scene.pb.h"
+
 #include "artag_extrinsics.pb.h"
 #include "proxfusion/artag_extrinsics/testing/cases.h"
 #include "proxfusion/common/config.h"
@@ -157,11 +159,23 @@ TEST(ArtagExtrinsicsAdapter, BadInputIsCountedAndTheLastExtrinsicsStay) {
   EXPECT_TRUE(b.adapter->estimate()->X_BaseCamera.isApprox(good));
 }
 
-TEST(ArtagExtrinsicsAdapter, TheShippedConfigLoadsAndStatesTheNominalMountingTheTestsUse) {
+// The system is told one nominal mounting; the simulator's scenes must state the same one as their
+// nominal mounting, or the designed calibration error is not the one the experiments get.
+TEST(ArtagExtrinsicsAdapter, TheShippedConfigStatesTheNominalMountingOfEveryShippedScene) {
   pb::ArtagExtrinsicsConfig config;
   ConfigFile::load(std::string(PROXFUSION_SOURCE_DIR) + "/deploy/config/artag_extrinsics.textproto", &config);
   const EstimatorSettings s = estimator_settings(config);
-  EXPECT_TRUE(s.X_WristTag.isApprox(testing::default_nominal_mounting(), 1e-12));
+  for (const char* scene_name : {"cubes", "cubes_rotation_error", "mug", "basket", "staircase"}) {
+    pb::Scene scene;
+    ConfigFile::load(std::string(PROXFUSION_SOURCE_DIR) + "/deploy/scenes/" + scene_name + ".textproto", &scene);
+    const auto& n = scene.tag().nominal_mounting();
+    const Isometry3 nominal = make_pose(Vector3(n.translation().x(), n.translation().y(), n.translation().z()),
+                                        Quaternion(n.quaternion().w(), n.quaternion().x(), n.quaternion().y(),
+                                                   n.quaternion().z()));
+    EXPECT_TRUE(s.X_WristTag.isApprox(nominal, 1e-6)) << scene_name;
+    EXPECT_EQ(scene.tag().id(), 0u) << scene_name;
+    EXPECT_DOUBLE_EQ(scene.tag().size(), 0.06) << scene_name;
+  }
   EXPECT_EQ(s.tag_id, 0);
   EXPECT_DOUBLE_EQ(s.tag_size, 0.06);
   EXPECT_EQ(s.detector.family, "tag36h11");
