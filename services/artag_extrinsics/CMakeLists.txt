@@ -58,3 +58,9 @@ if(PROXFUSION_BUILD_TESTS)
     LINK artag_extrinsics_testing proxfusion_proto opencv_imgcodecs opencv_imgproc
     LABELS unit DEPENDS proxfusion)
 endif()
+
+if(PROXFUSION_BUILD_TESTS)
+  # Against the simulator's renders and ground truth (robot_sim_core is a test-only dependency).
+  proxfusion_add_test(artag_sim_render_truth_test SOURCES test/sim_render_truth_test.cpp
+    LINK artag_extrinsics_testing robot_sim_core LABELS unit TIMEOUT 300)
+endif()
