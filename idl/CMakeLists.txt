@@ -27,7 +27,10 @@ endforeach()
 
 add_custom_command(
   OUTPUT ${idl_generated}
-  COMMAND "${FASTDDSGEN_EXECUTABLE}" -cs -typeros2 -replace
+  # -t: a temporary folder of this build's own (fastddsgen's default is shared by every build
+  # on the machine, and concurrent builds collide in it).
+  COMMAND "${CMAKE_COMMAND}" -E make_directory "${idl_out}/tmp"
+  COMMAND "${FASTDDSGEN_EXECUTABLE}" -cs -typeros2 -replace -t "${idl_out}/tmp"
           -I "${CMAKE_CURRENT_SOURCE_DIR}/ros2" -I "${CMAKE_CURRENT_SOURCE_DIR}/proxfusion"
           -d "${idl_out}" ${idl_abs} > "${idl_out}/fastddsgen.log"
   DEPENDS ${idl_abs}
