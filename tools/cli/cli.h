@@ -20,5 +20,6 @@ bool take_flag(Args& args, const std::string& name);
 
 int run_topics(Args args);
 int run_echo(Args args);
+int run_finger_calibrate(Args args);
 
 }  // namespace proxfusion::cli

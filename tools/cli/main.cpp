@@ -17,6 +17,8 @@ struct Command {
 const Command kCommands[] = {
     {"topics", "list the topics seen on the DDS domain, with their types", proxfusion::cli::run_topics},
     {"echo", "print the samples of a topic as text", proxfusion::cli::run_echo},
+    {"finger-calibrate", "fit the finger sensors' Equation 1 constants from distance/count samples",
+     proxfusion::cli::run_finger_calibrate},
 };
 
 int help() {
