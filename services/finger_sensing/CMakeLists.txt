@@ -28,6 +28,10 @@ if(PROXFUSION_BUILD_TESTS)
             test/finger_processor_test.cpp test/base_measurement_test.cpp test/serial_line_test.cpp
     LINK finger_sensing_core
     LABELS unit)
+  proxfusion_add_test(finger_serial_link_test
+    SOURCES test/serial_link_pty_test.cpp
+    LINK finger_sensing_core util
+    LABELS unit TIMEOUT 60)
 endif()
 
 

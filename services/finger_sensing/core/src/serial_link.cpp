@@ -124,7 +124,7 @@ SerialLink::SerialLink(const SerialSettings& settings, Executor& executor, Diagn
   }
   if (pipe2(wake_pipe_, O_CLOEXEC | O_NONBLOCK) != 0) throw std::runtime_error("serial link: pipe2 failed");
   // Create every counter now, so that the heartbeat lists them at zero from the start.
-  for (const char* name : {"frames", "connects", "disconnects", "open_failures", "silent_reconnects",
+  for (const char* name : {"bytes", "frames", "connects", "disconnects", "open_failures", "silent_reconnects",
                            "malformed_lines", "short_frames", "long_frames", "overlong_lines", "truncated_lines",
                            "comment_lines", "sequence_gaps", "lost_frames", "duplicate_frames",
                            "sequence_restarts"}) {
@@ -207,6 +207,7 @@ void SerialLink::run() {
         const StampNs arrival = wall_now_ns();
         if (n > 0) {
           last_byte = steady_now_ns();
+          diagnostics_.count("serial/bytes", static_cast<uint64_t>(n));
           splitter.feed(buffer, static_cast<size_t>(n), [&](std::string_view line, bool overlong, size_t wire_bytes) {
             handle_line(line, overlong, wire_bytes, arrival);
           });

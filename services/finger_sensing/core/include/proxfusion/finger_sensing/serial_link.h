@@ -14,7 +14,7 @@
 // the line's time on the wire, by default), then posted to the executor. When the device errors,
 // hangs up or goes silent for silence_timeout, the link closes it and reopens it every
 // reconnect_period until it is back. Counters (on the Diagnostics given):
-//   serial/frames, serial/connects, serial/disconnects, serial/open_failures,
+//   serial/bytes, serial/frames, serial/connects, serial/disconnects, serial/open_failures,
 //   serial/silent_reconnects, serial/malformed_lines, serial/short_frames, serial/long_frames,
 //   serial/overlong_lines, serial/truncated_lines, serial/comment_lines, serial/sequence_gaps,
 //   serial/lost_frames, serial/duplicate_frames, serial/sequence_restarts
