@@ -32,6 +32,10 @@ if(PROXFUSION_BUILD_TESTS)
     SOURCES test/serial_link_pty_test.cpp
     LINK finger_sensing_core util
     LABELS unit TIMEOUT 60)
+  proxfusion_add_test(finger_sensing_adapter_test
+    SOURCES test/finger_sensing_adapter_test.cpp
+    LINK finger_sensing_adapter util
+    LABELS unit)
 endif()
 
 
