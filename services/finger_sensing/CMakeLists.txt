@@ -36,6 +36,11 @@ if(PROXFUSION_BUILD_TESTS)
     SOURCES test/finger_sensing_adapter_test.cpp
     LINK finger_sensing_adapter util
     LABELS unit)
+  # Over loopback DDS with the real executable; the test process plays the simulator.
+  proxfusion_add_test(finger_sensing_dds_test
+    SOURCES test/finger_sensing_dds_test.cpp
+    LINK proxfusion_test_harness finger_sensing_core
+    LABELS integration DEPENDS finger_sensing TIMEOUT 180)
 endif()
 
 

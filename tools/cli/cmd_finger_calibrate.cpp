@@ -44,9 +44,11 @@ int run_finger_calibrate(Args args) {
   fs::FitOptions options;
   options.fit_base = take_flag(args, "--fit-base");
   const std::string surface = take_option(args, "--surface", "reference");
-  options.noise_floor_sigmas = std::stod(take_option(args, "--noise-floor-sigmas", "5"));
-  options.min_noise_floor = std::stod(take_option(args, "--min-noise-floor", "30"));
-  options.default_noise_floor = std::stod(take_option(args, "--default-noise-floor", "40"));
+  options.noise_floor_sigmas =
+      std::stod(take_option(args, "--noise-floor-sigmas", std::to_string(options.noise_floor_sigmas)));
+  options.min_noise_floor = std::stod(take_option(args, "--min-noise-floor", std::to_string(options.min_noise_floor)));
+  options.default_noise_floor =
+      std::stod(take_option(args, "--default-noise-floor", std::to_string(options.default_noise_floor)));
   std::vector<std::string> notes;
   for (std::string note; !(note = take_option(args, "--note", "")).empty();) notes.push_back("# " + note);
   if (args.size() != 1 || out_path.empty()) {

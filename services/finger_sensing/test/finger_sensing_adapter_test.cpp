@@ -142,7 +142,9 @@ TEST(FingerSensingAdapter, PairsEachSampleWithTheArmAndGripperStateAtItsStamp) {
 }
 
 TEST(FingerSensingAdapter, CountsSamplesThatCannotBePaired) {
-  Rig rig;
+  Rig rig(false);
+  rig.config.mutable_pairing()->set_max_wait_s(0.05);
+  rig.start();
   rig.arm_pub.publish(arm_msg(kT0 + 100 * kMs, tool_at(0.4)));
   rig.gripper_pub.publish(gripper_msg(kT0 + 100 * kMs, 0.04));
   rig.spin();
@@ -156,10 +158,17 @@ TEST(FingerSensingAdapter, CountsSamplesThatCannotBePaired) {
   rig.gripper_pub.publish(gripper_msg(kT0 + 400 * kMs, 0.04));
   rig.spin();
   EXPECT_EQ(rig.counter("unpaired/gap"), 1u);
-  // The arm stops publishing: samples more than max_wait (0.5 s) behind the newest are given up.
-  for (uint32_t k = 0; k < 80; ++k) rig.counts_pub.publish(counts_msg(kT0 + 410 * kMs + k * 10 * kMs, 3 + k, rig.base_counts()));
+  // The arm stops publishing: samples that waited more than max_wait (50 ms of host time here)
+  // are given up when the next one arrives.
+  for (uint32_t k = 0; k < 40; ++k) {
+    rig.counts_pub.publish(counts_msg(kT0 + 410 * kMs + k * 10 * kMs, 3 + k, rig.base_counts()));
+  }
   rig.spin();
-  EXPECT_EQ(rig.counter("unpaired/timeout"), 80u - 51u);
+  EXPECT_EQ(rig.counter("unpaired/timeout"), 0u) << "waited 20 ms only";
+  rig.executor.spin_until([] { return false; }, 80ms);  // the time the timeout is about
+  rig.counts_pub.publish(counts_msg(kT0 + 900 * kMs, 50, rig.base_counts()));
+  rig.spin();
+  EXPECT_EQ(rig.counter("unpaired/timeout"), 40u);
   EXPECT_TRUE(rig.states.empty());
   EXPECT_EQ(rig.adapter->pairing_stats().paired, 0u);
 }

@@ -89,7 +89,7 @@ TEST(Fit, ReportsResidualsAndTheNoiseFloorFromTheBaseSpread) {
   EXPECT_GT(fit.rms_cm, 0.0);
   EXPECT_GE(fit.max_cm, fit.rms_cm);
   EXPECT_NEAR(fit.base_spread, 8.0, 5.0);
-  EXPECT_DOUBLE_EQ(fit.calibration.noise_floor, std::max(30.0, 5.0 * fit.base_spread));
+  EXPECT_DOUBLE_EQ(fit.calibration.noise_floor, std::max(50.0, 6.0 * fit.base_spread));
 }
 
 TEST(Fit, LeavesSaturatedReadingsOut) {

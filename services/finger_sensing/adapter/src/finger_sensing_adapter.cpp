@@ -88,7 +88,7 @@ void FingerSensingAdapter::on_raw_sample(const RawSample& sample) {
   if (base_.active()) {
     if (const std::optional<BaseResult> result = base_.add(sample.counts)) finish_base_measurement(*result);
   }
-  pairer_.add_sample(sample);
+  pairer_.add_sample(sample, steady_now_ns());
   sync_pairing_counters();
 }
 
@@ -101,7 +101,7 @@ void FingerSensingAdapter::on_arm(const proxfusion_msgs::msg::ArmState& msg) {
     PF_LOG_THROTTLED(Warn, 5.0) << "dropped a malformed arm state: " << problem;
     return;
   }
-  pairer_.add_arm(stamp, X_BaseTool);
+  pairer_.add_arm(stamp, X_BaseTool, steady_now_ns());
   sync_pairing_counters();
 }
 
@@ -114,7 +114,7 @@ void FingerSensingAdapter::on_gripper(const proxfusion_msgs::msg::GripperState& 
     PF_LOG_THROTTLED(Warn, 5.0) << "dropped a malformed gripper state: " << problem;
     return;
   }
-  pairer_.add_gripper(stamp, width);
+  pairer_.add_gripper(stamp, width, steady_now_ns());
   sync_pairing_counters();
 }
 

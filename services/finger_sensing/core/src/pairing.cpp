@@ -5,24 +5,27 @@ namespace proxfusion::finger_sensing {
 StatePairer::StatePairer(const PairingSettings& settings, Output output)
     : settings_(settings), output_(std::move(output)), arm_(settings.history_ns), gripper_(settings.history_ns) {}
 
-void StatePairer::add_arm(StampNs stamp, const Isometry3& X_BaseTool) {
+void StatePairer::add_arm(StampNs stamp, const Isometry3& X_BaseTool, StampNs now_ns) {
+  now_ns_ = std::max(now_ns_, now_ns);
   if (!arm_.insert(stamp, X_BaseTool)) ++stats_.out_of_order_states;
   drain();
 }
 
-void StatePairer::add_gripper(StampNs stamp, double width) {
+void StatePairer::add_gripper(StampNs stamp, double width, StampNs now_ns) {
+  now_ns_ = std::max(now_ns_, now_ns);
   if (!gripper_.insert(stamp, width)) ++stats_.out_of_order_states;
   drain();
 }
 
-void StatePairer::add_sample(const RawSample& sample) {
+void StatePairer::add_sample(const RawSample& sample, StampNs now_ns) {
+  now_ns_ = std::max(now_ns_, now_ns);
   if (have_sample_ && sample.stamp <= last_sample_stamp_) {
     ++stats_.out_of_order_samples;
     return;
   }
   have_sample_ = true;
   last_sample_stamp_ = sample.stamp;
-  pending_.push_back(sample);
+  pending_.push_back({sample, now_ns});
   while (pending_.size() > settings_.max_pending) {
     pending_.pop_front();
     unpaired(&stats_.overflow, "overflow");
@@ -37,14 +40,14 @@ void StatePairer::unpaired(uint64_t* counter, const char* reason) {
 
 void StatePairer::drain() {
   while (!pending_.empty()) {
-    const RawSample& sample = pending_.front();
+    const RawSample& sample = pending_.front().sample;
     const StampNs t = sample.stamp;
     const bool arm_past = !arm_.empty() && arm_.newest().stamp >= t;
     const bool gripper_past = !gripper_.empty() && gripper_.newest().stamp >= t;
     if (!arm_past || !gripper_past) {
-      // Still waiting for a state at or after t; give up once the samples have moved on by
-      // max_wait (in sample time: the wall clock says nothing about simulated time).
-      if (last_sample_stamp_ - t > settings_.max_wait_ns) {
+      // Still waiting for a state at or after t; give up when none came within max_wait of
+      // host time (the stream stopped).
+      if (now_ns_ - pending_.front().received_ns > settings_.max_wait_ns) {
         pending_.pop_front();
         unpaired(&stats_.timeout, "timeout");
         continue;

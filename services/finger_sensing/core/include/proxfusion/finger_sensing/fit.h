@@ -37,9 +37,9 @@ struct FitOptions {
   int max_iterations = 200;
   /// Noise floor: max(min_noise_floor, noise_floor_sigmas * spread of the base readings), or
   /// default_noise_floor without base readings.
-  double noise_floor_sigmas = 5.0;
-  double min_noise_floor = 30.0;
-  double default_noise_floor = 40.0;
+  double noise_floor_sigmas = 6.0;
+  double min_noise_floor = 50.0;
+  double default_noise_floor = 50.0;
 };
 
 struct SensorFit {

@@ -5,7 +5,10 @@
 // histories reach past its stamp; it is unpairable (dropped and counted by reason) when:
 //   before_history  it is older than the oldest state kept (the states started later);
 //   gap             the bracketing states are further apart than max_state_gap;
-//   timeout         no state past it arrived within max_wait of sample time (a stream stopped);
+//   timeout         no state past it arrived within max_wait of host time after the sample did
+//                   (a stream stopped). Host time, not sample time: a simulator in fast mode
+//                   publishes bursts, and one topic's burst may arrive well ahead of another's
+//                   in sample time while only milliseconds apart on the host;
 //   overflow        more than max_pending samples are waiting.
 #include <functional>
 #include <string>
@@ -17,7 +20,7 @@ namespace proxfusion::finger_sensing {
 
 struct PairingSettings {
   StampNs max_state_gap_ns = 100'000'000;
-  StampNs max_wait_ns = 500'000'000;
+  StampNs max_wait_ns = 1'000'000'000;  ///< host time
   size_t max_pending = 2000;
   StampNs history_ns = 2 * kNsPerSecond;
 };
@@ -47,9 +50,10 @@ class StatePairer {
   /// `output` receives every paired sample, in stamp order, from inside the add_* calls.
   StatePairer(const PairingSettings& settings, Output output);
 
-  void add_arm(StampNs stamp, const Isometry3& X_BaseTool);
-  void add_gripper(StampNs stamp, double width);
-  void add_sample(const RawSample& sample);
+  /// `now_ns`: when the state or sample reached this host (steady clock), for the timeout.
+  void add_arm(StampNs stamp, const Isometry3& X_BaseTool, StampNs now_ns);
+  void add_gripper(StampNs stamp, double width, StampNs now_ns);
+  void add_sample(const RawSample& sample, StampNs now_ns);
 
   const PairingStats& stats() const { return stats_; }
   size_t pending() const { return pending_.size(); }
@@ -64,7 +68,12 @@ class StatePairer {
   Output output_;
   TimeSeries<Isometry3> arm_;
   TimeSeries<double> gripper_;
-  std::deque<RawSample> pending_;
+  struct Pending {
+    RawSample sample;
+    StampNs received_ns;
+  };
+  std::deque<Pending> pending_;
+  StampNs now_ns_ = 0;
   StampNs last_sample_stamp_ = 0;
   bool have_sample_ = false;
   PairingStats stats_;

@@ -51,7 +51,7 @@ std::array<SensorModel, kSensors> draw_sensor_models(uint64_t seed);
 
 /// The model's noiseless constants as a calibration (what a perfect fit on the reference surface
 /// would give), with the given noise floor.
-SensorCalibration calibration_of(const SensorModel& model, double noise_floor = 40.0);
+SensorCalibration calibration_of(const SensorModel& model, double noise_floor = 50.0);
 /// The inverse: a model whose noiseless response is the calibration's (noise from the defaults).
 SensorModel model_of(const SensorCalibration& calibration);
 
