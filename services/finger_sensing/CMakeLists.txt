@@ -44,3 +44,10 @@ if(PROXFUSION_BUILD_TESTS)
 endif()
 
 
+
+proxfusion_add_benchmark(finger_sensing_bench
+  SOURCES bench/finger_sensing_bench.cpp
+  LINK finger_sensing_adapter proxfusion_test_harness)
+if(TARGET finger_sensing_bench)
+  add_dependencies(finger_sensing_bench finger_sensing)
+endif()
