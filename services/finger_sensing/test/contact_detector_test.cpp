@@ -18,7 +18,8 @@ using testing::Motion;
 struct Trial {
   bool detected = false;
   bool early = false;            // declared before the pad touched
-  double onset_error = 0.0;      // onset time - true contact time, in samples
+  double onset_error = 0.0;      // onset time - true contact time, in samples (refined)
+  double decision_onset_error = 0.0;  // the same, as estimated when contact was declared
   double position_error = 0.0;   // onset position - surface, m
   double decision_travel = 0.0;  // travel past the surface when contact was declared, m
   size_t releases = 0;
@@ -45,6 +46,8 @@ Trial run(const SensorModel& model, const Motion& motion, double surface, double
       trial.detected = true;
       trial.early = motion.positions[k] < surface;
       trial.decision_travel = motion.positions[k] - surface;
+      trial.decision_onset_error = static_cast<double>(detector.last_contact().onset_stamp) / kSamplePeriodNs -
+                                   true_contact_time(motion, surface);
     }
     if (change == ContactChange::kRelease) ++trial.releases;
   }
@@ -72,7 +75,7 @@ TEST(ContactDetector, FindsTheTrueContactTimeForDarkToBrightSurfaces) {
   std::cout << "continuous approach at 10 mm/s, pressing 2 mm; onset error in samples (10 ms)\n";
   for (double cos_incidence : {1.0, 0.8}) {
     for (double r : kReflectivities) {
-      std::vector<double> errors, travel;
+      std::vector<double> errors, decision_errors, travel;
       for (int t = 0; t < kTrials; ++t) {
         const double surface = 0.05 + offset(rng);
         const Motion motion = testing::continuous_motion(0.0, 0.01, static_cast<size_t>((surface + 0.002) / 1e-4));
@@ -80,6 +83,7 @@ TEST(ContactDetector, FindsTheTrueContactTimeForDarkToBrightSurfaces) {
         ASSERT_TRUE(trial.detected) << "r " << r << " trial " << t;
         ASSERT_FALSE(trial.early) << "r " << r << " trial " << t;
         errors.push_back(std::abs(trial.onset_error));
+        decision_errors.push_back(std::abs(trial.decision_onset_error));
         travel.push_back(trial.decision_travel);
       }
       const double within_two = std::count_if(errors.begin(), errors.end(), [](double e) { return e <= 2.0; }) /
@@ -88,11 +92,14 @@ TEST(ContactDetector, FindsTheTrueContactTimeForDarkToBrightSurfaces) {
                 << percentile(errors, 0.5) << ", p95 " << percentile(errors, 0.95) << ", max "
                 << percentile(errors, 1.0) << "; within 2 samples " << 100 * within_two
                 << " %; decided after " << 1000 * percentile(travel, 0.5) << " mm (max "
-                << 1000 * percentile(travel, 1.0) << " mm)\n";
+                << 1000 * percentile(travel, 1.0) << " mm), onset as estimated then: median "
+                << percentile(decision_errors, 0.5) << ", p95 " << percentile(decision_errors, 0.95) << "\n";
       EXPECT_LE(percentile(errors, 0.5), 1.0) << "r " << r;
       EXPECT_GE(within_two, 0.95) << "r " << r;
       EXPECT_LE(percentile(errors, 1.0), 4.0) << "r " << r;
       EXPECT_LE(percentile(travel, 1.0), 0.0012) << "r " << r;
+      // Before the refinement (a behaviour that stops at the first SAI gets this one).
+      EXPECT_LE(percentile(decision_errors, 0.95), 3.0) << "r " << r;
     }
   }
 }
