@@ -33,7 +33,9 @@ std::vector<std::string> leading_comments(const std::string& path) {
 std::string utc_now() {
   const std::time_t now = std::time(nullptr);
   char text[32];
-  std::strftime(text, sizeof(text), "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  std::strftime(text, sizeof(text), "%Y-%m-%dT%H:%M:%SZ", &utc);
   return text;
 }
 
@@ -52,9 +54,10 @@ int run_finger_calibrate(Args args) {
   std::vector<std::string> notes;
   for (std::string note; !(note = take_option(args, "--note", "")).empty();) notes.push_back("# " + note);
   if (args.size() != 1 || out_path.empty()) {
-    std::cerr << "usage: proxfusion finger-calibrate SAMPLES --out FILE [--fit-base] [--surface NAME] [--note TEXT]...\n"
-                 "         [--noise-floor-sigmas K] [--min-noise-floor N] [--default-noise-floor N]\n"
-                 "SAMPLES: CSV 'sensor,distance_m,count', distance_m 'base' for readings with nothing in front\n";
+    std::cerr
+        << "usage: proxfusion finger-calibrate SAMPLES --out FILE [--fit-base] [--surface NAME] [--note TEXT]...\n"
+           "         [--noise-floor-sigmas K] [--min-noise-floor N] [--default-noise-floor N]\n"
+           "SAMPLES: CSV 'sensor,distance_m,count', distance_m 'base' for readings with nothing in front\n";
     return 2;
   }
   const std::string samples_path = args[0];
@@ -113,11 +116,11 @@ int run_finger_calibrate(Args args) {
   report.set_rms_residual_cm(n_cm ? std::sqrt(ss_cm / n_cm) : 0.0);
 
   if (all_ok) {
-    std::vector<std::string> header = {fs::kCalibrationFileHeader,
-                                       "# Written by `proxfusion finger-calibrate " + samples_path + " --out " +
-                                           out_path + "` on " + utc_now() + ".",
-                                       "# RMS residuals over every sensor: " + std::to_string(report.rms_residual_counts()) +
-                                           " counts, " + std::to_string(report.rms_residual_cm()) + " cm."};
+    std::vector<std::string> header = {
+        fs::kCalibrationFileHeader,
+        "# Written by `proxfusion finger-calibrate " + samples_path + " --out " + out_path + "` on " + utc_now() + ".",
+        "# RMS residuals over every sensor: " + std::to_string(report.rms_residual_counts()) + " counts, " +
+            std::to_string(report.rms_residual_cm()) + " cm."};
     header.insert(header.end(), notes.begin(), notes.end());
     const std::vector<std::string> comments = leading_comments(samples_path);
     if (!comments.empty()) header.push_back("# From the samples file:");

@@ -43,7 +43,9 @@ struct Latencies {
   void report(benchmark::State& state) {
     if (us.empty()) return;
     std::sort(us.begin(), us.end());
-    const auto at = [&](double p) { return us[std::min(us.size() - 1, static_cast<size_t>(p * (us.size() - 1) + 0.5))]; };
+    const auto at = [&](double p) {
+      return us[std::min(us.size() - 1, static_cast<size_t>(p * (us.size() - 1) + 0.5))];
+    };
     state.counters["p50_us"] = at(0.50);
     state.counters["p95_us"] = at(0.95);
     state.counters["p99_us"] = at(0.99);
@@ -83,8 +85,7 @@ struct Scene {
       const auto poses = pf::robot::sensor_poses(geometry, X, widths[k]);
       for (int i = 0; i < fs::kSensors; ++i) {
         // Inner sensors: a 3 cm box face; tips: the table.
-        const double distance = pf::robot::is_tip(i) ? poses[i].translation().z() - table_top
-                                                     : 0.5 * widths[k] - 0.015;
+        const double distance = pf::robot::is_tip(i) ? poses[i].translation().z() - table_top : 0.5 * widths[k] - 0.015;
         s.raw.counts[i] = fs::draw_count(models[i], fs::SurfaceView{fs::to_centimetres(distance), 0.5, 1.0}, rng);
       }
       samples.push_back(s);
@@ -261,8 +262,8 @@ void BM_DdsLoopbackBurst(benchmark::State& state) {
       dds.peer->send(s.samples[dds.sequence % s.samples.size()], dds.next_stamp(), dds.sequence);
       ++dds.sequence;
     }
-    const bool got = dds.system.executor().spin_until([&] { return dds.peer->states >= want; }, 10s,
-                                                      std::chrono::microseconds(100));
+    const bool got =
+        dds.system.executor().spin_until([&] { return dds.peer->states >= want; }, 10s, std::chrono::microseconds(100));
     state.SetIterationTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     if (!got) state.SkipWithError("the burst did not come back");
   }

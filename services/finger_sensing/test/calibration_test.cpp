@@ -20,8 +20,8 @@ SensorCalibration make(double a, double b, double c, double floor = 40.0) {
 }
 
 TEST(Equation1, AndItsInverseRoundTrip) {
-  for (const SensorCalibration& cal : {make(18000, 0.35, 2200), make(17280, 0.34, 1800), make(18720, 0.36, 2600),
-                                       make(500, 0.8, 100)}) {
+  for (const SensorCalibration& cal :
+       {make(18000, 0.35, 2200), make(17280, 0.34, 1800), make(18720, 0.36, 2600), make(500, 0.8, 100)}) {
     for (double x = 0.0; x <= 6.0; x += 0.125) {
       const double y = count_at_cm(cal, x);
       EXPECT_NEAR(equation1_cm(cal, y), x, 1e-9) << "a " << cal.a << " b " << cal.b << " x " << x;
@@ -119,7 +119,8 @@ TEST(CalibrationFile, RejectsMissingDuplicateAndImpossibleSensors) {
                     "sensor 4 is listed twice");
   expect_load_error("b_one", sixteen_sensors_except(2, "sensor { sensor: 2 a: 18000 b: 1 c: 2000 }\n"), "must be < 1");
   expect_load_error("a_zero", sixteen_sensors_except(2, "sensor { sensor: 2 a: 0 b: 0.3 c: 2000 }\n"), "sensor[15].a");
-  expect_load_error("index", sixteen_sensors_except(-1, "sensor { sensor: 16 a: 1 b: 0.3 c: 1 }\n"), "sensor[16].sensor");
+  expect_load_error("index", sixteen_sensors_except(-1, "sensor { sensor: 16 a: 1 b: 0.3 c: 1 }\n"),
+                    "sensor[16].sensor");
   expect_load_error("no_c", sixteen_sensors_except(0, "sensor { sensor: 0 a: 18000 b: 0.3 }\n"), "is required");
 }
 

@@ -17,11 +17,11 @@ using testing::Motion;
 
 struct Trial {
   bool detected = false;
-  bool early = false;            // declared before the pad touched
-  double onset_error = 0.0;      // onset time - true contact time, in samples (refined)
+  bool early = false;                 // declared before the pad touched
+  double onset_error = 0.0;           // onset time - true contact time, in samples (refined)
   double decision_onset_error = 0.0;  // the same, as estimated when contact was declared
-  double position_error = 0.0;   // onset position - surface, m
-  double decision_travel = 0.0;  // travel past the surface when contact was declared, m
+  double position_error = 0.0;        // onset position - surface, m
+  double decision_travel = 0.0;       // travel past the surface when contact was declared, m
   size_t releases = 0;
 };
 
@@ -90,10 +90,10 @@ TEST(ContactDetector, FindsTheTrueContactTimeForDarkToBrightSurfaces) {
                                 static_cast<double>(errors.size());
       std::cout << "  r " << std::setw(4) << r << " cos " << cos_incidence << ": |error| median "
                 << percentile(errors, 0.5) << ", p95 " << percentile(errors, 0.95) << ", max "
-                << percentile(errors, 1.0) << "; within 2 samples " << 100 * within_two
-                << " %; decided after " << 1000 * percentile(travel, 0.5) << " mm (max "
-                << 1000 * percentile(travel, 1.0) << " mm), onset as estimated then: median "
-                << percentile(decision_errors, 0.5) << ", p95 " << percentile(decision_errors, 0.95) << "\n";
+                << percentile(errors, 1.0) << "; within 2 samples " << 100 * within_two << " %; decided after "
+                << 1000 * percentile(travel, 0.5) << " mm (max " << 1000 * percentile(travel, 1.0)
+                << " mm), onset as estimated then: median " << percentile(decision_errors, 0.5) << ", p95 "
+                << percentile(decision_errors, 0.95) << "\n";
       EXPECT_LE(percentile(errors, 0.5), 1.0) << "r " << r;
       EXPECT_GE(within_two, 0.95) << "r " << r;
       EXPECT_LE(percentile(errors, 1.0), 4.0) << "r " << r;

@@ -96,7 +96,8 @@ TEST(FingerProcessor, ClosingOnABoxFindsContactOnTheInnerSensorsThatFaceIt) {
   FingerReading reading;
   for (size_t k = 0; k < widths.size(); ++k) {
     const Counts counts = testing::counts_for(rig.models, rig.settings.geometry, X_BaseTool, widths[k], {box}, rng);
-    processor.process(rig.sample(static_cast<StampNs>(k + 1) * kSamplePeriodNs, X_BaseTool, widths[k], counts), &reading);
+    processor.process(rig.sample(static_cast<StampNs>(k + 1) * kSamplePeriodNs, X_BaseTool, widths[k], counts),
+                      &reading);
     const auto poses = robot::sensor_poses(rig.settings.geometry, X_BaseTool, widths[k]);
     for (int i = 0; i < kSensors; ++i) {
       const auto view = testing::view_of(box, poses[i]);

@@ -81,9 +81,8 @@ struct Rig {
 
   explicit Rig(bool start = true) {
     for (int i = 0; i < kSensors; ++i) calibration.sensors[i] = calibration_of(models[i]);
-    state_sub = test_node.subscribe<FingerState>("rt/finger/state", qos::kState,
-                                                 [this](const FingerState& s) { states.push_back(s); },
-                                                 SubscribeOptions{10000});
+    state_sub = test_node.subscribe<FingerState>(
+        "rt/finger/state", qos::kState, [this](const FingerState& s) { states.push_back(s); }, SubscribeOptions{10000});
     points_sub = test_node.subscribe<sensor_msgs::msg::PointCloud2>(
         "rt/finger/proximity_points", qos::kSensor,
         [this](const sensor_msgs::msg::PointCloud2& c) { clouds.push_back(c); }, SubscribeOptions{10000});
@@ -100,7 +99,9 @@ struct Rig {
   bool spin_until(const std::function<bool()>& done, std::chrono::milliseconds timeout = 2s) {
     return executor.spin_until(done, timeout, 1ms);
   }
-  void spin() { executor.spin_until([] { return false; }, 20ms, 1ms); }
+  void spin() {
+    executor.spin_until([] { return false; }, 20ms, 1ms);
+  }
   uint64_t counter(const std::string& name) const { return service_diagnostics.value(name); }
   Counts base_counts() const {
     Counts counts;
@@ -231,8 +232,8 @@ TEST(FingerSensingAdapter, PublishesDistancesAndColouredPointsOfEachFinger) {
     const StampNs t = kT0 + k * 10 * kMs;
     rig.arm_pub.publish(arm_msg(t, X_BaseTool));
     rig.gripper_pub.publish(gripper_msg(t, width));
-    rig.counts_pub.publish(counts_msg(
-        t, k, testing::counts_for(rig.models, robot::GripperGeometry{}, X_BaseTool, width, {box}, rng)));
+    rig.counts_pub.publish(
+        counts_msg(t, k, testing::counts_for(rig.models, robot::GripperGeometry{}, X_BaseTool, width, {box}, rng)));
   }
   ASSERT_TRUE(rig.spin_until([&] { return rig.states.size() == 3 && rig.clouds.size() == 3; }));
   const auto poses = robot::sensor_poses(robot::GripperGeometry{}, X_BaseTool, width);
@@ -471,8 +472,8 @@ Made make_from(Rig& rig, const std::string& text, const std::string& config_path
   Made made;
   try {
     const ConfigFile file = ConfigFile::load(config_path, &rig.config);
-    ServiceContext context{"finger_sensing", "test", config_path, rig.executor, rig.service_diagnostics,
-                           rig.service_node, file};
+    ServiceContext context{"finger_sensing",        "test",           config_path, rig.executor,
+                           rig.service_diagnostics, rig.service_node, file};
     made.adapter = make_finger_sensing(context, rig.config);
   } catch (const ConfigError& error) {
     made.error = error.what();

@@ -52,9 +52,9 @@ struct Observer {
   Publisher<proxfusion_msgs::msg::ProximityScanRequest> scan_pub;
 
   explicit Observer(Node& node) {
-    state_sub = node.subscribe<FingerState>("rt/finger/state", qos::kState,
-                                            [this](const FingerState& s) { states.push_back(s); },
-                                            SubscribeOptions{100000});
+    state_sub = node.subscribe<FingerState>(
+        "rt/finger/state", qos::kState, [this](const FingerState& s) { states.push_back(s); },
+        SubscribeOptions{100000});
     points_sub = node.subscribe<sensor_msgs::msg::PointCloud2>(
         "rt/finger/proximity_points", qos::kSensor,
         [this](const sensor_msgs::msg::PointCloud2& c) { clouds.push_back(c); }, SubscribeOptions{100000});
@@ -100,7 +100,8 @@ class SyntheticWorld : public FingerWorld {
   void move_to(const Isometry3& X_BaseTool, double width, double speed, int hold_samples) override {
     const Isometry3 from = X_;
     const double from_width = width_;
-    const double length = std::max((X_BaseTool.translation() - from.translation()).norm(), std::abs(width - from_width));
+    const double length =
+        std::max((X_BaseTool.translation() - from.translation()).norm(), std::abs(width - from_width));
     const int steps = std::max(1, static_cast<int>(std::ceil(length / (speed * 0.01) - 1e-9)));
     for (int k = 1; k <= steps + hold_samples; ++k) {
       const double t = std::min(1.0, static_cast<double>(k) / steps);
@@ -254,9 +255,12 @@ TEST(FingerSensingDds, ASensorFacingACubeFaceReportsItsDistance) {
   for (int i = 0; i < kSensors; ++i) {
     EXPECT_TRUE(msgs::to_eigen(states.back().s()[i]).isApprox(poses[i], 1e-6)) << i;
   }
-  ASSERT_TRUE(s.system.wait_for([&] { return s.observer->counters.count("states/published") &&
-                                             s.observer->counters["states/published"] == world.samples(); },
-                                10s))
+  ASSERT_TRUE(s.system.wait_for(
+      [&] {
+        return s.observer->counters.count("states/published") &&
+               s.observer->counters["states/published"] == world.samples();
+      },
+      10s))
       << s.system.logs();
   EXPECT_EQ(s.observer->counters["unpaired/gap"] + s.observer->counters["unpaired/timeout"] +
                 s.observer->counters["unpaired/before_history"] + s.observer->counters["unpaired/overflow"],

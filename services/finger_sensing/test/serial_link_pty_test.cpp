@@ -89,15 +89,15 @@ TEST(SerialLinkPty, PlaysARecordingAndCountsEveryMalformedLine) {
   // Malformed input of every kind; the link keeps reading.
   f.samples.clear();
   pty.write_text(frame(1120));
-  pty.write_text("garbage\r\n");                                // not numbers
-  pty.write_text("1121 2000 2001 2002\r\n");                    // short frame
+  pty.write_text("garbage\r\n");                                             // not numbers
+  pty.write_text("1121 2000 2001 2002\r\n");                                 // short frame
   pty.write_text(frame(1121).substr(0, frame(1121).size() - 2) + " 9\r\n");  // 18 fields
-  pty.write_text(std::string(300, '7') + "\r\n");               // longer than max_line_length
-  pty.write_text("1121 70000" + frame(0).substr(frame(0).find(' ') + 5));  // count above 65535
-  pty.write_text(std::string("\x00\x13\xfe\x80", 4) + "\n");   // line noise
+  pty.write_text(std::string(300, '7') + "\r\n");                            // longer than max_line_length
+  pty.write_text("1121 70000" + frame(0).substr(frame(0).find(' ') + 5));    // count above 65535
+  pty.write_text(std::string("\x00\x13\xfe\x80", 4) + "\n");                 // line noise
   pty.write_text(frame(1121));
-  pty.write_text(frame(1121));                                  // the same frame twice
-  pty.write_text(frame(1125));                                  // 3 frames lost
+  pty.write_text(frame(1121));  // the same frame twice
+  pty.write_text(frame(1125));  // 3 frames lost
   // A frame split across two writes arrives whole.
   const std::string split = frame(1126);
   pty.write_text(split.substr(0, 20));

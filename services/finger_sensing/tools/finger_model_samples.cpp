@@ -30,13 +30,20 @@ int main(int argc, char** argv) {
       }
       return argv[++i];
     };
-    if (arg == "--out") out_path = value();
-    else if (arg == "--seed") seed = std::stoull(value());
-    else if (arg == "--reflectivity") reflectivity = std::stod(value());
-    else if (arg == "--max-distance") max_distance = std::stod(value());
-    else if (arg == "--step") step = std::stod(value());
-    else if (arg == "--repeats") repeats = std::stoi(value());
-    else if (arg == "--base") base = std::stoi(value());
+    if (arg == "--out")
+      out_path = value();
+    else if (arg == "--seed")
+      seed = std::stoull(value());
+    else if (arg == "--reflectivity")
+      reflectivity = std::stod(value());
+    else if (arg == "--max-distance")
+      max_distance = std::stod(value());
+    else if (arg == "--step")
+      step = std::stod(value());
+    else if (arg == "--repeats")
+      repeats = std::stoi(value());
+    else if (arg == "--base")
+      base = std::stoi(value());
     else {
       std::cerr << "usage: finger_model_samples --out FILE [--seed N] [--reflectivity R] [--max-distance M]\n"
                    "                            [--step M] [--repeats K] [--base N]\n";
@@ -55,8 +62,8 @@ int main(int argc, char** argv) {
       << max_distance << " --step " << step << " --repeats " << repeats << " --base " << base << "\n";
   for (int i = 0; i < fs::kSensors; ++i) {
     char line[160];
-    std::snprintf(line, sizeof(line), "# truth sensor %2d: a = %.2f, b = %.5f, c = %.2f\n", i, models[i].a,
-                  models[i].b, models[i].c);
+    std::snprintf(line, sizeof(line), "# truth sensor %2d: a = %.2f, b = %.5f, c = %.2f\n", i, models[i].a, models[i].b,
+                  models[i].c);
     out << line;
   }
   out << "sensor,distance_m,count\n";

@@ -11,7 +11,8 @@ std::string to_raw_sample(const proxfusion_msgs::msg::FingerRawCounts& msg, RawS
   const StampNs stamp = msgs::to_stamp(msg.header().stamp());
   if (stamp <= 0) return "no stamp";
   for (int i = 0; i < kSensors; ++i) {
-    if (msg.counts()[i] > kMaxCount) return "count " + std::to_string(i) + " above 65535: " + std::to_string(msg.counts()[i]);
+    if (msg.counts()[i] > kMaxCount)
+      return "count " + std::to_string(i) + " above 65535: " + std::to_string(msg.counts()[i]);
   }
   sample->stamp = stamp;
   sample->sequence = msg.sequence_number();
@@ -62,7 +63,7 @@ sensor_msgs::msg::PointCloud2 to_point_cloud(const std::vector<ProximityPoint>& 
   };
   using sensor_msgs::msg::PointField_Constants::FLOAT32;
   using sensor_msgs::msg::PointField_Constants::UINT8;
-  const FieldSpec specs[] = {{"x", 0, FLOAT32},  {"y", 4, FLOAT32},       {"z", 8, FLOAT32},
+  const FieldSpec specs[] = {{"x", 0, FLOAT32},    {"y", 4, FLOAT32},     {"z", 8, FLOAT32},
                              {"rgb", 12, FLOAT32}, {"sensor", 16, UINT8}, {"finger", 17, UINT8}};
   for (const FieldSpec& spec : specs) {
     sensor_msgs::msg::PointField field;

@@ -38,14 +38,14 @@ FingerSensingAdapter::FingerSensingAdapter(Node& node, const pb::FingerSensingCo
       scan_(config.scan().max_points()) {
   const pb::FingerSensingTopics& topics = config_.topics();
   Diagnostics& diagnostics = node_.diagnostics();
-  for (const std::string& topic : {topics.arm_state(), topics.gripper_state(), topics.scan_request(),
-                                   topics.calibration_request()}) {
+  for (const std::string& topic :
+       {topics.arm_state(), topics.gripper_state(), topics.scan_request(), topics.calibration_request()}) {
     diagnostics.counter("malformed/" + topic);
   }
-  for (const char* name : {"unpaired/before_history", "unpaired/gap", "unpaired/timeout", "unpaired/overflow",
-                           "out_of_order/samples", "out_of_order/states", "states/published", "contacts/detected",
-                           "contacts/released", "scan/dropped_points", "requests/rejected",
-                           "calibration/base_measurements", "calibration/persist_failures"}) {
+  for (const char* name :
+       {"unpaired/before_history", "unpaired/gap", "unpaired/timeout", "unpaired/overflow", "out_of_order/samples",
+        "out_of_order/states", "states/published", "contacts/detected", "contacts/released", "scan/dropped_points",
+        "requests/rejected", "calibration/base_measurements", "calibration/persist_failures"}) {
     diagnostics.counter(name);
   }
 

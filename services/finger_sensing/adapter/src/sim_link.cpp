@@ -8,8 +8,8 @@ namespace proxfusion::finger_sensing {
 
 SimLink::SimLink(Node& node, const std::string& topic, size_t queue_depth, SampleHandler on_sample)
     : node_(node), topic_(topic), on_sample_(std::move(on_sample)) {
-  for (const char* name : {"sim/frames", "sim/sequence_gaps", "sim/lost_frames", "sim/duplicate_frames",
-                           "sim/sequence_restarts"}) {
+  for (const char* name :
+       {"sim/frames", "sim/sequence_gaps", "sim/lost_frames", "sim/duplicate_frames", "sim/sequence_restarts"}) {
     node_.diagnostics().counter(name);
   }
   node_.diagnostics().counter("malformed/" + topic_);

@@ -109,7 +109,8 @@ SensorFit fit_sensor(const std::vector<std::pair<double, double>>& distance_cm_c
   }
   const size_t n = xs.size();
   const int n_params = fit.c_fitted ? 3 : 2;
-  if (std::set<double>(xs.begin(), xs.end()).size() < static_cast<size_t>(n_params) || n < static_cast<size_t>(n_params) + 1) {
+  if (std::set<double>(xs.begin(), xs.end()).size() < static_cast<size_t>(n_params) ||
+      n < static_cast<size_t>(n_params) + 1) {
     fit.message = "needs at least " + std::to_string(n_params) + " distinct distances and " +
                   std::to_string(n_params + 1) + " unsaturated samples (has " + std::to_string(n) + ")";
     return fit;
@@ -119,7 +120,7 @@ SensorFit fit_sensor(const std::vector<std::pair<double, double>>& distance_cm_c
   // are nearly at the base); then ln(y - c) = alpha + beta x by weighted least squares on the
   // samples well above it.
   double c = fit.c_fitted && base_counts.empty() ? *std::min_element(ys.begin(), ys.end()) - options.noise_sigma
-                                                  : fit.calibration.c;
+                                                 : fit.calibration.c;
   std::vector<double> sigma(n);
   for (size_t i = 0; i < n; ++i) sigma[i] = options.noise_sigma + options.noise_relative * std::max(0.0, ys[i] - c);
   Eigen::Matrix2d A = Eigen::Matrix2d::Zero();

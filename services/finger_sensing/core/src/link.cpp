@@ -4,14 +4,11 @@ namespace proxfusion::finger_sensing {
 
 SequenceTracker::Observation SequenceTracker::observe(uint32_t sequence) {
   Observation observation;
-  if (!have_last_) {
-    observation.event = Event::kFirst;
-  } else {
+  if (have_last_) {
     // Forward distance modulo 2^32: the counter wraps.
     const uint32_t ahead = sequence - last_;
-    if (ahead == 0) {
-      return {Event::kDuplicate, 0};  // last_ unchanged
-    } else if (ahead == 1) {
+    if (ahead == 0) return {Event::kDuplicate, 0};  // last_ unchanged
+    if (ahead == 1) {
       observation.event = Event::kNext;
     } else if (ahead < 0x80000000u) {
       observation.event = Event::kGap;

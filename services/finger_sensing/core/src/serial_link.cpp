@@ -39,6 +39,12 @@ bool speed_of(uint32_t baud, speed_t* speed) {
 
 bool is_separator(char ch) { return ch == ' ' || ch == '\t' || ch == ','; }
 
+// strerror() is not thread-safe, and the reader thread reports errors.
+std::string error_text(int error) {
+  char buffer[256];
+  return strerror_r(error, buffer, sizeof(buffer));  // the GNU strerror_r returns the text
+}
+
 }  // namespace
 
 bool is_supported_baud(uint32_t baud) {
@@ -126,8 +132,7 @@ SerialLink::SerialLink(const SerialSettings& settings, Executor& executor, Diagn
   // Create every counter now, so that the heartbeat lists them at zero from the start.
   for (const char* name : {"bytes", "frames", "connects", "disconnects", "open_failures", "silent_reconnects",
                            "malformed_lines", "short_frames", "long_frames", "overlong_lines", "truncated_lines",
-                           "comment_lines", "sequence_gaps", "lost_frames", "duplicate_frames",
-                           "sequence_restarts"}) {
+                           "comment_lines", "sequence_gaps", "lost_frames", "duplicate_frames", "sequence_restarts"}) {
     diagnostics_.counter(std::string("serial/") + name);
   }
   thread_ = std::thread([this] { run(); });
@@ -162,7 +167,7 @@ void SerialLink::run() {
     const int fd = open(settings_.device.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
     if (fd < 0) {
       diagnostics_.count("serial/open_failures");
-      PF_LOG_THROTTLED(Warn, 10.0) << "cannot open " << settings_.device << ": " << std::strerror(errno)
+      PF_LOG_THROTTLED(Warn, 10.0) << "cannot open " << settings_.device << ": " << error_text(errno)
                                    << "; retrying every " << settings_.reconnect_period_s << " s";
       if (!wait_or_stop(reconnect_ms)) break;
       continue;
@@ -180,12 +185,12 @@ void SerialLink::run() {
       cfsetispeed(&tio, speed);
       cfsetospeed(&tio, speed);
       if (tcsetattr(fd, TCSANOW, &tio) != 0) {
-        PF_LOG_THROTTLED(Warn, 10.0) << "cannot configure " << settings_.device << ": " << std::strerror(errno);
+        PF_LOG_THROTTLED(Warn, 10.0) << "cannot configure " << settings_.device << ": " << error_text(errno);
       }
       // Bytes buffered before we opened would get wrong arrival stamps.
       tcflush(fd, TCIFLUSH);
     } else {
-      PF_LOG_THROTTLED(Warn, 10.0) << settings_.device << " is not a tty (" << std::strerror(errno)
+      PF_LOG_THROTTLED(Warn, 10.0) << settings_.device << " is not a tty (" << error_text(errno)
                                    << "); reading it as a byte stream";
     }
     diagnostics_.count("serial/connects");

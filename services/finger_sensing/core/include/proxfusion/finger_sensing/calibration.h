@@ -22,10 +22,10 @@ inline double to_metres(double cm) { return cm * kMetresPerCentimetre; }
 inline double to_centimetres(double m) { return m / kMetresPerCentimetre; }
 
 struct SensorCalibration {
-  double a = 18000.0;        ///< counts above c with the reference surface on the pad (x = 0)
-  double b = 0.35;           ///< signal decay per cm, 0 < b < 1
-  double c = 2000.0;         ///< base value, counts
-  double noise_floor = 50.0; ///< counts above c at or below which nothing is in range
+  double a = 18000.0;         ///< counts above c with the reference surface on the pad (x = 0)
+  double b = 0.35;            ///< signal decay per cm, 0 < b < 1
+  double c = 2000.0;          ///< base value, counts
+  double noise_floor = 50.0;  ///< counts above c at or below which nothing is in range
 
   /// Informational: how the constants were obtained (kept in the file, not used to compute).
   uint32_t fit_samples = 0;

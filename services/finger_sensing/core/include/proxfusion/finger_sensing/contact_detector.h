@@ -50,22 +50,22 @@ struct ContactSettings {
   double retreat_reset_m = 0.5e-3;
   double lateral_reset_m = 2e-3;
   double refine_span_m = 2e-3;
-  double min_sample_snr = 5.0;   ///< samples with (y - c) / sigma below this are left out of the fit
-  double min_knee_snr = 30.0;    ///< the signal at the knee must stand this far above its noise
+  double min_sample_snr = 5.0;  ///< samples with (y - c) / sigma below this are left out of the fit
+  double min_knee_snr = 30.0;   ///< the signal at the knee must stand this far above its noise
   double noise_sigma_counts = 8.0;
   double noise_relative = 0.005;
   uint32_t saturation = kMaxCount;
 };
 
 struct ContactEvent {
-  StampNs onset_stamp = 0;       ///< when the sensor reached the knee (refined while in contact)
-  StampNs detected_stamp = 0;    ///< the sample that confirmed the contact
-  double onset_position_m = 0.0; ///< axial position of the knee (the detector's own origin)
-  double level = 0.0;            ///< fitted log(y - c) at the knee
-  double slope_before = 0.0;     ///< d log(y - c) / ds before the knee, 1/m
+  StampNs onset_stamp = 0;        ///< when the sensor reached the knee (refined while in contact)
+  StampNs detected_stamp = 0;     ///< the sample that confirmed the contact
+  double onset_position_m = 0.0;  ///< axial position of the knee (the detector's own origin)
+  double level = 0.0;             ///< fitted log(y - c) at the knee
+  double slope_before = 0.0;      ///< d log(y - c) / ds before the knee, 1/m
   double slope_after = 0.0;
   double significance = 0.0;
-  bool refined = false;          ///< the knee was re-fitted with refine_span of travel past it
+  bool refined = false;  ///< the knee was re-fitted with refine_span of travel past it
 };
 
 enum class ContactChange { kNone, kContact, kRelease };
@@ -113,16 +113,16 @@ class ContactDetector {
   void refine();
   double snr(double count) const;  // (y - c) / sigma(y)
   Hinge best_hinge() const;
-  HingeFit fit_at(double knee_position, size_t last_left) const;
+  HingeFit fit_at(double h, size_t last_left) const;  // the knee at position h
   StampNs crossing_stamp(const Hinge& hinge) const;
 
   ContactSettings settings_;
   SensorCalibration calibration_;
   double reference_slope_ = 0.0;  // -ln b, per m
   std::deque<Knot> window_;
-  double origin_ = 0.0;            // axial position the window's positions are relative to
-  double max_position_ = 0.0;      // relative to origin_
-  double lateral_ = 0.0;           // sideways travel since the window started
+  double origin_ = 0.0;        // axial position the window's positions are relative to
+  double max_position_ = 0.0;  // relative to origin_
+  double lateral_ = 0.0;       // sideways travel since the window started
   bool in_contact_ = false;
   bool refining_ = false;
   uint32_t below_release_ = 0;

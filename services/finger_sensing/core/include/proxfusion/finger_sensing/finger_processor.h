@@ -26,10 +26,10 @@ struct FingerReading {
   StampNs stamp = 0;
   uint32_t sequence = 0;
   StampNs arm_stamp = 0;
-  double gripper_width = 0.0;                  ///< m
-  std::array<double, kSensors> distance_m{};   ///< along each sensor's +z; kNotInRange when !valid; 0 in contact
+  double gripper_width = 0.0;                 ///< m
+  std::array<double, kSensors> distance_m{};  ///< along each sensor's +z; kNotInRange when !valid; 0 in contact
   std::array<bool, kSensors> valid{};
-  std::array<bool, kSensors> contact{};        ///< SAI
+  std::array<bool, kSensors> contact{};  ///< SAI
   std::array<ContactChange, kSensors> change{};
   std::array<Isometry3, kSensors> X_BaseSensor;
   Counts raw{};

@@ -31,8 +31,8 @@ struct CalibrationSample {
 std::vector<CalibrationSample> read_samples_file(const std::string& path);
 
 struct FitOptions {
-  bool fit_base = false;           ///< fit c even when base readings exist
-  double noise_sigma = 8.0;        ///< counts, for the weights
+  bool fit_base = false;     ///< fit c even when base readings exist
+  double noise_sigma = 8.0;  ///< counts, for the weights
   double noise_relative = 0.005;
   int max_iterations = 200;
   /// Noise floor: max(min_noise_floor, noise_floor_sigmas * spread of the base readings), or
@@ -44,15 +44,15 @@ struct FitOptions {
 
 struct SensorFit {
   bool ok = false;
-  std::string message;              ///< why not, when !ok
-  SensorCalibration calibration;    ///< a, b, c, noise floor and the fit figures
+  std::string message;            ///< why not, when !ok
+  SensorCalibration calibration;  ///< a, b, c, noise floor and the fit figures
   bool c_fitted = false;
-  size_t samples = 0;               ///< distance samples used
-  size_t excluded = 0;              ///< saturated, or at/below c + noise floor for the distance figures
+  size_t samples = 0;   ///< distance samples used
+  size_t excluded = 0;  ///< saturated, or at/below c + noise floor for the distance figures
   size_t base_samples = 0;
-  double base_spread = 0.0;         ///< counts (sample standard deviation)
-  double rms_counts = 0.0;          ///< RMS of y - model(x)
-  double rms_cm = 0.0;              ///< RMS of Equation 1(y) - x over samples in range
+  double base_spread = 0.0;  ///< counts (sample standard deviation)
+  double rms_counts = 0.0;   ///< RMS of y - model(x)
+  double rms_cm = 0.0;       ///< RMS of Equation 1(y) - x over samples in range
   double max_cm = 0.0;
   int iterations = 0;
 };

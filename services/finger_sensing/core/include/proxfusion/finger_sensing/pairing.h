@@ -70,7 +70,7 @@ class StatePairer {
   TimeSeries<double> gripper_;
   struct Pending {
     RawSample sample;
-    StampNs received_ns;
+    StampNs received_ns = 0;  // host steady clock
   };
   std::deque<Pending> pending_;
   StampNs now_ns_ = 0;

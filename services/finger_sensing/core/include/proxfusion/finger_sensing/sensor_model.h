@@ -21,12 +21,12 @@
 namespace proxfusion::finger_sensing {
 
 struct SensorModel {
-  double a = 18000.0;  ///< counts at x = 0 above c, reference surface, normal incidence
-  double b = 0.35;     ///< per cm
-  double c = 2200.0;   ///< base value, counts
-  double noise_sigma = 8.0;       ///< counts
-  double noise_relative = 0.005;  ///< extra sigma per count of signal above c
-  double contact_exponent = 0.25; ///< slope of the compressed pad relative to free space
+  double a = 18000.0;              ///< counts at x = 0 above c, reference surface, normal incidence
+  double b = 0.35;                 ///< per cm
+  double c = 2200.0;               ///< base value, counts
+  double noise_sigma = 8.0;        ///< counts
+  double noise_relative = 0.005;   ///< extra sigma per count of signal above c
+  double contact_exponent = 0.25;  ///< slope of the compressed pad relative to free space
   uint32_t saturation = kMaxCount;
 };
 
@@ -34,8 +34,8 @@ struct SensorModel {
 /// (negative: the pad is compressed by -distance_cm), with its reflectivity and incidence.
 struct SurfaceView {
   double distance_cm = 0.0;
-  double reflectivity = 1.0;    ///< r in [0.1, 1]
-  double cos_incidence = 1.0;   ///< g(theta)
+  double reflectivity = 1.0;   ///< r in [0.1, 1]
+  double cos_incidence = 1.0;  ///< g(theta)
 };
 
 /// Noiseless count (not saturated, not rounded); `view` empty means nothing in range.
