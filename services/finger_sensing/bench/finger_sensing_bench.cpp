@@ -213,6 +213,14 @@ struct DdsService {
                  peer->gripper.matched_subscribers() && peer->state_sub.matched_publishers();
         },
         30s);
+    // Discovery is not symmetric: until the service's state writer has matched our reader, its
+    // states are lost to us. Warm up with samples until one comes back.
+    const auto deadline = std::chrono::steady_clock::now() + 30s;
+    while (ok && peer->states == 0 && std::chrono::steady_clock::now() < deadline) {
+      peer->send(scene().samples[0], next_stamp(), sequence++);
+      system.wait_for([&] { return peer->states > 0; }, 100ms);
+    }
+    ok = ok && peer->states > 0;
   }
   pf::StampNs next_stamp() { return kT0 + static_cast<pf::StampNs>(sequence) * kTick; }
 };

@@ -33,13 +33,22 @@ using proxfusion_msgs::msg::FingerState;
 class FingerWorld {
  public:
   virtual ~FingerWorld() = default;
+  /// True once the world's publishers and finger_sensing's subscriptions have matched.
+  virtual bool ready() const = 0;
+  /// Puts the hand at X_BaseTool with the pads `width` apart before anything else happens, and
+  /// returns once finger_sensing's states reach the test (its writers have matched our readers:
+  /// discovery is not symmetric, and states published before are lost to us).
+  virtual bool start_at(const Isometry3& X_BaseTool, double width) = 0;
   /// Moves the tool to X_BaseTool with the pads `width` apart, in a straight line at `speed`
   /// (m/s), returns once the motion completed and `hold_samples` sensor samples were taken there.
   virtual void move_to(const Isometry3& X_BaseTool, double width, double speed, int hold_samples) = 0;
   /// Waits until finger_sensing has published a state for every sample taken so far.
   virtual bool settle() = 0;
-  /// The cube (axis-aligned, base frame) and the table top (z = 0).
-  virtual const testing::Box& cube() const = 0;
+  /// Sensor samples taken so far.
+  virtual size_t samples_taken() const = 0;
+  /// The scene: the cube first, then the table (axis-aligned boxes in the base frame).
+  virtual const std::vector<testing::Box>& scene() const = 0;
+  const testing::Box& cube() const { return scene().front(); }
 };
 
 /// What finger_sensing publishes.
@@ -48,6 +57,8 @@ struct Observer {
   std::vector<sensor_msgs::msg::PointCloud2> clouds;
   std::vector<proxfusion_msgs::msg::ProximityScanReply> scan_replies;
   std::map<std::string, uint64_t> counters;  // from the service's heartbeat
+  /// Sequence number of the newest state received, -1 before the first.
+  int64_t last_sequence() const { return states.empty() ? -1 : static_cast<int64_t>(states.back().sequence_number()); }
   Subscription state_sub, points_sub, scan_sub, diagnostics_sub;
   Publisher<proxfusion_msgs::msg::ProximityScanRequest> scan_pub;
 
@@ -86,15 +97,22 @@ class SyntheticWorld : public FingerWorld {
               testing::Box{Vector3(-1.0, -1.0, -0.05), Vector3(1.0, 1.0, 0.0), 1.0}};
   }
 
-  bool matched() const {
+  bool ready() const override {
     return counts_pub_.matched_subscribers() > 0 && arm_pub_.matched_subscribers() > 0 &&
            gripper_pub_.matched_subscribers() > 0;
   }
 
-  void start_at(const Isometry3& X_BaseTool, double width) {
+  bool start_at(const Isometry3& X_BaseTool, double width) override {
     X_ = X_BaseTool;
     width_ = width;
     publish_states(tick_stamp(0) - kStateOffsetNs, X_, width_);
+    // Samples at rest until one comes back as a state.
+    const auto deadline = std::chrono::steady_clock::now() + 30s;
+    while (observer_.states.empty() && std::chrono::steady_clock::now() < deadline) {
+      tick(X_, width_);
+      settle(100ms);
+    }
+    return !observer_.states.empty();
   }
 
   void move_to(const Isometry3& X_BaseTool, double width, double speed, int hold_samples) override {
@@ -109,18 +127,18 @@ class SyntheticWorld : public FingerWorld {
     }
   }
 
-  bool settle() override {
+  bool settle() override { return settle(20s); }
+  bool settle(std::chrono::milliseconds timeout) {
     // The last sample is paired once a state after it exists: the hand rests there.
     if (samples_ > 0 && states_published_ < samples_) {
       publish_states(tick_stamp(samples_ - 1) + kStateOffsetNs, X_, width_);
       states_published_ = samples_;
     }
-    return system_.wait_for([&] { return observer_.states.size() >= samples_; }, 20s);
+    return system_.wait_for([&] { return observer_.last_sequence() + 1 >= static_cast<int64_t>(samples_); }, timeout);
   }
 
-  const testing::Box& cube() const override { return boxes_[0]; }
-  const std::vector<testing::Box>& boxes() const { return boxes_; }
-  size_t samples() const { return samples_; }
+  const std::vector<testing::Box>& scene() const override { return boxes_; }
+  size_t samples_taken() const override { return samples_; }
 
  private:
   static constexpr StampNs kTickNs = 10'000'000;
@@ -159,7 +177,7 @@ class SyntheticWorld : public FingerWorld {
     ++samples_;
     // Pace: reliable keep-last writers (depth 200) must not outrun the service.
     if (samples_ % 25 == 0) {
-      system_.wait_for([&] { return observer_.states.size() + 100 >= samples_; }, 20s);
+      system_.wait_for([&] { return observer_.last_sequence() + 100 >= static_cast<int64_t>(samples_); }, 20s);
     }
   }
 
@@ -187,22 +205,20 @@ FingerCalibration shipped_calibration() {
   return load_calibration_file(proxfusion::testing::source_dir() + "/deploy/config/finger_calibration.textproto");
 }
 
+/// finger_sensing (the real executable, shipped config) and what the test sees of it.
 struct System {
   TestSystem system{"finger_sensing"};
-  FingerCalibration calibration = shipped_calibration();
   std::unique_ptr<Observer> observer;
-  std::unique_ptr<SyntheticWorld> world;
 
   System() {
     system.start_service("finger_sensing", "finger_sensing", "finger_sensing.textproto",
                          "service { instance: \"test\" heartbeat_period_s: 0.2 }");
     observer = std::make_unique<Observer>(system.node());
-    world = std::make_unique<SyntheticWorld>(system, *observer, calibration);
   }
-  bool ready() {
+  bool ready(const FingerWorld& world) {
     return system.wait_for(
         [&] {
-          return world->matched() && observer->state_sub.matched_publishers() > 0 &&
+          return world.ready() && observer->state_sub.matched_publishers() > 0 &&
                  observer->points_sub.matched_publishers() > 0 && observer->scan_pub.matched_subscribers() > 0;
         },
         30s);
@@ -216,13 +232,13 @@ constexpr double kWidth = 0.09;
 constexpr double kToolHeight = 0.11;
 Isometry3 beside_cube(double y) { return robot::tool_pose_pointing_down(Vector3(0.505, y, kToolHeight), 0.0); }
 
-TEST(FingerSensingDds, ASensorFacingACubeFaceReportsItsDistance) {
-  System s;
-  ASSERT_TRUE(s.ready()) << s.system.logs();
-  SyntheticWorld& world = *s.world;
-  world.start_at(beside_cube(-0.15), kWidth);
+// Scenario: the hand comes to rest beside the cube; the sensors facing it report its distance.
+void sensor_facing_a_cube_face_reports_its_distance(System& s, FingerWorld& world) {
+  ASSERT_TRUE(s.ready(world)) << s.system.logs();
+  ASSERT_TRUE(world.start_at(beside_cube(-0.15), kWidth)) << s.system.logs();
   world.move_to(beside_cube(0.0), kWidth, 0.05, 40);
-  ASSERT_TRUE(world.settle()) << s.observer->states.size() << " of " << world.samples() << "\n" << s.system.logs();
+  ASSERT_TRUE(world.settle()) << s.observer->states.size() << " of " << world.samples_taken() << "\n"
+                              << s.system.logs();
 
   // The last 30 states are taken at rest beside the cube.
   const auto poses = robot::sensor_poses(robot::GripperGeometry{}, beside_cube(0.0), kWidth);
@@ -233,7 +249,7 @@ TEST(FingerSensingDds, ASensorFacingACubeFaceReportsItsDistance) {
   int facing = 0;
   for (int i = 0; i < kSensors; ++i) {
     std::optional<SurfaceView> view;
-    for (const testing::Box& box : world.boxes()) {
+    for (const testing::Box& box : world.scene()) {
       const auto v = testing::view_of(box, poses[i]);
       if (v && (!view || v->distance_cm < view->distance_cm)) view = v;
     }
@@ -258,7 +274,7 @@ TEST(FingerSensingDds, ASensorFacingACubeFaceReportsItsDistance) {
   ASSERT_TRUE(s.system.wait_for(
       [&] {
         return s.observer->counters.count("states/published") &&
-               s.observer->counters["states/published"] == world.samples();
+               s.observer->counters["states/published"] == world.samples_taken();
       },
       10s))
       << s.system.logs();
@@ -286,12 +302,12 @@ std::vector<CloudPoint> points_of(const sensor_msgs::msg::PointCloud2& cloud) {
   return out;
 }
 
-TEST(FingerSensingDds, TheProximityPointsOfAFingerMovedAlongACubeFaceLieOnTheFace) {
-  System s;
-  ASSERT_TRUE(s.ready()) << s.system.logs();
-  SyntheticWorld& world = *s.world;
+// Scenario: the hand passes along the cube, stop-and-go, inside a scan; every point lies on the
+// face (or the table) it came from.
+void points_of_a_finger_moved_along_a_cube_face_lie_on_the_face(System& s, FingerWorld& world) {
+  ASSERT_TRUE(s.ready(world)) << s.system.logs();
   const testing::Box& cube = world.cube();
-  world.start_at(beside_cube(-0.06), kWidth);
+  ASSERT_TRUE(world.start_at(beside_cube(-0.06), kWidth)) << s.system.logs();
   world.move_to(beside_cube(-0.06), kWidth, 0.02, 5);
   ASSERT_TRUE(world.settle()) << s.system.logs();
 
@@ -302,12 +318,12 @@ TEST(FingerSensingDds, TheProximityPointsOfAFingerMovedAlongACubeFaceLieOnTheFac
   s.observer->scan_pub.publish(request);
   ASSERT_TRUE(s.system.wait_for([&] { return !s.observer->scan_replies.empty(); }, 10s)) << s.system.logs();
   ASSERT_TRUE(s.observer->scan_replies.back().ok());
-  const size_t first_scan_state = s.observer->states.size();
+  const int64_t before_scan = s.observer->last_sequence();
 
   // Along the face (base y), stop-and-go: 2 mm steps at 20 mm/s, each held for 3 samples.
   for (double y = -0.06; y < 0.06 - 1e-9; y += 0.002) world.move_to(beside_cube(y + 0.002), kWidth, 0.02, 3);
   ASSERT_TRUE(world.settle()) << s.system.logs();
-  const size_t scan_states = s.observer->states.size() - first_scan_state;
+  const size_t scan_states = static_cast<size_t>(s.observer->last_sequence() - before_scan);
 
   request.request_id("stop");
   request.action(proxfusion_msgs::msg::ProximityScanRequest_Constants::STOP);
@@ -358,6 +374,27 @@ TEST(FingerSensingDds, TheProximityPointsOfAFingerMovedAlongACubeFaceLieOnTheFac
   }
   EXPECT_GT(streamed, 0u);
 }
+
+// ---- the test process plays the simulator
+
+TEST(FingerSensingDds, ASensorFacingACubeFaceReportsItsDistance) {
+  System s;
+  SyntheticWorld world(s.system, *s.observer, shipped_calibration());
+  sensor_facing_a_cube_face_reports_its_distance(s, world);
+}
+
+TEST(FingerSensingDds, TheProximityPointsOfAFingerMovedAlongACubeFaceLieOnTheFace) {
+  System s;
+  SyntheticWorld world(s.system, *s.observer, shipped_calibration());
+  points_of_a_finger_moved_along_a_cube_face_lie_on_the_face(s, world);
+}
+
+// ---- with robot_sim (to add: a RobotSimWorld, see above)
+//   TEST(FingerSensingWithSim, ASensorFacingACubeFaceReportsItsDistance) {
+//     System s;
+//     RobotSimWorld world(s.system, *s.observer);
+//     sensor_facing_a_cube_face_reports_its_distance(s, world);
+//   }
 
 }  // namespace
 }  // namespace proxfusion::finger_sensing
