@@ -25,5 +25,6 @@ int run_health(Args args);
 int run_arm(Args args);
 /// Detects AprilTags in an image file (artag_extrinsics' detector); see cmd_detect_tags.cpp.
 int run_detect_tags(Args args);
+int run_finger_calibrate(Args args);
 
 }  // namespace proxfusion::cli
