@@ -23,6 +23,7 @@ int run_echo(Args args);
 int run_sim_render(Args args);
 int run_health(Args args);
 int run_arm(Args args);
+int run_sim_finger_samples(Args args);
 /// Detects AprilTags in an image file (artag_extrinsics' detector); see cmd_detect_tags.cpp.
 int run_detect_tags(Args args);
 int run_finger_calibrate(Args args);

@@ -21,6 +21,8 @@ const Command kCommands[] = {
      proxfusion::cli::run_detect_tags},
     {"arm", "move the tool to X,Y,Z,YAW (base frame) and wait for the arm", proxfusion::cli::run_arm},
     {"health", "check a service's heartbeat (exit 0 when OK or WARN)", proxfusion::cli::run_health},
+    {"sim-finger-samples", "simulated finger readings at known distances, for finger-calibrate",
+     proxfusion::cli::run_sim_finger_samples},
     {"sim-render", "render one simulated RGB-D frame of a scene to files", proxfusion::cli::run_sim_render},
     {"finger-calibrate", "fit the finger sensors' Equation 1 constants from distance/count samples",
      proxfusion::cli::run_finger_calibrate},
