@@ -21,3 +21,6 @@ proxfusion_add_test(contract_roundtrip_test SOURCES contract/contract_roundtrip_
 # Links every generated .pb.cc object so the schemas named in shipped files are all registered.
 proxfusion_add_test(shipped_config_test SOURCES contract/shipped_config_test.cpp $<TARGET_OBJECTS:proxfusion_proto_objects>
   LINK proxfusion_common proxfusion_proto LABELS contract)
+
+proxfusion_add_test(exploration_integration_test SOURCES integration/exploration_integration_test.cpp
+  LINK proxfusion_test_harness LABELS integration DEPENDS robot_sim finger_sensing exploration TIMEOUT 400)

@@ -58,6 +58,14 @@ class SimHand : public Hand {
     r.gripper_width = sim_.gripper_state().width;
     return r;
   }
+  std::vector<FingerReading> finger_samples(int count) override {
+    std::vector<FingerReading> out;
+    for (int k = 0; k < count; ++k) {
+      out.push_back(fingers());
+      sim_.advance_idle(10'000'000);  // the board's next 10 ms sample
+    }
+    return out;
+  }
   Isometry3 tool_pose() override { return sim_.arm_state().X_BaseTool; }
   void report(const std::string& phase, int attempt) override { phases.push_back(phase); }
 

@@ -68,7 +68,7 @@ class DdsHand : public Hand {
   void on_finger_state(const ids::FingerState& state) {
     std::lock_guard<std::mutex> lock(mutex_);
     fingers_.push_back(state);
-    while (fingers_.size() > 64) fingers_.pop_front();
+    while (fingers_.size() > 256) fingers_.pop_front();
     changed_.notify_all();
   }
   /// Stops the running behaviour at its next wait.
@@ -137,15 +137,22 @@ class DdsHand : public Hand {
       }
       return false;
     });
-    FingerReading r;
-    for (int i = 0; i < robot::kSensorCount; ++i) {
-      r.x[i] = found->x()[i];
-      r.valid[i] = found->valid()[i];
-      r.contact[i] = found->sai()[i];
-      r.S[i] = msgs::to_eigen(found->s()[i]);
-    }
-    r.gripper_width = found->gripper_width();
-    return r;
+    return to_reading(*found);
+  }
+
+  std::vector<FingerReading> finger_samples(int count) override {
+    std::unique_lock<std::mutex> lock(mutex_);
+    std::vector<const ids::FingerState*> found;
+    wait(lock, config_.sample_timeout_s(), "finger samples after the motion", [&] {
+      found.clear();
+      for (const auto& f : fingers_) {
+        if (msgs::to_stamp(f.header().stamp()) >= done_stamp_) found.push_back(&f);
+      }
+      return static_cast<int>(found.size()) >= count;
+    });
+    std::vector<FingerReading> out;
+    for (int k = 0; k < count; ++k) out.push_back(to_reading(*found[static_cast<size_t>(k)]));
+    return out;
   }
 
   Isometry3 tool_pose() override {
@@ -175,6 +182,19 @@ class DdsHand : public Hand {
   }
 
  private:
+  static FingerReading to_reading(const ids::FingerState& state) {
+    FingerReading r;
+    for (int i = 0; i < robot::kSensorCount; ++i) {
+      // finger_sensing reports +inf out of range and 0 in contact; `valid` says which x to use.
+      r.x[i] = state.x()[i];
+      r.valid[i] = state.valid()[i];
+      r.contact[i] = state.sai()[i];
+      r.S[i] = msgs::to_eigen(state.s()[i]);
+    }
+    r.gripper_width = state.gripper_width();
+    return r;
+  }
+
   uint64_t next_id() {
     // Unique across restarts of this service (the arm may still report an older id).
     static std::atomic<uint64_t> counter{static_cast<uint64_t>(wall_now_ns())};

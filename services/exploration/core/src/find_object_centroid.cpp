@@ -204,22 +204,34 @@ CentroidResult find_object_centroid(Hand& hand, const Vector3& estimate, double 
       hand.report("center", result.attempts);
       // The left pad touches the -u face; the centre is half the free space back.
       m.go(m.u() - half_free, m.v(), m.tip_z(), p.slow_speed);
-      for (int k = 0; k < 8; ++k) {
-        const FingerReading r = hand.fingers();
-        if (!r.valid[kLeftInner] || !r.valid[kRightInner]) throw Failure{"lost sight of the cube while centring"};
-        const double error = r.x[kLeftInner] - r.x[kRightInner];
-        if (std::abs(error) <= p.centre_tolerance) break;
+      double u_centre = 0.0;
+      for (int k = 0;; ++k) {
+        // A few samples at each position: at ~4 cm a reading's noise is a few tenths of a mm.
+        const std::vector<FingerReading> samples = hand.finger_samples(4);
+        double x6 = 0, x14 = 0, mid = 0;
+        for (const auto& r : samples) {
+          if (!r.valid[kLeftInner] || !r.valid[kRightInner]) throw Failure{"lost sight of the cube while centring"};
+          x6 += r.x[kLeftInner];
+          x14 += r.x[kRightInner];
+          mid += 0.5 * (m.to_frame(r.point(kLeftInner)).x() + m.to_frame(r.point(kRightInner)).x());
+        }
+        const double n = static_cast<double>(samples.size());
+        const double error = (x6 - x14) / n;
+        // Both sensors see the cube's faces from the same distance: whatever Equation 1 makes of
+        // the surface's reflectivity, it makes of both, and the middle of the two points is right.
+        u_centre = mid / n;
+        if (std::abs(error) <= p.centre_tolerance || k >= 6) break;
         m.go(m.u() + 0.5 * error, m.v(), m.tip_z(), p.slow_speed);
       }
 
       hand.report("grasp_x", result.attempts);
+      // Close on the cube (the paper's P0, P1: where the pads touch its X faces).
       MotionOutcome closed;
       m.gripper(p.gripper.min_width, true, 0.01, &closed);
       if (closed != MotionOutcome::kContact) throw Failure{"the gripper closed on nothing"};
-      FingerReading r = hand.fingers();
-      if (!r.valid[kLeftInner] || !r.valid[kRightInner]) throw Failure{"no reading from sensors 6 and 14 in the grasp"};
-      const Vector3 P0 = r.point(kLeftInner), P1 = r.point(kRightInner);
-      const double u_centre = 0.5 * (m.to_frame(P0).x() + m.to_frame(P1).x());
+      const FingerReading grasp = hand.fingers();
+      const Vector3 P0 = grasp.valid[kLeftInner] ? grasp.point(kLeftInner) : grasp.S[kLeftInner].translation();
+      const Vector3 P1 = grasp.valid[kRightInner] ? grasp.point(kRightInner) : grasp.S[kRightInner].translation();
 
       hand.report("edges_y", result.attempts);
       m.gripper(size + 2.0 * p.edge_gap, false, 0.02);

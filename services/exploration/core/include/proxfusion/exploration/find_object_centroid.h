@@ -9,7 +9,9 @@
 //      "timeout, retry from a shifted estimate", over the search radius);
 //   3. move along X until sensor 6 reports contact, slowing down as x6 falls (proximity
 //      prevents the push);
-//   4. centre the hand until x6 and x14 agree; close on the cube: P0, P1 (the X faces);
+//   4. centre the hand until x6 and x14 agree: the X centre is the middle of the two faces they
+//      see from the same distance (any reflectivity bias of Equation 1 cancels); close on the
+//      cube: P0, P1 (where the pads touch the X faces, reported);
 //   5. open a little and move along Y both ways until sensors 6 and 14 are clear of the cube:
 //      P2, P3 (the Y edges);
 //   6. centre = (mid P0-P1 in X, mid P2-P3 in Y, table height + half the cube).

@@ -7,6 +7,7 @@
 #include <array>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "proxfusion/common/geometry.h"
 #include "proxfusion/robot/gripper_model.h"
@@ -46,6 +47,8 @@ class Hand {
   virtual MotionOutcome set_gripper(double width, bool stop_on_contact, double speed) = 0;
   /// A finger sample taken after the last completed motion.
   virtual FingerReading fingers() = 0;
+  /// `count` consecutive finger samples taken after the last completed motion (the hand still).
+  virtual std::vector<FingerReading> finger_samples(int count) = 0;
   virtual Isometry3 tool_pose() = 0;
   /// Progress for the caller (goal feedback); may be ignored.
   virtual void report(const std::string& phase, int attempt) = 0;
