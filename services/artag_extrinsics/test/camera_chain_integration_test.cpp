@@ -74,8 +74,12 @@ TEST(CameraChain, SimFramesBecomeLatchedExtrinsicsAndBadInputIsCountedWithoutSto
   TestSystem system("camera_chain");
   system.start_service("camera_capture", "camera_capture", "camera_capture.textproto",
                        "service { heartbeat_period_s: 0.2 }");
+  // This test's synthesized scene mounts the tag on the wrist's +y side (default_nominal_mounting);
+  // the shipped config states the simulator's mounting, so tell the service this one.
   system.start_service("artag_extrinsics", "artag_extrinsics", "artag_extrinsics.textproto",
-                       "service { heartbeat_period_s: 0.2 }");
+                       "service { heartbeat_period_s: 0.2 }\n"
+                       "wrist_to_tag { translation { x: 0.0 y: 0.045 z: -0.04 }\n"
+                       "  quaternion { w: 0.7071067811865476 x: -0.7071067811865476 y: 0 z: 0 } }");
   DdsNode& node = system.node();
   auto rgbd_pub = node.advertise<proxfusion_msgs::msg::RgbdFrame>(topics::kSimRgbd, qos::kSensorLarge);
   auto arm_pub = node.advertise<proxfusion_msgs::msg::ArmState>(topics::kArmState, qos::kState);

@@ -128,9 +128,10 @@ TEST(CalibrationFile, TheShippedFileLoads) {
   const FingerCalibration cal =
       load_calibration_file(std::string(PROXFUSION_SOURCE_DIR) + "/deploy/config/finger_calibration.textproto");
   for (int i = 0; i < kSensors; ++i) {
-    // The ranges of the sensor model the file was fitted to (issue 6).
-    EXPECT_NEAR(cal.sensors[i].a, 18000, 0.05 * 18000) << i;
-    EXPECT_NEAR(cal.sensors[i].b, 0.35, 0.015) << i;
+    // The ranges of the simulated sensors the file was fitted to (robot_sim's FingerSensorModel:
+    // a = 18000 +- 4 %, b = 0.30 +- 0.01 per cm, seen through the sensors' 8-degree cone).
+    EXPECT_NEAR(cal.sensors[i].a, 18000, 0.08 * 18000) << i;
+    EXPECT_NEAR(cal.sensors[i].b, 0.295, 0.02) << i;
     EXPECT_GE(cal.sensors[i].c, 1780) << i;
     EXPECT_LE(cal.sensors[i].c, 2620) << i;
   }
