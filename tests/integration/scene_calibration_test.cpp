@@ -1,0 +1,116 @@
+// Table I across every service over loopback DDS: robot_sim, camera_capture, artag_extrinsics,
+// perception, finger_sensing, calibration, exploration and the coordinator, each its real
+// executable. One seed, three cubes verified: the corrected extrinsics must bring the vision
+// centroids much closer to the truth than the AR tag alone, without moving a cube. A second run
+// restarts the calibration service in the middle of the experiment.
+#include <google/protobuf/util/json_util.h>
+#include <gtest/gtest.h>
+
+#include <csignal>
+#include <fstream>
+#include <sstream>
+
+#include "proxfusion/testing/test_system.h"
+#include "proxfusion/transport/qos.h"
+#include "report.pb.h"
+
+namespace proxfusion {
+namespace {
+
+using namespace std::chrono_literals;
+namespace ids = proxfusion_msgs::msg;
+
+struct Experiment {
+  testing::TestSystem system;
+  std::vector<ids::ExperimentProgress> progress;
+  Subscription progress_sub;
+
+  explicit Experiment(const std::string& name) : system(name) {
+    const std::string dir = system.log_dir();
+    system.start_service("robot_sim", "robot_sim", "robot_sim.textproto");
+    system.start_service("camera_capture", "camera_capture", "camera_capture.textproto");
+    system.start_service("artag_extrinsics", "artag_extrinsics", "artag_extrinsics.textproto");
+    system.start_service("perception", "perception", "perception.textproto");
+    system.start_service("finger_sensing", "finger_sensing", "finger_sensing.textproto");
+    start_calibration();
+    system.start_service("exploration", "exploration", "exploration.textproto");
+    progress_sub = system.node().subscribe<ids::ExperimentProgress>(
+        "rt/experiment/progress", qos::kLatched, [this](const ids::ExperimentProgress& p) { progress.push_back(p); },
+        SubscribeOptions{1024});
+    // A config of its own (repeated fields such as seeds append in an --override).
+    const std::string config = system.write_file("coordinator.textproto", R"(
+service { instance: "test" }
+scene_calibration {
+  seeds: 7
+  cubes_to_verify: 3
+  cube_size: 0.025
+  tag_pose_position { x: 0.55 y: 0.0 z: 0.25 }
+  home_position { x: 0.30 y: 0.42 z: 0.32 }
+  goal_timeout_s: 60
+  cube_labels: "cube"
+}
+exit_when_done: true
+report_dir: ")" + dir + R"(/reports"
+state_dir: ")" + dir + R"(/state"
+)");
+    system.start("coordinator", "coordinator", {"--config", config});
+  }
+
+  void start_calibration() {
+    system.start_service("calibration", "calibration", "calibration.textproto",
+                         "state_dir: \"" + system.log_dir() + "/state\"\n");
+  }
+
+  bool saw(const std::string& phase, uint32_t step) const {
+    for (const auto& p : progress) {
+      if (p.phase() == phase && p.step() >= step) return true;
+    }
+    return false;
+  }
+
+  pb::SceneCalibrationReport finish() {
+    auto& coordinator = system.process("coordinator");
+    const bool done = system.wait_for([&] { return !coordinator.running(); }, 300s, true);
+    EXPECT_TRUE(done) << system.logs();
+    EXPECT_EQ(coordinator.exit_code(), 0) << system.logs();
+    std::ifstream in(system.log_dir() + "/reports/table1.json");
+    std::ostringstream json;
+    json << in.rdbuf();
+    pb::SceneCalibrationReport report;
+    EXPECT_TRUE(google::protobuf::util::JsonStringToMessage(json.str(), &report).ok()) << json.str();
+    return report;
+  }
+};
+
+void expect_calibration_helped(const pb::SceneCalibrationReport& report) {
+  ASSERT_GE(report.rows_size(), 4) << report.DebugString();
+  const double before = report.rows(0).mean_offset_cm();
+  const double after = report.rows(3).mean_offset_cm();
+  std::cout << "one seed: offset " << before << " cm before, " << report.rows(1).mean_offset_cm() << " cm after one cube, "
+            << after << " cm after three (" << report.rows(3).update() << "); disturbed " << report.objects_disturbed()
+            << "\n";
+  EXPECT_GT(before, 1.5);
+  EXPECT_LT(after, 0.8);
+  EXPECT_LT(after, 0.5 * before);
+  EXPECT_EQ(report.rows(3).update(), "rigid transformation");
+  EXPECT_EQ(report.objects_disturbed(), 0u);
+  EXPECT_EQ(report.collisions(), 0u);
+}
+
+TEST(SceneCalibration, TouchCorrectedExtrinsicsReduceTheOffsetOfEveryVisionCentroid) {
+  Experiment experiment("scene_calibration");
+  expect_calibration_helped(experiment.finish());
+}
+
+TEST(SceneCalibration, RestartingTheCalibrationServiceMidwayLeavesTheResultWithinBounds) {
+  Experiment experiment("scene_calibration_restart");
+  // After the second cube is in, take the calibration service down hard and bring it back.
+  ASSERT_TRUE(experiment.system.wait_for([&] { return experiment.saw("measured", 2); }, 240s)) << experiment.system.logs();
+  experiment.system.process("calibration").send_signal(SIGKILL);
+  experiment.system.process("calibration").wait_for_exit(5s);
+  experiment.start_calibration();
+  expect_calibration_helped(experiment.finish());
+}
+
+}  // namespace
+}  // namespace proxfusion
