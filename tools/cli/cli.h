@@ -20,5 +20,8 @@ bool take_flag(Args& args, const std::string& name);
 
 int run_topics(Args args);
 int run_echo(Args args);
+int run_build_models(Args args);
+int run_segment(Args args);
+int run_recognize(Args args);
 
 }  // namespace proxfusion::cli

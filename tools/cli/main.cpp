@@ -17,6 +17,9 @@ struct Command {
 const Command kCommands[] = {
     {"topics", "list the topics seen on the DDS domain, with their types", proxfusion::cli::run_topics},
     {"echo", "print the samples of a topic as text", proxfusion::cli::run_echo},
+    {"build-models", "build perception's model library from its recipe", proxfusion::cli::run_build_models},
+    {"segment", "table plane and objects of a PCD cloud (perception's pipeline)", proxfusion::cli::run_segment},
+    {"recognize", "instances of a PCD model in a PCD scene, with their poses", proxfusion::cli::run_recognize},
 };
 
 int help() {

@@ -1,0 +1,83 @@
+#pragma once
+// One frame through the whole perception chain: segmentation -> recognition of each cluster ->
+// tracking -> vision handle detection, with results in the cloud's frame and in an output frame
+// (base, through the extrinsics). No DDS, no PCL type.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "proxfusion/perception/handle.h"
+#include "proxfusion/perception/recognition.h"
+#include "proxfusion/perception/segmentation.h"
+#include "proxfusion/perception/tracker.h"
+
+namespace proxfusion::perception {
+
+struct PipelineParams {
+  SegmentationParams segmentation;
+  bool recognition_enabled = true;
+  RecognitionParams recognition;
+  TrackingParams tracking;
+  HandleParams handle;
+  size_t min_finite_points = 100;
+};
+
+struct ObjectResult {
+  uint32_t track_id = 0;
+  std::string label = "unknown";
+  double confidence = 0.0;
+  bool recognized_this_frame = false;
+  int model = -1;  ///< library index of the label, -1 for unknown
+  std::vector<int> indices;  ///< into the cloud
+  // cloud (camera) frame
+  Vector3 centroid_camera = Vector3::Zero();
+  Isometry3 pose_camera = Isometry3::Identity();  ///< X_CameraModel; unknown: at the centroid
+  // output frame (X_OutCamera applied)
+  Vector3 centroid = Vector3::Zero();
+  Vector3 extent = Vector3::Zero();  ///< axis-aligned in the output frame
+  Isometry3 pose = Isometry3::Identity();
+  size_t point_count = 0;
+  bool handle_checked = false;        ///< the label's model has a handle
+  HandleResult handle;                ///< cloud frame
+  Vector3 handle_position = Vector3::Zero();  ///< output frame
+  double handle_angle = 0.0;          ///< output frame, about the table normal from +x
+  Instance instance;                  ///< the accepted recognition this frame (if any)
+};
+
+struct FrameTimings {
+  double segmentation_ms = 0, recognition_ms = 0, total_ms = 0;
+};
+
+struct FrameResult {
+  bool ok = false;
+  std::string failure;                ///< the cloud was unusable or had no table
+  bool malformed = false;             ///< failure is the cloud's fault (counted as malformed)
+  SegmentationResult segmentation;    ///< cloud frame
+  Plane table_out;                    ///< table plane in the output frame, normal up
+  Vector3 table_centroid_out = Vector3::Zero();
+  std::vector<ObjectResult> objects;
+  FrameTimings timings;
+};
+
+class Pipeline {
+ public:
+  /// `library` may be null when recognition is disabled.
+  Pipeline(const PipelineParams& params, std::shared_ptr<const ModelLibrary> library);
+  ~Pipeline();
+
+  /// `X_OutCamera` maps the cloud's frame to the output frame (identity: results in the cloud's
+  /// frame). The table normal points to the camera's side ("up" for a camera above the table).
+  FrameResult process(const Cloud& cloud, StampNs stamp, const Isometry3& X_OutCamera);
+
+  const PipelineParams& params() const { return params_; }
+  const Recognizer* recognizer() const { return recognizer_.get(); }
+  const Tracker& tracker() const { return tracker_; }
+
+ private:
+  PipelineParams params_;
+  std::shared_ptr<const ModelLibrary> library_;
+  std::unique_ptr<Recognizer> recognizer_;
+  Tracker tracker_;
+};
+
+}  // namespace proxfusion::perception

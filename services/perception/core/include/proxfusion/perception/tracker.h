@@ -1,0 +1,71 @@
+#pragma once
+// Tracking of found objects (paper §IV.C): an object keeps its track id, and its label while the
+// label is fresh, through frames where matching fails or the arm hides it, by centroid proximity
+// within a time window. Time is the data's (message stamps; simulated time in fast mode), never
+// the wall clock. Centroids are compared in the camera frame, which does not move when the
+// extrinsics are corrected.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "proxfusion/common/geometry.h"
+#include "proxfusion/common/time.h"
+
+namespace proxfusion::perception {
+
+struct TrackingParams {
+  double gate_m = 0.03;          ///< an observation belongs to a track this close
+  double track_timeout_s = 2.0;  ///< a track unseen this long expires
+  double label_hold_s = 5.0;     ///< a label is carried this long after its last recognition
+};
+
+struct Observation {
+  Vector3 centroid = Vector3::Zero();  ///< camera frame
+  bool recognized = false;
+  std::string label;                   ///< when recognized
+  double confidence = 0.0;
+  Isometry3 pose = Isometry3::Identity();  ///< X_CameraModel when recognized
+};
+
+struct TrackedObservation {
+  uint32_t track_id = 0;
+  std::string label;                       ///< "unknown" when none is held
+  double confidence = 0.0;                 ///< of the recognition the label came from
+  bool recognized_this_frame = false;
+  Isometry3 pose = Isometry3::Identity();  ///< recognised pose, moved with the centroid since
+  bool has_pose = false;
+};
+
+class Tracker {
+ public:
+  explicit Tracker(const TrackingParams& params) : params_(params) {}
+
+  /// Associates this frame's observations with the live tracks (nearest first, within the gate),
+  /// starts tracks for the rest and expires old ones. One result per observation, same order.
+  /// A stamp older than the last one by more than the timeout restarts tracking (a replayed or
+  /// restarted source).
+  std::vector<TrackedObservation> update(StampNs stamp, const std::vector<Observation>& observations);
+
+  size_t live_tracks() const { return tracks_.size(); }
+  uint64_t restarts() const { return restarts_; }
+
+ private:
+  struct Track {
+    uint32_t id = 0;
+    Vector3 centroid = Vector3::Zero();
+    StampNs last_seen = 0;
+    std::string label;  ///< empty: never recognised
+    double confidence = 0.0;
+    StampNs last_recognized = 0;
+    Isometry3 pose = Isometry3::Identity();
+    Vector3 centroid_at_pose = Vector3::Zero();
+  };
+  TrackingParams params_;
+  std::vector<Track> tracks_;
+  uint32_t next_id_ = 1;
+  StampNs last_stamp_ = 0;
+  bool started_ = false;
+  uint64_t restarts_ = 0;
+};
+
+}  // namespace proxfusion::perception

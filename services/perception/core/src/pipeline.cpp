@@ -1,0 +1,118 @@
+#include "proxfusion/perception/pipeline.h"
+
+#include <chrono>
+
+namespace proxfusion::perception {
+
+namespace {
+double ms_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+}  // namespace
+
+Pipeline::Pipeline(const PipelineParams& params, std::shared_ptr<const ModelLibrary> library)
+    : params_(params), library_(std::move(library)), tracker_(params.tracking) {
+  if (params_.recognition_enabled && library_) recognizer_ = std::make_unique<Recognizer>(library_, params_.recognition);
+}
+
+Pipeline::~Pipeline() = default;
+
+FrameResult Pipeline::process(const Cloud& cloud, StampNs stamp, const Isometry3& X_OutCamera) {
+  const auto start = std::chrono::steady_clock::now();
+  FrameResult result;
+  // Bad clouds: the caller counts them as malformed and carries on.
+  if (cloud.size() == 0) {
+    result.failure = "empty cloud";
+    result.malformed = true;
+    return result;
+  }
+  if (static_cast<size_t>(cloud.width) * cloud.height != cloud.size()) {
+    result.failure = "width * height != number of points";
+    result.malformed = true;
+    return result;
+  }
+  const size_t finite = count_finite(cloud);
+  if (finite < params_.min_finite_points) {
+    result.failure = finite == 0 ? "no finite point" : "only " + std::to_string(finite) + " finite points";
+    result.malformed = true;
+    return result;
+  }
+
+  SegmentationParams segmentation = params_.segmentation;
+  segmentation.viewpoint = Vector3::Zero();  // the sensor is the cloud's origin
+  result.segmentation = segment(cloud, segmentation);
+  result.timings.segmentation_ms = ms_since(start);
+  if (!result.segmentation.plane_found) {
+    result.failure = result.segmentation.failure;
+    result.timings.total_ms = ms_since(start);
+    return result;
+  }
+  const Table& table = result.segmentation.table;
+  result.table_out = table.plane.transformed(X_OutCamera);
+  result.table_centroid_out = X_OutCamera * table.centroid;
+
+  // Recognition of each cluster, then tracking over frames.
+  const auto recognition_start = std::chrono::steady_clock::now();
+  std::vector<Points> object_points;
+  std::vector<Observation> observations;
+  result.objects.resize(result.segmentation.clusters.size());
+  for (size_t i = 0; i < result.segmentation.clusters.size(); ++i) {
+    ObjectResult& object = result.objects[i];
+    object.indices = result.segmentation.clusters[i];
+    object_points.push_back(gather(cloud, object.indices));
+    const PointStats camera_stats = point_stats(object_points.back());
+    object.centroid_camera = camera_stats.centroid;
+    Observation observation;
+    observation.centroid = camera_stats.centroid;
+    if (recognizer_) {
+      const std::vector<Instance> instances = recognizer_->recognize_object(object_points.back(), Eigen::Vector3f::Zero());
+      if (!instances.empty()) {
+        object.instance = instances.front();
+        observation.recognized = true;
+        observation.label = object.instance.label;
+        observation.confidence = object.instance.confidence;
+        observation.pose = object.instance.X_SceneModel;
+      }
+    }
+    observations.push_back(observation);
+  }
+  result.timings.recognition_ms = ms_since(recognition_start);
+  const std::vector<TrackedObservation> tracked = tracker_.update(stamp, observations);
+
+  for (size_t i = 0; i < result.objects.size(); ++i) {
+    ObjectResult& object = result.objects[i];
+    const TrackedObservation& track = tracked[i];
+    object.track_id = track.track_id;
+    object.label = track.label;
+    object.confidence = track.confidence;
+    object.recognized_this_frame = track.recognized_this_frame;
+    object.model = library_ ? library_->find(track.label) : -1;
+    const PointStats out_stats = point_stats(object_points[i], X_OutCamera);
+    object.point_count = out_stats.count;
+    object.centroid = out_stats.centroid;
+    object.extent = out_stats.extent();
+    if (track.has_pose) {
+      object.pose_camera = track.pose;
+      object.pose = X_OutCamera * track.pose;
+    } else {  // unknown: at the centroid, axes of the frame
+      object.pose_camera = Isometry3::Identity();
+      object.pose_camera.translation() = object.centroid_camera;
+      object.pose = Isometry3::Identity();
+      object.pose.translation() = object.centroid;
+    }
+    if (object.model >= 0 && library_->models[static_cast<size_t>(object.model)].has_handle) {
+      object.handle_checked = true;
+      object.handle = detect_handle(object_points[i], table.plane, library_->models[static_cast<size_t>(object.model)].body_radius,
+                                    Vector3::Zero(), params_.handle);
+      if (object.handle.visible) {
+        object.handle_position = X_OutCamera * object.handle.position;
+        object.handle_angle = angle_about(X_OutCamera.linear() * object.handle.direction, result.table_out.normal);
+      }
+    }
+  }
+  result.ok = true;
+  result.timings.total_ms = ms_since(start);
+  return result;
+}
+
+}  // namespace proxfusion::perception

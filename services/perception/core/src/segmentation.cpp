@@ -1,0 +1,144 @@
+// Segmentation with PCL: RANSAC plane (pcl::SACSegmentation) on a strided subset, then one pass
+// over every point (table inliers, object candidates inside the outline), then Euclidean
+// clustering (pcl::EuclideanClusterExtraction) of the candidates.
+#include "proxfusion/perception/segmentation.h"
+
+#include <pcl/ModelCoefficients.h>
+#include <pcl/PointIndices.h>
+#include <pcl/point_types.h>
+#include <pcl/search/kdtree.h>
+#include <pcl/segmentation/extract_clusters.h>
+#include <pcl/segmentation/sac_segmentation.h>
+
+#include <algorithm>
+#include <limits>
+
+#include "proxfusion/perception/features.h"
+
+namespace proxfusion::perception {
+
+SegmentationResult segment(const Cloud& cloud, const SegmentationParams& params) {
+  quiet_pcl();
+  SegmentationResult result;
+  result.finite_points = count_finite(cloud);
+
+  // 1. The plane, on a subset: every stride-th row and column (organized) or point (unorganized).
+  pcl::PointCloud<pcl::PointXYZ>::Ptr subset(new pcl::PointCloud<pcl::PointXYZ>);
+  const size_t stride = static_cast<size_t>(std::max(1, params.plane_stride));
+  if (cloud.organized() && cloud.width > 0) {
+    subset->reserve(cloud.size() / (stride * stride) + 1);
+    for (size_t r = 0; r < cloud.height; r += stride) {
+      for (size_t c = 0; c < cloud.width; c += stride) {
+        const CloudPoint& p = cloud.points[r * cloud.width + c];
+        if (is_finite(p)) subset->push_back(pcl::PointXYZ(p.x, p.y, p.z));
+      }
+    }
+  } else {
+    subset->reserve(cloud.size() / (stride * stride) + 1);
+    for (size_t i = 0; i < cloud.size(); i += stride * stride) {
+      const CloudPoint& p = cloud.points[i];
+      if (is_finite(p)) subset->push_back(pcl::PointXYZ(p.x, p.y, p.z));
+    }
+  }
+  if (subset->size() < static_cast<size_t>(params.min_plane_inliers)) {
+    result.failure = "only " + std::to_string(subset->size()) + " finite points for the plane fit (need " +
+                     std::to_string(params.min_plane_inliers) + ")";
+    return result;
+  }
+  pcl::SACSegmentation<pcl::PointXYZ> sac;  // deterministic: PCL seeds its generator with a constant
+  sac.setOptimizeCoefficients(true);
+  sac.setModelType(pcl::SACMODEL_PLANE);
+  sac.setMethodType(pcl::SAC_RANSAC);
+  sac.setDistanceThreshold(params.plane_distance_m);
+  sac.setMaxIterations(params.plane_max_iterations);
+  sac.setInputCloud(subset);
+  pcl::PointIndices inliers;
+  pcl::ModelCoefficients coefficients;
+  sac.segment(inliers, coefficients);
+  if (coefficients.values.size() != 4 || inliers.indices.size() < static_cast<size_t>(params.min_plane_inliers)) {
+    result.failure = "no plane with " + std::to_string(params.min_plane_inliers) + " inliers (best " +
+                     std::to_string(inliers.indices.size()) + " of " + std::to_string(subset->size()) + ")";
+    return result;
+  }
+  Table& table = result.table;
+  Vector3 normal(coefficients.values[0], coefficients.values[1], coefficients.values[2]);
+  const double norm = normal.norm();
+  table.plane.normal = normal / norm;
+  table.plane.offset = coefficients.values[3] / norm;
+  if (table.plane.distance(params.viewpoint) < 0) {  // objects stand on the sensor's side
+    table.plane.normal = -table.plane.normal;
+    table.plane.offset = -table.plane.offset;
+  }
+
+  // 2. The outline: convex hull of the subset's inliers in plane coordinates.
+  Vector3 mean = Vector3::Zero();
+  for (int i : inliers.indices) mean += subset->points[static_cast<size_t>(i)].getVector3fMap().cast<double>();
+  mean /= static_cast<double>(inliers.indices.size());
+  table.origin = mean - table.plane.distance(mean) * table.plane.normal;
+  table.u = table.plane.normal.unitOrthogonal();
+  table.v = table.plane.normal.cross(table.u);
+  std::vector<Eigen::Vector2d> projected;
+  projected.reserve(inliers.indices.size());
+  for (int i : inliers.indices) {
+    const Vector3 q = subset->points[static_cast<size_t>(i)].getVector3fMap().cast<double>() - table.origin;
+    projected.emplace_back(q.dot(table.u), q.dot(table.v));
+  }
+  table.hull = convex_hull(std::move(projected));
+
+  // 3. Every point: table inlier, object candidate (above, inside the outline), or neither.
+  pcl::PointCloud<pcl::PointXYZ>::Ptr candidates(new pcl::PointCloud<pcl::PointXYZ>);
+  std::vector<int> candidate_index;
+  Vector3 inlier_sum = Vector3::Zero();
+  const Eigen::Vector3f n = table.plane.normal.cast<float>();
+  const float d = static_cast<float>(table.plane.offset);
+  const float threshold = static_cast<float>(params.plane_distance_m);
+  const float min_h = static_cast<float>(params.min_height_m), max_h = static_cast<float>(params.max_height_m);
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    const CloudPoint& p = cloud.points[i];
+    if (!is_finite(p)) continue;
+    const float h = n.x() * p.x + n.y() * p.y + n.z() * p.z + d;
+    if (std::abs(h) <= threshold) {
+      ++table.inlier_count;
+      inlier_sum += Vector3(p.x, p.y, p.z);
+    }
+    if (h > min_h && h <= max_h && table.contains(Vector3(p.x, p.y, p.z))) {
+      candidates->push_back(pcl::PointXYZ(p.x, p.y, p.z));
+      candidate_index.push_back(static_cast<int>(i));
+    }
+  }
+  table.centroid = table.inlier_count ? Vector3(inlier_sum / static_cast<double>(table.inlier_count)) : mean;
+  result.plane_found = true;
+  result.object_points = candidates->size();
+  if (candidates->empty()) return result;
+
+  // 4. Objects: Euclidean clusters of radius r_s; sizes are judged here so both ends are counted.
+  pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
+  tree->setInputCloud(candidates);
+  pcl::EuclideanClusterExtraction<pcl::PointXYZ> extraction;
+  extraction.setClusterTolerance(params.cluster_tolerance_m);
+  extraction.setMinClusterSize(1);
+  extraction.setMaxClusterSize(std::numeric_limits<int>::max());
+  extraction.setSearchMethod(tree);
+  extraction.setInputCloud(candidates);
+  std::vector<pcl::PointIndices> found;
+  extraction.extract(found);
+  for (const pcl::PointIndices& cluster : found) {
+    const size_t size = cluster.indices.size();
+    if (size < static_cast<size_t>(params.min_cluster_points)) {
+      ++result.clusters_too_small;
+    } else if (size > static_cast<size_t>(params.max_cluster_points)) {
+      ++result.clusters_too_large;
+    } else {
+      std::vector<int> indices;
+      indices.reserve(size);
+      for (int i : cluster.indices) indices.push_back(candidate_index[static_cast<size_t>(i)]);
+      std::sort(indices.begin(), indices.end());
+      result.clusters.push_back(std::move(indices));
+    }
+  }
+  std::stable_sort(result.clusters.begin(), result.clusters.end(),
+                   [](const std::vector<int>& a, const std::vector<int>& b) { return a.size() > b.size(); });
+  return result;
+}
+
+}  // namespace proxfusion::perception

@@ -1,0 +1,55 @@
+// Plane, table outline and 2-D convex hull (no PCL).
+#include <algorithm>
+
+#include "proxfusion/perception/segmentation.h"
+
+namespace proxfusion::perception {
+
+Plane Plane::transformed(const Isometry3& X_BA) const {
+  Plane out;
+  out.normal = X_BA.linear() * normal;
+  // A point p_A on the plane maps to X_BA p_A; n_B . p_B + d_B = n_A . p_A + d_A.
+  out.offset = offset - out.normal.dot(X_BA.translation());
+  return out;
+}
+
+bool Table::contains(const Vector3& p) const {
+  const Vector3 q = p - origin;
+  return inside_convex(hull, Eigen::Vector2d(q.dot(u), q.dot(v)));
+}
+
+namespace {
+double cross(const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+}
+}  // namespace
+
+std::vector<Eigen::Vector2d> convex_hull(std::vector<Eigen::Vector2d> points) {
+  std::sort(points.begin(), points.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+  });
+  points.erase(std::unique(points.begin(), points.end()), points.end());
+  if (points.size() < 3) return points;
+  std::vector<Eigen::Vector2d> hull(2 * points.size());
+  size_t k = 0;
+  for (size_t i = 0; i < points.size(); ++i) {  // lower chain
+    while (k >= 2 && cross(hull[k - 2], hull[k - 1], points[i]) <= 0) --k;
+    hull[k++] = points[i];
+  }
+  for (size_t i = points.size() - 1, t = k + 1; i-- > 0;) {  // upper chain
+    while (k >= t && cross(hull[k - 2], hull[k - 1], points[i]) <= 0) --k;
+    hull[k++] = points[i];
+  }
+  hull.resize(k - 1);
+  return hull;
+}
+
+bool inside_convex(const std::vector<Eigen::Vector2d>& hull, const Eigen::Vector2d& p) {
+  if (hull.size() < 3) return false;
+  for (size_t i = 0; i < hull.size(); ++i) {
+    if (cross(hull[i], hull[(i + 1) % hull.size()], p) < 0) return false;
+  }
+  return true;
+}
+
+}  // namespace proxfusion::perception

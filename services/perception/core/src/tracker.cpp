@@ -1,0 +1,78 @@
+#include "proxfusion/perception/tracker.h"
+
+#include <algorithm>
+#include <tuple>
+
+namespace proxfusion::perception {
+
+std::vector<TrackedObservation> Tracker::update(StampNs stamp, const std::vector<Observation>& observations) {
+  const StampNs timeout = from_seconds(params_.track_timeout_s);
+  if (started_ && stamp + timeout < last_stamp_) {  // time went back: a new run of the source
+    tracks_.clear();
+    ++restarts_;
+  }
+  started_ = true;
+  last_stamp_ = std::max(last_stamp_, stamp);
+  tracks_.erase(std::remove_if(tracks_.begin(), tracks_.end(),
+                               [&](const Track& t) { return stamp - t.last_seen > timeout; }),
+                tracks_.end());
+
+  // Nearest pairs first, each track and observation used once.
+  std::vector<std::tuple<double, size_t, size_t>> pairs;
+  for (size_t o = 0; o < observations.size(); ++o) {
+    for (size_t t = 0; t < tracks_.size(); ++t) {
+      const double d = (observations[o].centroid - tracks_[t].centroid).norm();
+      if (d <= params_.gate_m) pairs.emplace_back(d, o, t);
+    }
+  }
+  std::sort(pairs.begin(), pairs.end());
+  std::vector<int> track_of(observations.size(), -1);
+  std::vector<bool> taken(tracks_.size(), false);
+  for (const auto& [d, o, t] : pairs) {
+    if (track_of[o] >= 0 || taken[t]) continue;
+    track_of[o] = static_cast<int>(t);
+    taken[t] = true;
+  }
+  for (size_t o = 0; o < observations.size(); ++o) {
+    if (track_of[o] >= 0) continue;
+    Track track;
+    track.id = next_id_++;
+    track.centroid = observations[o].centroid;
+    tracks_.push_back(track);
+    track_of[o] = static_cast<int>(tracks_.size() - 1);
+  }
+
+  const StampNs hold = from_seconds(params_.label_hold_s);
+  std::vector<TrackedObservation> out(observations.size());
+  for (size_t o = 0; o < observations.size(); ++o) {
+    const Observation& observation = observations[o];
+    Track& track = tracks_[static_cast<size_t>(track_of[o])];
+    track.centroid = observation.centroid;
+    track.last_seen = stamp;
+    if (observation.recognized) {
+      track.label = observation.label;
+      track.confidence = observation.confidence;
+      track.last_recognized = stamp;
+      track.pose = observation.pose;
+      track.centroid_at_pose = observation.centroid;
+    } else if (!track.label.empty() && stamp - track.last_recognized > hold) {
+      track.label.clear();  // the label is too old to be trusted
+    }
+    TrackedObservation& result = out[o];
+    result.track_id = track.id;
+    result.recognized_this_frame = observation.recognized;
+    if (track.label.empty()) {
+      result.label = "unknown";
+    } else {
+      result.label = track.label;
+      result.confidence = track.confidence;
+      result.has_pose = true;
+      result.pose = track.pose;
+      // The object may have moved a little since it was recognised: the pose follows its centroid.
+      result.pose.translation() += observation.centroid - track.centroid_at_pose;
+    }
+  }
+  return out;
+}
+
+}  // namespace proxfusion::perception

@@ -1,0 +1,251 @@
+#include "synthetic_scene.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <memory>
+#include <random>
+
+namespace proxfusion::perception::testing {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Bounding-volume hierarchy over a mesh's triangles (median split), for ray casting.
+class Bvh {
+ public:
+  explicit Bvh(const TriangleMesh& mesh) : mesh_(mesh) {
+    order_.resize(mesh.faces.size());
+    for (size_t i = 0; i < order_.size(); ++i) order_[i] = static_cast<int>(i);
+    centroids_.resize(mesh.faces.size());
+    for (size_t i = 0; i < mesh.faces.size(); ++i) {
+      const auto& f = mesh.faces[i];
+      centroids_[i] = ((mesh.vertices[f[0]] + mesh.vertices[f[1]] + mesh.vertices[f[2]]) / 3).cast<double>();
+    }
+    nodes_.reserve(2 * order_.size() / 4 + 1);
+    build(0, static_cast<int>(order_.size()));
+  }
+
+  // Nearest hit along origin + t dir, t in (0, t_max); returns t or infinity.
+  double intersect(const Vector3& origin, const Vector3& dir, double t_max) const {
+    double best = t_max;
+    const Vector3 inv(1 / dir.x(), 1 / dir.y(), 1 / dir.z());
+    int stack[128];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+      const Node& node = nodes_[static_cast<size_t>(stack[--top])];
+      if (!hits_box(node.box, origin, inv, best)) continue;
+      if (node.count > 0) {
+        for (int i = node.first; i < node.first + node.count; ++i) {
+          const double t = hit_triangle(order_[static_cast<size_t>(i)], origin, dir);
+          if (t > 1e-9 && t < best) best = t;
+        }
+      } else {
+        stack[top++] = node.left;
+        stack[top++] = node.right;
+      }
+    }
+    return best < t_max ? best : kInf;
+  }
+
+  const Eigen::AlignedBox3d& bounds() const { return nodes_.front().box; }
+
+ private:
+  struct Node {
+    Eigen::AlignedBox3d box;
+    int left = -1, right = -1, first = 0, count = 0;
+  };
+
+  int build(int first, int count) {
+    const int index = static_cast<int>(nodes_.size());
+    nodes_.emplace_back();
+    Eigen::AlignedBox3d box;
+    for (int i = first; i < first + count; ++i) {
+      const auto& f = mesh_.faces[static_cast<size_t>(order_[static_cast<size_t>(i)])];
+      for (int k = 0; k < 3; ++k) box.extend(mesh_.vertices[static_cast<size_t>(f[k])].cast<double>());
+    }
+    nodes_[static_cast<size_t>(index)].box = box;
+    if (count <= 4) {
+      nodes_[static_cast<size_t>(index)].first = first;
+      nodes_[static_cast<size_t>(index)].count = count;
+      return index;
+    }
+    int axis = 0;
+    box.sizes().maxCoeff(&axis);
+    const int mid = first + count / 2;
+    std::nth_element(order_.begin() + first, order_.begin() + mid, order_.begin() + first + count,
+                     [&](int a, int b) { return centroids_[static_cast<size_t>(a)][axis] < centroids_[static_cast<size_t>(b)][axis]; });
+    const int left = build(first, mid - first);
+    const int right = build(mid, first + count - mid);
+    nodes_[static_cast<size_t>(index)].left = left;
+    nodes_[static_cast<size_t>(index)].right = right;
+    return index;
+  }
+
+  static bool hits_box(const Eigen::AlignedBox3d& box, const Vector3& o, const Vector3& inv, double t_max) {
+    double t0 = 0, t1 = t_max;
+    for (int a = 0; a < 3; ++a) {
+      double near = (box.min()[a] - o[a]) * inv[a], far = (box.max()[a] - o[a]) * inv[a];
+      if (near > far) std::swap(near, far);
+      t0 = std::max(t0, near);
+      t1 = std::min(t1, far);
+      if (t0 > t1) return false;
+    }
+    return true;
+  }
+
+  // Moeller-Trumbore.
+  double hit_triangle(int face, const Vector3& o, const Vector3& d) const {
+    const auto& f = mesh_.faces[static_cast<size_t>(face)];
+    const Vector3 a = mesh_.vertices[static_cast<size_t>(f[0])].cast<double>();
+    const Vector3 e1 = mesh_.vertices[static_cast<size_t>(f[1])].cast<double>() - a;
+    const Vector3 e2 = mesh_.vertices[static_cast<size_t>(f[2])].cast<double>() - a;
+    const Vector3 p = d.cross(e2);
+    const double det = e1.dot(p);
+    if (std::abs(det) < 1e-14) return kInf;
+    const double inv = 1 / det;
+    const Vector3 s = o - a;
+    const double u = s.dot(p) * inv;
+    if (u < 0 || u > 1) return kInf;
+    const Vector3 q = s.cross(e1);
+    const double v = d.dot(q) * inv;
+    if (v < 0 || u + v > 1) return kInf;
+    return e2.dot(q) * inv;
+  }
+
+  const TriangleMesh& mesh_;
+  std::vector<int> order_;
+  std::vector<Vector3> centroids_;
+  std::vector<Node> nodes_;
+};
+
+// Slab test against an axis-aligned box in its own frame; nearest entry t (> 0).
+double hit_box(const Vector3& lo, const Vector3& hi, const Vector3& o, const Vector3& d) {
+  double t0 = 0, t1 = kInf;
+  for (int a = 0; a < 3; ++a) {
+    if (std::abs(d[a]) < 1e-15) {
+      if (o[a] < lo[a] || o[a] > hi[a]) return kInf;
+      continue;
+    }
+    double near = (lo[a] - o[a]) / d[a], far = (hi[a] - o[a]) / d[a];
+    if (near > far) std::swap(near, far);
+    t0 = std::max(t0, near);
+    t1 = std::min(t1, far);
+    if (t0 > t1) return kInf;
+  }
+  return t0 > 1e-9 ? t0 : kInf;
+}
+
+}  // namespace
+
+Isometry3 camera_looking_at(const Vector3& target, double distance, double elevation_deg, double azimuth_deg) {
+  const double e = elevation_deg * M_PI / 180, a = azimuth_deg * M_PI / 180;
+  const Vector3 eye = target + distance * Vector3(std::cos(e) * std::cos(a), std::cos(e) * std::sin(a), std::sin(e));
+  return look_at(eye, target, Vector3::UnitZ());
+}
+
+RenderedScene render(const SyntheticScene& scene) {
+  const PinholeIntrinsics& cam = scene.camera;
+  RenderedScene out;
+  out.cloud.width = static_cast<uint32_t>(cam.width);
+  out.cloud.height = static_cast<uint32_t>(cam.height);
+  const size_t n = static_cast<size_t>(cam.width) * static_cast<size_t>(cam.height);
+  out.cloud.points.assign(n, CloudPoint{NAN, NAN, NAN, 0});
+  out.object_of_pixel.assign(n, -1);
+  out.hit_in_object.assign(n, Eigen::Vector3f::Constant(NAN));
+
+  std::map<const TriangleMesh*, std::unique_ptr<Bvh>> bvhs;
+  struct Prepared {
+    Isometry3 X_ObjectWorld;
+    const Bvh* bvh = nullptr;
+    Vector3 centre_world;
+    double radius = 0;
+  };
+  std::vector<Prepared> prepared;
+  for (const SceneObject& object : scene.objects) {
+    Prepared p;
+    p.X_ObjectWorld = object.X_WorldObject.inverse();
+    Eigen::AlignedBox3d box;
+    if (object.mesh) {
+      auto& bvh = bvhs[object.mesh];
+      if (!bvh) bvh = std::make_unique<Bvh>(*object.mesh);
+      p.bvh = bvh.get();
+      box = bvh->bounds();
+    } else {
+      box = Eigen::AlignedBox3d(Vector3(-object.box_size.x() / 2, -object.box_size.y() / 2, 0),
+                                Vector3(object.box_size.x() / 2, object.box_size.y() / 2, object.box_size.z()));
+    }
+    p.centre_world = object.X_WorldObject * box.center();
+    p.radius = box.sizes().norm() / 2;
+    prepared.push_back(p);
+  }
+
+  std::mt19937 rng(scene.seed);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  const Vector3 eye = scene.X_WorldCamera.translation();
+  const Eigen::Matrix3d R = scene.X_WorldCamera.linear();
+  for (int v = 0; v < cam.height; ++v) {
+    for (int u = 0; u < cam.width; ++u) {
+      const Vector3 ray_camera((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);  // z = 1: t is depth
+      const Vector3 d = R * ray_camera;
+      double best = kInf;
+      int hit_object = -1;
+      uint32_t rgb = 0;
+      // Table top: a rectangle at table_height; the floor below it.
+      if (std::abs(d.z()) > 1e-12) {
+        const double t = (scene.table_height - eye.z()) / d.z();
+        const Vector3 p = eye + t * d;
+        if (t > 0 && std::abs(p.x() - scene.table_center.x()) <= scene.table_size.x() / 2 &&
+            std::abs(p.y() - scene.table_center.y()) <= scene.table_size.y() / 2) {
+          best = t;
+          rgb = 0xC8B48C;
+        }
+        if (scene.floor) {
+          const double tf = (scene.floor_height - eye.z()) / d.z();
+          if (tf > 0 && tf < best) {
+            best = tf;
+            rgb = 0x707070;
+          }
+        }
+      }
+      for (size_t i = 0; i < scene.objects.size(); ++i) {
+        const Prepared& p = prepared[i];
+        // Quick reject by the bounding sphere.
+        const Vector3 oc = p.centre_world - eye;
+        const double along = oc.dot(d) / d.squaredNorm();
+        if ((oc - along * d).squaredNorm() > p.radius * p.radius) continue;
+        const Vector3 o_local = p.X_ObjectWorld * eye;
+        const Vector3 d_local = p.X_ObjectWorld.linear() * d;
+        const SceneObject& object = scene.objects[i];
+        const double t = p.bvh ? p.bvh->intersect(o_local, d_local, best)
+                               : hit_box(Vector3(-object.box_size.x() / 2, -object.box_size.y() / 2, 0),
+                                         Vector3(object.box_size.x() / 2, object.box_size.y() / 2, object.box_size.z()),
+                                         o_local, d_local);
+        if (t < best) {
+          best = t;
+          hit_object = static_cast<int>(i);
+          rgb = object.rgb;
+        }
+      }
+      if (!std::isfinite(best)) continue;
+      const size_t index = static_cast<size_t>(v) * static_cast<size_t>(cam.width) + static_cast<size_t>(u);
+      if (hit_object >= 0) {
+        out.object_of_pixel[index] = hit_object;
+        out.hit_in_object[index] = (prepared[static_cast<size_t>(hit_object)].X_ObjectWorld * (eye + best * d)).cast<float>();
+      }
+      double z = best;  // depth along the optical axis
+      const double sigma = 0.0012 + 0.0019 * (z - 0.4) * (z - 0.4);
+      z += scene.noise_scale * sigma * gauss(rng);
+      if (scene.quantize_mm) z = std::round(z * 1000.0) / 1000.0;
+      const Vector3 p = ray_camera * z;
+      out.cloud.points[index] = CloudPoint{static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()), rgb};
+    }
+  }
+  return out;
+}
+
+}  // namespace proxfusion::perception::testing

@@ -1,0 +1,93 @@
+// Cubes and the YCB mug on a table, rendered by the synthetic camera (test/support) from ~1 m,
+// looking down at 40 degrees, with Kinect-like depth noise; results compared with the scene's
+// ground truth. These stand in for simulator scenes until robot_sim renders them.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "proxfusion/perception/model_library.h"
+#include "proxfusion/perception/pipeline.h"
+#include "support/synthetic_scene.h"
+
+namespace proxfusion::perception {
+namespace {
+
+using testing::SceneObject;
+using testing::SyntheticScene;
+
+std::shared_ptr<const ModelLibrary> library() {
+  static const auto lib = std::make_shared<const ModelLibrary>(load_library(PERCEPTION_MODELS_FILE));
+  return lib;
+}
+
+const Vector3 kTableTarget(0.6, 0.0, 0.0);
+
+SyntheticScene table_scene(uint32_t seed) {
+  SyntheticScene scene;
+  scene.X_WorldCamera = testing::camera_looking_at(kTableTarget, 1.0, 40.0, 0.0);
+  scene.table_center = Eigen::Vector2d(0.6, 0.0);
+  scene.seed = seed;
+  return scene;
+}
+
+TEST(SyntheticScenes, EveryCubeIsFoundAndItsCentroidErrorIsMeasured) {
+  const double size = 0.025;
+  std::vector<double> errors, model_errors;
+  int labelled = 0, total = 0;
+  for (uint32_t seed = 1; seed <= 4; ++seed) {
+    SyntheticScene scene = table_scene(seed);
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> along(-0.15, 0.15), yaw(-M_PI, M_PI);
+    std::vector<Vector3> centres;
+    while (centres.size() < 5) {
+      const Vector3 c = kTableTarget + Vector3(along(rng), along(rng), size / 2);
+      bool clear = true;
+      for (const Vector3& other : centres) clear = clear && (other - c).norm() > 0.07;
+      if (!clear) continue;
+      centres.push_back(c);
+      SceneObject cube;
+      cube.name = "cube";
+      cube.box_size = Vector3::Constant(size);
+      cube.X_WorldObject = make_pose_rpy(c - Vector3(0, 0, size / 2), 0, 0, yaw(rng));
+      scene.objects.push_back(cube);
+    }
+    const testing::RenderedScene rendered = testing::render(scene);
+    Pipeline pipeline(PipelineParams{}, library());
+    const FrameResult frame = pipeline.process(rendered.cloud, 0, scene.X_WorldCamera);
+    ASSERT_TRUE(frame.ok) << frame.failure;
+    EXPECT_EQ(frame.objects.size(), centres.size()) << "seed " << seed;
+    for (const Vector3& truth : centres) {
+      const ObjectResult* nearest = nullptr;
+      for (const ObjectResult& o : frame.objects) {
+        if (!nearest || (o.centroid - truth).norm() < (nearest->centroid - truth).norm()) nearest = &o;
+      }
+      ASSERT_NE(nearest, nullptr);
+      const double error = (nearest->centroid - truth).norm();
+      ++total;
+      EXPECT_LT(error, 0.02) << "seed " << seed << " cube at " << truth.transpose();
+      errors.push_back(error);
+      const bool is_cube = nearest->label == "wooden_cube";
+      labelled += is_cube ? 1 : 0;
+      double model_error = NAN;
+      if (is_cube) {
+        model_error = (nearest->pose * Vector3(0, 0, size / 2) - truth).norm();
+        model_errors.push_back(model_error);
+      }
+      std::printf("seed %u cube (%.3f %.3f): %zu points, visible-centroid error %.1f mm (%+.1f %+.1f %+.1f), %s %.2f, model-centre error %.1f mm\n",
+                  seed, truth.x(), truth.y(), nearest->point_count, error * 1e3, (nearest->centroid - truth).x() * 1e3,
+                  (nearest->centroid - truth).y() * 1e3, (nearest->centroid - truth).z() * 1e3, nearest->label.c_str(),
+                  nearest->confidence, model_error * 1e3);
+    }
+    std::printf("seed %u: %.1f ms (segmentation %.1f, recognition %.1f)\n", seed, frame.timings.total_ms,
+                frame.timings.segmentation_ms, frame.timings.recognition_ms);
+  }
+  double mean = 0, model_mean = 0;
+  for (double e : errors) mean += e / static_cast<double>(errors.size());
+  for (double e : model_errors) model_mean += e / static_cast<double>(model_errors.size());
+  std::printf("cubes: %d, labelled wooden_cube %d; visible-centroid error mean %.1f mm; model-centre error mean %.1f mm (%zu)\n",
+              total, labelled, mean * 1e3, model_mean * 1e3, model_errors.size());
+}
+
+}  // namespace
+}  // namespace proxfusion::perception
