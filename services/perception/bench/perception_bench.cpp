@@ -61,13 +61,23 @@ const Cloud& real_scene() {
 void BM_Segment(benchmark::State& state, const Cloud& (*cloud)()) {
   const PipelineParams params;
   const Cloud& c = cloud();
-  size_t clusters = 0;
+  size_t clusters = 0, object_points = 0;
+  double plane_ms = 0, points_ms = 0, cluster_ms = 0;
   for (auto _ : state) {
     const SegmentationResult result = segment(c, params.segmentation);
     clusters = result.clusters.size();
+    object_points = result.object_points;
+    plane_ms += result.plane_ms;
+    points_ms += result.points_ms;
+    cluster_ms += result.cluster_ms;
     benchmark::DoNotOptimize(result);
   }
+  const double n = static_cast<double>(state.iterations());
   state.counters["clusters"] = static_cast<double>(clusters);
+  state.counters["object_points"] = static_cast<double>(object_points);
+  state.counters["plane_ms"] = plane_ms / n;
+  state.counters["points_ms"] = points_ms / n;
+  state.counters["cluster_ms"] = cluster_ms / n;
   state.counters["points"] = static_cast<double>(c.size());
 }
 const Cloud& synthetic_cloud() { return synthetic_frame().rendered.cloud; }

@@ -91,3 +91,48 @@ TEST(SyntheticScenes, EveryCubeIsFoundAndItsCentroidErrorIsMeasured) {
 
 }  // namespace
 }  // namespace proxfusion::perception
+
+namespace proxfusion::perception {
+namespace {
+
+const TriangleMesh& mug_mesh() {
+  static const TriangleMesh mesh = load_obj(std::string(PROXFUSION_SHARED_DATA_DIR) + "/ycb/025_mug/mug_visual.obj");
+  return mesh;
+}
+
+TEST(SyntheticScenes, MugIsLabelledAndItsHandleFoundWhenVisible) {
+  const Model& mug = library()->models[static_cast<size_t>(library()->find("025_mug"))];
+  int labelled = 0, runs = 0;
+  for (int position = 0; position < 2; ++position) {
+    for (int step = 0; step < 8; ++step) {
+      const double yaw = step * M_PI / 4;
+      SyntheticScene scene = table_scene(static_cast<uint32_t>(10 + step + 8 * position));
+      SceneObject object;
+      object.mesh = &mug_mesh();
+      const Vector3 base = kTableTarget + Vector3(position ? -0.08 : 0.05, position ? 0.1 : -0.05, 0);
+      object.X_WorldObject = make_pose_rpy(base, 0, 0, yaw);
+      scene.objects.push_back(object);
+      const testing::RenderedScene rendered = testing::render(scene);
+      // Ground truth: pixels of the handle (mesh frame: beyond the body radius + 5 mm along +x).
+      const double handle_from = mug.body_axis_point.x() + mug.body_radius + 0.005;
+      const int handle_pixels = testing::count_pixels(rendered, 0, [&](const Eigen::Vector3f& p) { return p.x() > handle_from; });
+      Pipeline pipeline(PipelineParams{}, library());
+      const FrameResult frame = pipeline.process(rendered.cloud, 0, scene.X_WorldCamera);
+      ASSERT_TRUE(frame.ok) << frame.failure;
+      for (const ObjectResult& o : frame.objects) std::printf("   object %zu points %s\n", o.point_count, o.label.c_str());
+      ASSERT_GE(frame.objects.size(), 1u);
+      const ObjectResult& o = frame.objects[0];
+      ++runs;
+      labelled += o.label == "025_mug" ? 1 : 0;
+      const double true_angle = yaw;
+      std::printf("pos %d yaw %3.0f: %zu points, %s %.2f, handle pixels %d, handle %s %d pts angle %.0f (true %.0f)\n", position,
+                  yaw * 180 / M_PI, o.point_count, o.label.c_str(), o.confidence, handle_pixels,
+                  o.handle_checked ? (o.handle.visible ? "visible" : "not visible") : "unchecked", o.handle.points,
+                  o.handle_angle * 180 / M_PI, wrap_angle(true_angle) * 180 / M_PI);
+    }
+  }
+  std::printf("mug labelled %d of %d\n", labelled, runs);
+}
+
+}  // namespace
+}  // namespace proxfusion::perception

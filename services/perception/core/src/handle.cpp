@@ -5,8 +5,16 @@
 
 namespace proxfusion::perception {
 
-HandleResult detect_handle(const Points& points, const Plane& table, double body_radius, const Vector3& viewpoint,
-                           const HandleParams& params) {
+bool in_handle_ring(const Vector3& p, const Vector3& axis_point, const Vector3& normal, double body_radius,
+                    const HandleParams& params) {
+  const Vector3 n = normal.normalized();
+  const Vector3 d = p - axis_point;
+  const double r = (d - d.dot(n) * n).norm();
+  return r > body_radius + params.margin_m && r < 3 * body_radius;
+}
+
+HandleResult detect_handle(const Points& points, const Points& nearby, const Plane& table, double body_radius,
+                           const Vector3& viewpoint, const HandleParams& params) {
   HandleResult result;
   const double R = body_radius;
   if (!(R > 0)) {
@@ -22,9 +30,13 @@ HandleResult detect_handle(const Points& points, const Plane& table, double body
   const Vector3 u = n.unitOrthogonal(), v = n.cross(u);
   const Vector3 origin = -table.offset * n;
   std::vector<Eigen::Vector2d> q(points.size());
+  std::vector<double> height(points.size());
+  double top = -1e9;
   for (size_t i = 0; i < points.size(); ++i) {
     const Vector3 p = points[i].cast<double>() - origin;
     q[i] = Eigen::Vector2d(p.dot(u), p.dot(v));
+    height[i] = p.dot(n);
+    top = std::max(top, height[i]);
   }
   const Eigen::Vector2d eye((viewpoint - origin).dot(u), (viewpoint - origin).dot(v));
 
@@ -80,15 +92,27 @@ HandleResult detect_handle(const Points& points, const Plane& table, double body
   result.axis_point = origin + centre.x() * u + centre.y() * v;
   result.body_points = static_cast<int>(count_inliers(centre));
 
-  // Handle: beyond the radius by the margin (and not absurdly far: a stray point is no handle).
+  // Handle: beyond the radius by the margin (and not absurdly far: a stray point is no handle),
+  // below the rim.
   Vector3 sum = Vector3::Zero();
   Eigen::Vector2d sum2 = Eigen::Vector2d::Zero();
   for (size_t i = 0; i < q.size(); ++i) {
     const double r = (q[i] - centre).norm();
-    if (r > R + params.margin_m && r < 3 * R) {
+    if (r > R + params.margin_m && r < 3 * R && height[i] < top - params.rim_margin_m) {
       ++result.points;
       sum += points[i].cast<double>();
       sum2 += q[i];
+    }
+  }
+  for (const Eigen::Vector3f& point : nearby) {
+    const Vector3 p = point.cast<double>() - origin;
+    const Eigen::Vector2d qp(p.dot(u), p.dot(v));
+    const double r = (qp - centre).norm();
+    if (r > R + params.margin_m && r < 3 * R && p.dot(n) > 0 && p.dot(n) < top - params.rim_margin_m) {
+      ++result.points;
+      ++result.nearby_points;
+      sum += point.cast<double>();
+      sum2 += qp;
     }
   }
   if (result.points < params.min_points) {

@@ -1,5 +1,6 @@
 #include "proxfusion/perception/pipeline.h"
 
+#include <algorithm>
 #include <chrono>
 
 namespace proxfusion::perception {
@@ -100,15 +101,55 @@ FrameResult Pipeline::process(const Cloud& cloud, StampNs stamp, const Isometry3
       object.pose = Isometry3::Identity();
       object.pose.translation() = object.centroid;
     }
-    if (object.model >= 0 && library_->models[static_cast<size_t>(object.model)].has_handle) {
-      object.handle_checked = true;
-      object.handle = detect_handle(object_points[i], table.plane, library_->models[static_cast<size_t>(object.model)].body_radius,
-                                    Vector3::Zero(), params_.handle);
-      if (object.handle.visible) {
-        object.handle_position = X_OutCamera * object.handle.position;
-        object.handle_angle = angle_about(X_OutCamera.linear() * object.handle.direction, result.table_out.normal);
-      }
+  }
+
+  // Vision handle detection. A piece of handle cut off from its body (the part joining them
+  // hidden) is a small unknown cluster of its own next to the body: it counts as handle, and is
+  // merged into the object when most of its points lie in the handle ring.
+  std::vector<bool> merged(result.objects.size(), false);
+  for (size_t i = 0; i < result.objects.size(); ++i) {
+    ObjectResult& object = result.objects[i];
+    if (merged[i] || object.model < 0 || !library_->models[static_cast<size_t>(object.model)].has_handle) continue;
+    const double radius = library_->models[static_cast<size_t>(object.model)].body_radius;
+    std::vector<size_t> fragments;
+    Points nearby;
+    for (size_t j = 0; j < result.objects.size(); ++j) {
+      const ObjectResult& other = result.objects[j];
+      if (j == i || merged[j] || other.model >= 0 || other.indices.size() >= object.indices.size()) continue;
+      if ((other.centroid_camera - object.centroid_camera).norm() > 3 * radius) continue;
+      fragments.push_back(j);
+      nearby.insert(nearby.end(), object_points[j].begin(), object_points[j].end());
     }
+    object.handle_checked = true;
+    object.handle = detect_handle(object_points[i], nearby, table.plane, radius, Vector3::Zero(), params_.handle);
+    if (object.handle.axis_found) {
+      for (size_t j : fragments) {
+        size_t in_ring = 0;
+        for (const Eigen::Vector3f& p : object_points[j]) {
+          in_ring += in_handle_ring(p.cast<double>(), object.handle.axis_point, table.plane.normal, radius, params_.handle) ? 1 : 0;
+        }
+        if (2 * in_ring < object_points[j].size()) continue;
+        merged[j] = true;
+        object.indices.insert(object.indices.end(), result.objects[j].indices.begin(), result.objects[j].indices.end());
+        object_points[i].insert(object_points[i].end(), object_points[j].begin(), object_points[j].end());
+      }
+      const PointStats out_stats = point_stats(object_points[i], X_OutCamera);
+      object.point_count = out_stats.count;
+      object.centroid = out_stats.centroid;
+      object.extent = out_stats.extent();
+      object.centroid_camera = point_stats(object_points[i]).centroid;
+    }
+    if (object.handle.visible) {
+      object.handle_position = X_OutCamera * object.handle.position;
+      object.handle_angle = angle_about(X_OutCamera.linear() * object.handle.direction, result.table_out.normal);
+    }
+  }
+  if (std::find(merged.begin(), merged.end(), true) != merged.end()) {
+    std::vector<ObjectResult> kept;
+    for (size_t i = 0; i < result.objects.size(); ++i) {
+      if (!merged[i]) kept.push_back(std::move(result.objects[i]));
+    }
+    result.objects = std::move(kept);
   }
   result.ok = true;
   result.timings.total_ms = ms_since(start);

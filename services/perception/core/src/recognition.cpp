@@ -226,7 +226,7 @@ struct Recognizer::Impl {
   std::vector<float> descriptors;  // owned: FLANN keeps pointers into it
   std::vector<std::pair<int, int>> descriptor_owner;  // row -> (model, keypoint)
   std::unique_ptr<flann::Index<flann::L2<float>>> descriptor_index;
-  static constexpr size_t kNeighbours = 8;
+  static constexpr size_t kNeighbours = 16;
 
   struct Hypothesis {
     int model;
@@ -235,8 +235,10 @@ struct Recognizer::Impl {
     double prescore;
   };
 
-  // Per model, the correspondences scene keypoint -> its nearest keypoint of that model among the
-  // scene keypoint's kNeighbours nearest descriptors, when close enough in descriptor space.
+  // Per model, the correspondences scene keypoint -> its nearest keypoints of that model (up to
+  // matches_per_model) among the scene keypoint's kNeighbours nearest descriptors, when close
+  // enough in descriptor space. More than one per model lets symmetric bodies (a cylinder matches
+  // anywhere around) still form one consistent group: grouping keeps the consistent ones.
   std::vector<pcl::CorrespondencesPtr> match(const Features& scene, const RecognitionParams& params) const {
     std::vector<pcl::CorrespondencesPtr> out(models.size());
     for (auto& c : out) c.reset(new pcl::Correspondences);
@@ -248,16 +250,17 @@ struct Recognizer::Impl {
     std::vector<float> distance(scene.size() * k);
     flann::Matrix<int> indices(index.data(), scene.size(), k);
     flann::Matrix<float> distances(distance.data(), scene.size(), k);
-    descriptor_index->knnSearch(queries, indices, distances, k, flann::SearchParams(params.descriptor_checks));
-    std::vector<char> used(models.size());
+    flann::SearchParams search(-1, static_cast<float>(params.descriptor_eps));
+    descriptor_index->knnSearch(queries, indices, distances, k, search);
+    std::vector<int> used(models.size());
     for (size_t i = 0; i < scene.size(); ++i) {
       std::fill(used.begin(), used.end(), 0);
       for (size_t j = 0; j < k; ++j) {  // nearest first
         const int row = index[i * k + j];
         if (row < 0 || !(distance[i * k + j] < params.max_descriptor_distance)) continue;  // FLANN L2 is squared
         const auto [model, keypoint] = descriptor_owner[static_cast<size_t>(row)];
-        if (used[static_cast<size_t>(model)]) continue;
-        used[static_cast<size_t>(model)] = 1;
+        if (used[static_cast<size_t>(model)] >= params.matches_per_model) continue;
+        ++used[static_cast<size_t>(model)];
         out[static_cast<size_t>(model)]->emplace_back(keypoint, static_cast<int>(i), distance[i * k + j]);
       }
     }
@@ -392,7 +395,7 @@ Recognizer::Recognizer(std::shared_ptr<const ModelLibrary> library, const Recogn
   if (!impl_->descriptor_owner.empty()) {
     flann::Matrix<float> data(impl_->descriptors.data(), impl_->descriptor_owner.size(), kDescriptorSize);
     impl_->descriptor_index = std::make_unique<flann::Index<flann::L2<float>>>(
-        data, flann::KDTreeIndexParams(std::max(1, params_.descriptor_trees)));
+        data, flann::KDTreeSingleIndexParams(10));
     impl_->descriptor_index->buildIndex();
   }
 }
@@ -440,7 +443,7 @@ std::vector<Instance> Recognizer::recognize_object(const Points& object, const E
     }
     if (!hypotheses.empty()) {
       const PointIndex object_index(object);
-      const Points icp_source = every_nth(object, 400);
+      const Points icp_source = every_nth(object, 300);
       for (const Impl::Hypothesis& h : hypotheses) {
         if (h.prescore < params_.min_confidence) continue;  // confidence <= explained, hopeless
         ++local.hypotheses;
@@ -459,6 +462,7 @@ std::vector<Instance> Recognizer::recognize_object(const Points& object, const E
         Impl::verify_seen(m, instance.X_SceneModel, object_index, viewpoint, params_, &instance);
         instance.confidence = instance.explained * instance.seen;
         if (instance.confidence >= params_.min_confidence) instances.push_back(instance);
+        if (instance.confidence >= params_.accept_confidence) break;  // clear enough: skip the rest
       }
     }
   }

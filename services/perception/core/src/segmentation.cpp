@@ -1,24 +1,30 @@
-// Segmentation with PCL: RANSAC plane (pcl::SACSegmentation) on a strided subset, then one pass
+// Segmentation: RANSAC plane with PCL (pcl::SACSegmentation) on a strided subset, then one pass
 // over every point (table inliers, object candidates inside the outline), then Euclidean
-// clustering (pcl::EuclideanClusterExtraction) of the candidates.
+// clustering of the candidates (euclidean_clusters, clustering.cpp).
 #include "proxfusion/perception/segmentation.h"
 
 #include <pcl/ModelCoefficients.h>
 #include <pcl/PointIndices.h>
 #include <pcl/point_types.h>
-#include <pcl/search/kdtree.h>
-#include <pcl/segmentation/extract_clusters.h>
 #include <pcl/segmentation/sac_segmentation.h>
 
 #include <algorithm>
+#include <chrono>
 #include <limits>
 
 #include "proxfusion/perception/features.h"
 
 namespace proxfusion::perception {
 
+namespace {
+double ms_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+}  // namespace
+
 SegmentationResult segment(const Cloud& cloud, const SegmentationParams& params) {
   quiet_pcl();
+  auto start = std::chrono::steady_clock::now();
   SegmentationResult result;
   result.finite_points = count_finite(cloud);
 
@@ -70,23 +76,37 @@ SegmentationResult segment(const Cloud& cloud, const SegmentationParams& params)
     table.plane.offset = -table.plane.offset;
   }
 
-  // 2. The outline: convex hull of the subset's inliers in plane coordinates.
+  // 2. The outline: convex hull of the subset's inliers in plane coordinates. Only the farthest
+  // inlier from their centre in each of 720 directions can be a hull vertex worth having (a
+  // vertex missed between two of them moves the outline by well under a millimetre at 1 m).
   Vector3 mean = Vector3::Zero();
   for (int i : inliers.indices) mean += subset->points[static_cast<size_t>(i)].getVector3fMap().cast<double>();
   mean /= static_cast<double>(inliers.indices.size());
   table.origin = mean - table.plane.distance(mean) * table.plane.normal;
   table.u = table.plane.normal.unitOrthogonal();
   table.v = table.plane.normal.cross(table.u);
-  std::vector<Eigen::Vector2d> projected;
-  projected.reserve(inliers.indices.size());
+  constexpr int kDirections = 720;
+  std::vector<Eigen::Vector2d> farthest(kDirections, Eigen::Vector2d::Zero());
+  std::vector<double> farthest_r2(kDirections, -1.0);
   for (int i : inliers.indices) {
     const Vector3 q = subset->points[static_cast<size_t>(i)].getVector3fMap().cast<double>() - table.origin;
-    projected.emplace_back(q.dot(table.u), q.dot(table.v));
+    const Eigen::Vector2d p(q.dot(table.u), q.dot(table.v));
+    const int bin = std::min(kDirections - 1, static_cast<int>((std::atan2(p.y(), p.x()) + M_PI) / (2 * M_PI) * kDirections));
+    if (p.squaredNorm() > farthest_r2[static_cast<size_t>(bin)]) {
+      farthest_r2[static_cast<size_t>(bin)] = p.squaredNorm();
+      farthest[static_cast<size_t>(bin)] = p;
+    }
   }
-  table.hull = convex_hull(std::move(projected));
+  std::vector<Eigen::Vector2d> extremes;
+  for (int b = 0; b < kDirections; ++b) {
+    if (farthest_r2[static_cast<size_t>(b)] >= 0) extremes.push_back(farthest[static_cast<size_t>(b)]);
+  }
+  table.hull = convex_hull(std::move(extremes));
+  result.plane_ms = ms_since(start);
+  start = std::chrono::steady_clock::now();
 
   // 3. Every point: table inlier, object candidate (above, inside the outline), or neither.
-  pcl::PointCloud<pcl::PointXYZ>::Ptr candidates(new pcl::PointCloud<pcl::PointXYZ>);
+  Points candidates;
   std::vector<int> candidate_index;
   Vector3 inlier_sum = Vector3::Zero();
   const Eigen::Vector3f n = table.plane.normal.cast<float>();
@@ -102,28 +122,19 @@ SegmentationResult segment(const Cloud& cloud, const SegmentationParams& params)
       inlier_sum += Vector3(p.x, p.y, p.z);
     }
     if (h > min_h && h <= max_h && table.contains(Vector3(p.x, p.y, p.z))) {
-      candidates->push_back(pcl::PointXYZ(p.x, p.y, p.z));
+      candidates.emplace_back(p.x, p.y, p.z);
       candidate_index.push_back(static_cast<int>(i));
     }
   }
   table.centroid = table.inlier_count ? Vector3(inlier_sum / static_cast<double>(table.inlier_count)) : mean;
   result.plane_found = true;
-  result.object_points = candidates->size();
-  if (candidates->empty()) return result;
+  result.object_points = candidates.size();
+  result.points_ms = ms_since(start);
+  start = std::chrono::steady_clock::now();
 
   // 4. Objects: Euclidean clusters of radius r_s; sizes are judged here so both ends are counted.
-  pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
-  tree->setInputCloud(candidates);
-  pcl::EuclideanClusterExtraction<pcl::PointXYZ> extraction;
-  extraction.setClusterTolerance(params.cluster_tolerance_m);
-  extraction.setMinClusterSize(1);
-  extraction.setMaxClusterSize(std::numeric_limits<int>::max());
-  extraction.setSearchMethod(tree);
-  extraction.setInputCloud(candidates);
-  std::vector<pcl::PointIndices> found;
-  extraction.extract(found);
-  for (const pcl::PointIndices& cluster : found) {
-    const size_t size = cluster.indices.size();
+  for (const std::vector<int>& cluster : euclidean_clusters(candidates, params.cluster_tolerance_m)) {
+    const size_t size = cluster.size();
     if (size < static_cast<size_t>(params.min_cluster_points)) {
       ++result.clusters_too_small;
     } else if (size > static_cast<size_t>(params.max_cluster_points)) {
@@ -131,13 +142,13 @@ SegmentationResult segment(const Cloud& cloud, const SegmentationParams& params)
     } else {
       std::vector<int> indices;
       indices.reserve(size);
-      for (int i : cluster.indices) indices.push_back(candidate_index[static_cast<size_t>(i)]);
-      std::sort(indices.begin(), indices.end());
+      for (int i : cluster) indices.push_back(candidate_index[static_cast<size_t>(i)]);
       result.clusters.push_back(std::move(indices));
     }
   }
   std::stable_sort(result.clusters.begin(), result.clusters.end(),
                    [](const std::vector<int>& a, const std::vector<int>& b) { return a.size() > b.size(); });
+  result.cluster_ms = ms_since(start);
   return result;
 }
 

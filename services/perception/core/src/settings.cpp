@@ -21,6 +21,7 @@ PipelineParams pipeline_params(const pb::PerceptionConfig& config) {
   p.recognition.scene_keypoint_spacing_m = r.scene_keypoint_spacing_m();
   p.recognition.scene_keypoint_divisions = static_cast<int>(r.scene_keypoint_divisions());
   p.recognition.max_descriptor_distance = r.max_descriptor_distance();
+  p.recognition.matches_per_model = static_cast<int>(r.matches_per_model());
   p.recognition.consensus_size_m = r.consensus_size_m();
   p.recognition.min_correspondences = static_cast<int>(r.min_correspondences());
   p.recognition.max_hypotheses_per_model = static_cast<int>(r.max_hypotheses_per_model());
@@ -29,8 +30,8 @@ PipelineParams pipeline_params(const pb::PerceptionConfig& config) {
   p.recognition.icp_max_distance_m = r.icp_max_distance_m();
   p.recognition.inlier_distance_m = r.inlier_distance_m();
   p.recognition.min_confidence = r.min_confidence();
-  p.recognition.descriptor_trees = static_cast<int>(r.descriptor_trees());
-  p.recognition.descriptor_checks = static_cast<int>(r.descriptor_checks());
+  p.recognition.descriptor_eps = r.descriptor_eps();
+  p.recognition.accept_confidence = r.accept_confidence();
   p.recognition.min_scene_confidence = r.min_scene_confidence();
   const pb::TrackingSettings& t = config.tracking();
   p.tracking.gate_m = t.gate_m();
@@ -40,6 +41,7 @@ PipelineParams pipeline_params(const pb::PerceptionConfig& config) {
   p.handle.margin_m = h.margin_m();
   p.handle.min_points = static_cast<int>(h.min_points());
   p.handle.body_band_m = h.body_band_m();
+  p.handle.rim_margin_m = h.rim_margin_m();
   p.min_finite_points = config.min_finite_points();
   return p;
 }

@@ -45,11 +45,20 @@ std::vector<Eigen::Vector2d> convex_hull(std::vector<Eigen::Vector2d> points) {
 }
 
 bool inside_convex(const std::vector<Eigen::Vector2d>& hull, const Eigen::Vector2d& p) {
-  if (hull.size() < 3) return false;
-  for (size_t i = 0; i < hull.size(); ++i) {
-    if (cross(hull[i], hull[(i + 1) % hull.size()], p) < 0) return false;
+  const size_t n = hull.size();
+  if (n < 3) return false;
+  // Fan from vertex 0: p must lie within the wedge (h1, h_{n-1}), then inside its triangle.
+  if (cross(hull[0], hull[1], p) < 0 || cross(hull[0], hull[n - 1], p) > 0) return false;
+  size_t lo = 1, hi = n - 1;  // p is between rays 0->lo and 0->hi
+  while (hi - lo > 1) {
+    const size_t mid = (lo + hi) / 2;
+    if (cross(hull[0], hull[mid], p) >= 0) {
+      lo = mid;
+    } else {
+      hi = mid;
+    }
   }
-  return true;
+  return cross(hull[lo], hull[hi], p) >= 0;
 }
 
 }  // namespace proxfusion::perception

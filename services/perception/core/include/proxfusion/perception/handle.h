@@ -15,6 +15,7 @@ struct HandleParams {
   double margin_m = 0.006;
   int min_points = 12;
   double body_band_m = 0.003;
+  double rim_margin_m = 0.01;  ///< the top this deep is rim, not handle (a lip sticks out)
   int ransac_iterations = 200;
 };
 
@@ -26,13 +27,21 @@ struct HandleResult {
   Vector3 position = Vector3::Zero();    ///< mean of the handle points, cloud frame
   Vector3 direction = Vector3::Zero();   ///< unit, in the table plane, from the axis to the handle
   int points = 0;                        ///< handle points
+  int nearby_points = 0;                 ///< of which from `nearby`
   int body_points = 0;                   ///< points within the band of the radius
 };
 
 /// `points` of one object in the cloud's frame; `table` in the same frame; `viewpoint` the sensor
-/// (the body's centre lies beyond the visible surface from it).
-HandleResult detect_handle(const Points& points, const Plane& table, double body_radius, const Vector3& viewpoint,
-                           const HandleParams& params);
+/// (the body's centre lies beyond the visible surface from it). `nearby` points (other clusters
+/// next to the object) may be handle points but take no part in finding the axis: when the part
+/// of the handle that joins the body is hidden, the rest of it is a cluster of its own.
+HandleResult detect_handle(const Points& points, const Points& nearby, const Plane& table, double body_radius,
+                           const Vector3& viewpoint, const HandleParams& params);
+
+/// Whether p is a handle point for a body of `body_radius` about the table normal through
+/// `axis_point`: farther than the radius plus the margin, within three radii.
+bool in_handle_ring(const Vector3& p, const Vector3& axis_point, const Vector3& normal, double body_radius,
+                    const HandleParams& params);
 
 /// Angle (rad) of `direction` about `axis`, from `reference` projected onto the plane normal to
 /// `axis` (for a level table in the base frame: about +z from +x).

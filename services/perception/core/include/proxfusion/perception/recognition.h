@@ -16,6 +16,7 @@ struct RecognitionParams {
   double scene_keypoint_spacing_m = 0.004;  ///< least keypoint spacing on an object (m)
   int scene_keypoint_divisions = 12;        ///< spacing = max(least, object diameter / this)
   double max_descriptor_distance = 0.25;  ///< squared SHOT distance
+  int matches_per_model = 3;              ///< correspondences per scene keypoint and model
   double consensus_size_m = 0.008;
   int min_correspondences = 4;
   int max_hypotheses_per_model = 4;
@@ -24,9 +25,9 @@ struct RecognitionParams {
   double icp_max_distance_m = 0.01;
   double inlier_distance_m = 0.005;
   double min_confidence = 0.3;        ///< recognize_object: explained x seen
+  double accept_confidence = 0.8;     ///< a hypothesis this good ends the search
   double min_scene_confidence = 0.8;  ///< find_instances: seen (clutter makes "explained" meaningless)
-  int descriptor_trees = 4;
-  int descriptor_checks = 64;
+  double descriptor_eps = 4.0;  ///< approximate kd search: branches pruned (1 + eps) early
 };
 
 struct Instance {

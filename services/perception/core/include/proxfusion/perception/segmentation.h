@@ -12,7 +12,7 @@ namespace proxfusion::perception {
 struct SegmentationParams {
   double plane_distance_m = 0.01;   ///< RANSAC inlier distance
   int plane_max_iterations = 200;
-  int plane_stride = 2;             ///< plane fitted on every stride-th row/column (stride^2-th point)
+  int plane_stride = 3;             ///< plane fitted on every stride-th row/column (stride^2-th point)
   int min_plane_inliers = 500;      ///< in the strided subset
   double min_height_m = 0.006;      ///< object points: this far above the plane...
   double max_height_m = 0.5;        ///< ...and at most this far
@@ -52,9 +52,15 @@ struct SegmentationResult {
   size_t object_points = 0;               ///< above the table, inside its outline
   size_t clusters_too_small = 0;
   size_t clusters_too_large = 0;
+  double plane_ms = 0, points_ms = 0, cluster_ms = 0;  ///< where the time went
 };
 
 SegmentationResult segment(const Cloud& cloud, const SegmentationParams& params);
+
+/// Euclidean clusters (single linkage at `radius`: two points closer than it share a cluster) of
+/// `points`, as index lists (in no particular order). Exact, O(n) expected: points are hashed into cubes of radius/sqrt(3),
+/// so one cube is always one cluster, and neighbouring cubes join when any pair is close enough.
+std::vector<std::vector<int>> euclidean_clusters(const Points& points, double radius);
 
 /// Convex hull (counter-clockwise, no collinear points) of 2-D points (Andrew's monotone chain).
 std::vector<Eigen::Vector2d> convex_hull(std::vector<Eigen::Vector2d> points);
