@@ -16,6 +16,13 @@ proxfusion_add_library(perception_core
 target_include_directories(perception_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(perception_core PRIVATE ${PCL_DEFINITIONS})
 
+proxfusion_add_library(perception_adapter
+  SOURCES adapter/src/adapter.cpp
+  PUBLIC_LINK perception_core proxfusion_transport proxfusion_proto
+  PUBLIC_INCLUDE "${CMAKE_CURRENT_SOURCE_DIR}/adapter/include")
+
+proxfusion_add_service(perception SOURCES main.cpp LINK perception_adapter proxfusion_dds)
+
 # The model library the service loads, made at build time from the shipped recipe.
 set(PERCEPTION_MODEL_SPEC "${PROXFUSION_SOURCE_DIR}/deploy/config/perception_models.textproto")
 set(PERCEPTION_MODELS_FILE "${CMAKE_BINARY_DIR}/share/proxfusion/perception_models.pb" CACHE INTERNAL "")

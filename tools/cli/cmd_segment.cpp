@@ -46,6 +46,7 @@ int run_segment(Args args) {
     }
   }
   params.recognition_enabled = static_cast<bool>(library);
+  params.max_recognitions_per_frame = 0;  // one frame: recognise every object
   const perception::Cloud cloud = perception::load_pcd(args[0]);
   perception::Pipeline pipeline(params, library);
   const perception::FrameResult frame = pipeline.process(cloud, 0, Isometry3::Identity());

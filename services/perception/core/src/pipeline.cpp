@@ -55,27 +55,49 @@ FrameResult Pipeline::process(const Cloud& cloud, StampNs stamp, const Isometry3
   // Recognition of each cluster, then tracking over frames.
   const auto recognition_start = std::chrono::steady_clock::now();
   std::vector<Points> object_points;
-  std::vector<Observation> observations;
+  std::vector<Observation> observations(result.segmentation.clusters.size());
   result.objects.resize(result.segmentation.clusters.size());
+  // Which objects get recognition this frame (the budget, see PipelineParams).
+  struct Candidate {
+    size_t index;
+    int priority;    // 0: no track yet, 1: track
+    StampNs since;   // stamp of the last try
+  };
+  std::vector<Candidate> due;
   for (size_t i = 0; i < result.segmentation.clusters.size(); ++i) {
     ObjectResult& object = result.objects[i];
     object.indices = result.segmentation.clusters[i];
     object_points.push_back(gather(cloud, object.indices));
-    const PointStats camera_stats = point_stats(object_points.back());
-    object.centroid_camera = camera_stats.centroid;
-    Observation observation;
-    observation.centroid = camera_stats.centroid;
-    if (recognizer_) {
-      const std::vector<Instance> instances = recognizer_->recognize_object(object_points.back(), Eigen::Vector3f::Zero());
-      if (!instances.empty()) {
-        object.instance = instances.front();
-        observation.recognized = true;
-        observation.label = object.instance.label;
-        observation.confidence = object.instance.confidence;
-        observation.pose = object.instance.X_SceneModel;
-      }
+    object.centroid_camera = point_stats(object_points.back()).centroid;
+    observations[i].centroid = object.centroid_camera;
+    if (!recognizer_) continue;
+    TrackInfo track;
+    if (params_.max_recognitions_per_frame <= 0 || !tracker_.lookup(stamp, object.centroid_camera, &track)) {
+      due.push_back(Candidate{i, 0, 0});
+      continue;
     }
-    observations.push_back(observation);
+    const double period = track.labelled ? params_.recheck_period_s : params_.recheck_period_s / 5;
+    if (stamp - track.last_attempt >= from_seconds(period)) due.push_back(Candidate{i, 1, track.last_attempt});
+  }
+  std::stable_sort(due.begin(), due.end(), [](const Candidate& a, const Candidate& b) {
+    return a.priority != b.priority ? a.priority < b.priority : a.since < b.since;
+  });
+  if (params_.max_recognitions_per_frame > 0 && due.size() > static_cast<size_t>(params_.max_recognitions_per_frame)) {
+    due.resize(static_cast<size_t>(params_.max_recognitions_per_frame));
+  }
+  for (const Candidate& candidate : due) {
+    ObjectResult& object = result.objects[candidate.index];
+    Observation& observation = observations[candidate.index];
+    observation.attempted = true;
+    ++result.timings.recognitions;
+    const std::vector<Instance> instances = recognizer_->recognize_object(object_points[candidate.index], Eigen::Vector3f::Zero());
+    if (!instances.empty()) {
+      object.instance = instances.front();
+      observation.recognized = true;
+      observation.label = object.instance.label;
+      observation.confidence = object.instance.confidence;
+      observation.pose = object.instance.X_SceneModel;
+    }
   }
   result.timings.recognition_ms = ms_since(recognition_start);
   const std::vector<TrackedObservation> tracked = tracker_.update(stamp, observations);

@@ -18,6 +18,8 @@ PipelineParams pipeline_params(const pb::PerceptionConfig& config) {
   p.segmentation.max_cluster_points = static_cast<int>(s.max_cluster_points());
   const pb::RecognitionSettings& r = config.recognition();
   p.recognition_enabled = r.enabled();
+  p.max_recognitions_per_frame = static_cast<int>(r.max_per_frame());
+  p.recheck_period_s = r.recheck_period_s();
   p.recognition.scene_keypoint_spacing_m = r.scene_keypoint_spacing_m();
   p.recognition.scene_keypoint_divisions = static_cast<int>(r.scene_keypoint_divisions());
   p.recognition.max_descriptor_distance = r.max_descriptor_distance();

@@ -5,6 +5,24 @@
 
 namespace proxfusion::perception {
 
+bool Tracker::lookup(StampNs stamp, const Vector3& centroid, TrackInfo* info) const {
+  const StampNs timeout = from_seconds(params_.track_timeout_s);
+  const Track* best = nullptr;
+  double best_distance = params_.gate_m;
+  for (const Track& t : tracks_) {
+    const double d = (t.centroid - centroid).norm();
+    if (stamp - t.last_seen <= timeout && d <= best_distance) {
+      best = &t;
+      best_distance = d;
+    }
+  }
+  if (!best) return false;
+  info->track_id = best->id;
+  info->labelled = !best->label.empty() && stamp - best->last_recognized <= from_seconds(params_.label_hold_s);
+  info->last_attempt = best->last_attempt;
+  return true;
+}
+
 std::vector<TrackedObservation> Tracker::update(StampNs stamp, const std::vector<Observation>& observations) {
   const StampNs timeout = from_seconds(params_.track_timeout_s);
   if (started_ && stamp + timeout < last_stamp_) {  // time went back: a new run of the source
@@ -49,6 +67,7 @@ std::vector<TrackedObservation> Tracker::update(StampNs stamp, const std::vector
     Track& track = tracks_[static_cast<size_t>(track_of[o])];
     track.centroid = observation.centroid;
     track.last_seen = stamp;
+    if (observation.attempted) track.last_attempt = stamp;
     if (observation.recognized) {
       track.label = observation.label;
       track.confidence = observation.confidence;

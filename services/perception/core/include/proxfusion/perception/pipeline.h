@@ -17,6 +17,12 @@ struct PipelineParams {
   SegmentationParams segmentation;
   bool recognition_enabled = true;
   RecognitionParams recognition;
+  /// Recognition budget: objects recognised per frame at most (0: all). New objects go first,
+  /// then those whose last try is oldest; a labelled object is tried again after
+  /// recheck_period_s, an unlabelled one after a fifth of it (message stamps). Between tries
+  /// the tracker carries labels, so a frame costs segmentation plus a few recognitions.
+  int max_recognitions_per_frame = 0;
+  double recheck_period_s = 1.0;
   TrackingParams tracking;
   HandleParams handle;
   size_t min_finite_points = 100;
@@ -46,6 +52,7 @@ struct ObjectResult {
 
 struct FrameTimings {
   double segmentation_ms = 0, recognition_ms = 0, total_ms = 0;
+  int recognitions = 0;  ///< objects recognition was tried on
 };
 
 struct FrameResult {

@@ -21,6 +21,7 @@ struct TrackingParams {
 
 struct Observation {
   Vector3 centroid = Vector3::Zero();  ///< camera frame
+  bool attempted = false;              ///< recognition was tried this frame
   bool recognized = false;
   std::string label;                   ///< when recognized
   double confidence = 0.0;
@@ -36,9 +37,19 @@ struct TrackedObservation {
   bool has_pose = false;
 };
 
+/// What a live track knows, for deciding whether an object needs recognising again.
+struct TrackInfo {
+  uint32_t track_id = 0;
+  bool labelled = false;
+  StampNs last_attempt = 0;  ///< stamp of the last frame recognition was tried
+};
+
 class Tracker {
  public:
   explicit Tracker(const TrackingParams& params) : params_(params) {}
+
+  /// The live track nearest to `centroid` within the gate at `stamp`, if any (changes nothing).
+  bool lookup(StampNs stamp, const Vector3& centroid, TrackInfo* info) const;
 
   /// Associates this frame's observations with the live tracks (nearest first, within the gate),
   /// starts tracks for the rest and expires old ones. One result per observation, same order.
@@ -57,6 +68,7 @@ class Tracker {
     std::string label;  ///< empty: never recognised
     double confidence = 0.0;
     StampNs last_recognized = 0;
+    StampNs last_attempt = 0;
     Isometry3 pose = Isometry3::Identity();
     Vector3 centroid_at_pose = Vector3::Zero();
   };

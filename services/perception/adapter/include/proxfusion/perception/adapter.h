@@ -1,0 +1,67 @@
+#pragma once
+// perception's DDS side: organized XYZRGB PointCloud2 in, through the current camera extrinsics,
+// DetectedObjectArray, TablePlane and (only while someone subscribes) the clusters' points out.
+// IDL types <-> core types here; no PCL and no Fast DDS header.
+//
+// Extrinsics: the corrected X_BaseCamera (calibration) when it has been received, the raw one
+// (AR tag) otherwise, none (results in the camera frame) when neither has; the choice is in every
+// DetectedObjectArray (extrinsics_source, extrinsics_stamp, header.frame_id). Extrinsics whose
+// child frame is not the cloud's frame are not used (counted as extrinsics/frame_mismatch).
+//
+// Bad input never throws: a malformed cloud (sizes that disagree, a header claiming more than
+// msgs::kMaxPayloadBytes, missing or non-FLOAT32 x/y/z, empty, (nearly) no finite point) and a
+// malformed transform are dropped, counted as "malformed/<topic>" and logged (throttled).
+// Frames without a table are counted as "frames/no_table" and publish nothing. Clouds that arrive
+// while one is processed wait in a mailbox of one: older ones are dropped and counted by the
+// transport as "dropped/<topic>", so the service always works on the latest frame.
+#include <memory>
+#include <string>
+
+#include "perception.pb.h"
+#include "proxfusion/perception/pipeline.h"
+#include "proxfusion/transport/node.h"
+
+namespace proxfusion::perception {
+
+/// PointCloud2 -> Cloud (x, y, z FLOAT32 at any offset; rgb or rgba, FLOAT32 or UINT32, optional).
+/// Returns "" when usable, else why not.
+std::string from_point_cloud2(const sensor_msgs::msg::PointCloud2& msg, Cloud* cloud);
+
+/// Points of the given objects in the output frame: x y z rgb (FLOAT32, rgb packed as PCL does)
+/// and track_id (UINT32), point_step 20, unorganized.
+sensor_msgs::msg::PointCloud2 clusters_to_point_cloud2(const Cloud& cloud, const FrameResult& frame,
+                                                       const Isometry3& X_OutCamera, const std_msgs::msg::Header& header);
+
+class PerceptionAdapter {
+ public:
+  /// Subscribes and advertises on `node` with the config's topics. `library` may be null when
+  /// recognition is disabled.
+  PerceptionAdapter(Node& node, const pb::PerceptionConfig& config, std::shared_ptr<const ModelLibrary> library);
+
+  /// What the points subscription does with a cloud (public for tests and benchmarks).
+  void on_cloud(const sensor_msgs::msg::PointCloud2& msg);
+  void on_extrinsics(const geometry_msgs::msg::TransformStamped& msg, bool corrected);
+
+  const Pipeline& pipeline() const { return pipeline_; }
+
+ private:
+  struct Extrinsics {
+    bool received = false;
+    Isometry3 X_ParentCamera = Isometry3::Identity();
+    std::string parent, child;
+    StampNs stamp = 0;
+  };
+
+  Node& node_;
+  Diagnostics& diagnostics_;
+  pb::PerceptionConfig config_;
+  Pipeline pipeline_;
+  Extrinsics raw_, corrected_;
+  Cloud cloud_;  // reused between frames
+  Publisher<proxfusion_msgs::msg::DetectedObjectArray> objects_pub_;
+  Publisher<proxfusion_msgs::msg::TablePlane> table_pub_;
+  Publisher<sensor_msgs::msg::PointCloud2> clusters_pub_;
+  Subscription points_sub_, raw_sub_, corrected_sub_;
+};
+
+}  // namespace proxfusion::perception

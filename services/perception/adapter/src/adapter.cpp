@@ -1,0 +1,236 @@
+#include "proxfusion/perception/adapter.h"
+
+#include <cstring>
+
+#include "proxfusion/common/log.h"
+#include "proxfusion/msgs/convert.h"
+#include "proxfusion/msgs/validate.h"
+#include "proxfusion/perception/settings.h"
+#include "proxfusion/transport/qos.h"
+
+namespace proxfusion::perception {
+
+namespace {
+
+constexpr uint8_t kFloat32 = 7;  // sensor_msgs/PointField
+constexpr uint8_t kUint32 = 6;
+
+int offset_of(const sensor_msgs::msg::PointCloud2& msg, const char* name, uint8_t a, uint8_t b) {
+  for (const auto& field : msg.fields()) {
+    if (field.name() == name && (field.datatype() == a || field.datatype() == b)) return static_cast<int>(field.offset());
+  }
+  return -1;
+}
+
+sensor_msgs::msg::PointField field(const char* name, uint32_t offset, uint8_t datatype) {
+  sensor_msgs::msg::PointField f;
+  f.name(name);
+  f.offset(offset);
+  f.datatype(datatype);
+  f.count(1);
+  return f;
+}
+
+}  // namespace
+
+std::string from_point_cloud2(const sensor_msgs::msg::PointCloud2& msg, Cloud* cloud) {
+  static const char* const kRequired[] = {"x", "y", "z", nullptr};
+  std::string problem = msgs::validate_point_cloud(msg, kRequired);  // sizes first: nothing allocated from a lie
+  if (!problem.empty()) return problem;
+  const size_t count = static_cast<size_t>(msg.width()) * msg.height();
+  if (count == 0) return "empty cloud";
+  const int x = msgs::field_offset(msg, "x"), y = msgs::field_offset(msg, "y"), z = msgs::field_offset(msg, "z");
+  int rgb = offset_of(msg, "rgb", kFloat32, kUint32);
+  if (rgb < 0) rgb = offset_of(msg, "rgba", kFloat32, kUint32);
+  cloud->width = msg.width();
+  cloud->height = msg.height();
+  cloud->points.resize(count);
+  const uint8_t* data = msg.data().data();
+  const size_t step = msg.point_step();
+  if (x == 0 && y == 4 && z == 8 && rgb == 12 && step == sizeof(CloudPoint)) {
+    std::memcpy(cloud->points.data(), data, count * sizeof(CloudPoint));  // the camera_capture layout
+  } else {
+    for (size_t i = 0; i < count; ++i) {
+      const uint8_t* p = data + i * step;
+      CloudPoint& out = cloud->points[i];
+      std::memcpy(&out.x, p + x, 4);
+      std::memcpy(&out.y, p + y, 4);
+      std::memcpy(&out.z, p + z, 4);
+      out.rgb = 0;
+      if (rgb >= 0) std::memcpy(&out.rgb, p + rgb, 4);
+    }
+  }
+  return {};
+}
+
+sensor_msgs::msg::PointCloud2 clusters_to_point_cloud2(const Cloud& cloud, const FrameResult& frame,
+                                                       const Isometry3& X_OutCamera, const std_msgs::msg::Header& header) {
+  sensor_msgs::msg::PointCloud2 msg;
+  msg.header(header);
+  msg.fields({field("x", 0, kFloat32), field("y", 4, kFloat32), field("z", 8, kFloat32), field("rgb", 12, kFloat32),
+              field("track_id", 16, kUint32)});
+  msg.point_step(20);
+  size_t count = 0;
+  for (const ObjectResult& object : frame.objects) count += object.indices.size();
+  msg.data().resize(count * 20);
+  uint8_t* out = msg.data().data();
+  const Eigen::Isometry3f X = X_OutCamera.cast<float>();
+  for (const ObjectResult& object : frame.objects) {
+    for (int i : object.indices) {
+      const CloudPoint& p = cloud.points[static_cast<size_t>(i)];
+      const Eigen::Vector3f q = X * position(p);
+      std::memcpy(out, q.data(), 12);
+      std::memcpy(out + 12, &p.rgb, 4);
+      std::memcpy(out + 16, &object.track_id, 4);
+      out += 20;
+    }
+  }
+  msg.width(static_cast<uint32_t>(count));
+  msg.height(1);
+  msg.row_step(static_cast<uint32_t>(count * 20));
+  msg.is_bigendian(false);
+  msg.is_dense(true);
+  return msg;
+}
+
+PerceptionAdapter::PerceptionAdapter(Node& node, const pb::PerceptionConfig& config,
+                                     std::shared_ptr<const ModelLibrary> library)
+    : node_(node),
+      diagnostics_(node.diagnostics()),
+      config_(config),
+      pipeline_(pipeline_params(config), config.recognition().enabled() ? std::move(library) : nullptr) {
+  const pb::PerceptionTopics& topics = config_.topics();
+  objects_pub_ = node.advertise<proxfusion_msgs::msg::DetectedObjectArray>(topics.objects(), qos::kState);
+  table_pub_ = node.advertise<proxfusion_msgs::msg::TablePlane>(topics.table(), qos::kLatched);
+  clusters_pub_ = node.advertise<sensor_msgs::msg::PointCloud2>(topics.clusters(), qos::kSensorLarge);
+  raw_sub_ = node.subscribe<geometry_msgs::msg::TransformStamped>(
+      topics.raw_extrinsics(), qos::kLatched, [this](const geometry_msgs::msg::TransformStamped& m) { on_extrinsics(m, false); });
+  corrected_sub_ = node.subscribe<geometry_msgs::msg::TransformStamped>(
+      topics.corrected_extrinsics(), qos::kLatched,
+      [this](const geometry_msgs::msg::TransformStamped& m) { on_extrinsics(m, true); });
+  // A mailbox of one: the latest cloud waits, older ones are dropped (and counted) while we work.
+  points_sub_ = node.subscribe<sensor_msgs::msg::PointCloud2>(
+      topics.points(), qos::kSensorLarge, [this](const sensor_msgs::msg::PointCloud2& m) { on_cloud(m); },
+      SubscribeOptions{1});
+  for (const char* name : {"frames/processed", "frames/no_table", "objects/published", "objects/recognized"}) {
+    diagnostics_.counter(name);
+  }
+  diagnostics_.counter("malformed/" + topics.points());
+  diagnostics_.counter("dropped/" + topics.points());
+  diagnostics_.set_health(Health::kOk, pipeline_.recognizer() ? "recognising" : "recognition disabled");
+  PF_LOG(Info) << "perception: " << topics.points() << " -> " << topics.objects() << ", "
+               << (pipeline_.recognizer() ? std::to_string(pipeline_.recognizer()->library().models.size()) + " models"
+                                          : std::string("no recognition"));
+}
+
+void PerceptionAdapter::on_extrinsics(const geometry_msgs::msg::TransformStamped& msg, bool corrected) {
+  const std::string& topic = corrected ? config_.topics().corrected_extrinsics() : config_.topics().raw_extrinsics();
+  std::string problem;
+  if (!msgs::is_valid(msg.transform())) {
+    problem = "non-finite translation or non-unit quaternion";
+  } else if (msg.header().frame_id().empty()) {
+    problem = "no parent frame";
+  }
+  if (!problem.empty()) {
+    diagnostics_.count("malformed/" + topic);
+    PF_LOG_THROTTLED(Warn, 5.0) << "dropped extrinsics on " << topic << ": " << problem;
+    return;
+  }
+  Extrinsics& e = corrected ? corrected_ : raw_;
+  e.received = true;
+  e.X_ParentCamera = msgs::to_eigen(msg.transform());
+  e.parent = msg.header().frame_id();
+  e.child = msg.child_frame_id();
+  e.stamp = msgs::to_stamp(msg.header().stamp());
+}
+
+void PerceptionAdapter::on_cloud(const sensor_msgs::msg::PointCloud2& msg) {
+  const std::string& topic = config_.topics().points();
+  std::string problem = from_point_cloud2(msg, &cloud_);
+  const StampNs stamp = msgs::to_stamp(msg.header().stamp());
+  const std::string& cloud_frame = msg.header().frame_id().empty() ? config_.camera_frame() : msg.header().frame_id();
+
+  // The frame of the output: corrected extrinsics, else raw, else the camera's own.
+  uint8_t source = proxfusion_msgs::msg::DetectedObjectArray_Constants::EXTRINSICS_NONE;
+  const Extrinsics* used = nullptr;
+  for (const Extrinsics* e : {&corrected_, &raw_}) {
+    if (!e->received) continue;
+    if (e->child != cloud_frame) {
+      diagnostics_.count("extrinsics/frame_mismatch");
+      PF_LOG_THROTTLED(Warn, 10.0) << "extrinsics for '" << e->child << "' do not apply to a cloud in '" << cloud_frame << "'";
+      continue;
+    }
+    used = e;
+    source = e == &corrected_ ? proxfusion_msgs::msg::DetectedObjectArray_Constants::EXTRINSICS_CORRECTED
+                              : proxfusion_msgs::msg::DetectedObjectArray_Constants::EXTRINSICS_RAW;
+    break;
+  }
+  const Isometry3 X_OutCamera = used ? used->X_ParentCamera : Isometry3::Identity();
+  const std::string out_frame = used ? used->parent : cloud_frame;
+
+  FrameResult frame;
+  if (problem.empty()) {
+    frame = pipeline_.process(cloud_, stamp, X_OutCamera);
+    if (frame.malformed) problem = frame.failure;
+  }
+  if (!problem.empty()) {
+    diagnostics_.count("malformed/" + topic);
+    PF_LOG_THROTTLED(Warn, 5.0) << "dropped a cloud on " << topic << ": " << problem;
+    return;
+  }
+  diagnostics_.count("timing/total_us", static_cast<uint64_t>(frame.timings.total_ms * 1000));
+  diagnostics_.count("timing/segmentation_us", static_cast<uint64_t>(frame.timings.segmentation_ms * 1000));
+  diagnostics_.count("timing/recognition_us", static_cast<uint64_t>(frame.timings.recognition_ms * 1000));
+  if (!frame.ok) {
+    diagnostics_.count("frames/no_table");
+    PF_LOG_THROTTLED(Warn, 5.0) << "no table in the cloud of " << topic << ": " << frame.failure;
+    return;
+  }
+  diagnostics_.count("frames/processed");
+  const std_msgs::msg::Header header = msgs::make_header(stamp, out_frame);
+
+  proxfusion_msgs::msg::DetectedObjectArray objects;
+  objects.header(header);
+  objects.extrinsics_source(source);
+  objects.extrinsics_stamp(msgs::to_time(used ? used->stamp : 0));
+  objects.objects().reserve(frame.objects.size());
+  for (const ObjectResult& o : frame.objects) {
+    proxfusion_msgs::msg::DetectedObject d;
+    d.track_id(o.track_id);
+    d.label(o.label);
+    d.confidence(o.confidence);
+    d.recognized_this_frame(o.recognized_this_frame);
+    d.pose(msgs::to_pose(o.pose));
+    d.centroid(msgs::to_point(o.centroid));
+    d.extent(msgs::to_vector3(o.extent));
+    d.point_count(static_cast<uint32_t>(o.point_count));
+    d.centroid_camera(msgs::to_point(o.centroid_camera));
+    d.handle_visible(o.handle.visible);
+    if (o.handle.visible) {
+      d.handle_position(msgs::to_point(o.handle_position));
+      d.handle_angle(o.handle_angle);
+    }
+    objects.objects().push_back(std::move(d));
+    if (o.recognized_this_frame) diagnostics_.count("objects/recognized");
+  }
+  diagnostics_.count("objects/published", frame.objects.size());
+  objects_pub_.publish(objects);
+
+  proxfusion_msgs::msg::TablePlane table;
+  table.header(header);
+  Plane plane = frame.table_out;
+  if (used && plane.normal.z() < 0) {  // base frame: "up" is +z
+    plane.normal = -plane.normal;
+    plane.offset = -plane.offset;
+  }
+  table.coefficients({plane.normal.x(), plane.normal.y(), plane.normal.z(), plane.offset});
+  table.inlier_count(static_cast<uint32_t>(frame.segmentation.table.inlier_count));
+  table.centroid(msgs::to_point(frame.table_centroid_out));
+  table_pub_.publish(table);
+
+  if (clusters_pub_.matched_subscribers() > 0) {  // a debug stream: built only when someone looks
+    clusters_pub_.publish(clusters_to_point_cloud2(cloud_, frame, X_OutCamera, header));
+  }
+}
+
+}  // namespace proxfusion::perception
