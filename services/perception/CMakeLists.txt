@@ -54,9 +54,25 @@ if(PROXFUSION_BUILD_TESTS)
     LABELS unit
     DEPENDS perception_models)
   target_compile_definitions(perception_core_test PRIVATE PERCEPTION_MODELS_FILE="${PERCEPTION_MODELS_FILE}")
+
+  proxfusion_add_test(perception_adapter_test
+    SOURCES test/adapter_test.cpp
+    LINK perception_adapter perception_test_support
+    LABELS unit
+    DEPENDS perception_models)
+  target_compile_definitions(perception_adapter_test PRIVATE PERCEPTION_MODELS_FILE="${PERCEPTION_MODELS_FILE}")
+
+  # The real executable over loopback DDS (the harness starts it with the shipped config).
+  proxfusion_add_test(perception_integration_test
+    SOURCES test/perception_integration_test.cpp
+    LINK proxfusion_test_harness perception_test_support
+    LABELS integration
+    DEPENDS perception perception_models
+    TIMEOUT 180)
+  target_compile_definitions(perception_integration_test PRIVATE PERCEPTION_MODELS_FILE="${PERCEPTION_MODELS_FILE}")
 endif()
 
-proxfusion_add_benchmark(perception_bench SOURCES bench/perception_bench.cpp LINK perception_test_support)
+proxfusion_add_benchmark(perception_bench SOURCES bench/perception_bench.cpp LINK perception_adapter perception_test_support)
 if(TARGET perception_bench)
   target_compile_definitions(perception_bench PRIVATE PERCEPTION_MODELS_FILE="${PERCEPTION_MODELS_FILE}")
   add_dependencies(perception_bench perception_models)

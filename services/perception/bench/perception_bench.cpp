@@ -2,10 +2,23 @@
 //   BM_Segment/synthetic     plane + clusters, synthetic table scene (5 cubes + mug, 1 m, 40 deg)
 //   BM_Segment/real          plane + clusters, PCL's real tabletop capture
 //   BM_RecognizeObject/...   recognition of one segmented object against the whole library
-//   BM_Frame/synthetic       one whole frame (segmentation + recognition + tracking + handle)
+//   BM_Frame                 one whole frame (segmentation + recognition of every object + tracking + handle)
+//   BM_Stream30Hz/F/B        the adapter fed F clouds at 30 Hz (wall clock) from another thread on the
+//                            in-process transport, recognising at most B objects per frame (0: all):
+//                            frames processed, dropped (a newer one arrived first) and latency
 // Run: build/bin/perception_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <atomic>
+#include <mutex>
+#include <thread>
+
+#include "perception.pb.h"
+#include "proxfusion/perception/adapter.h"
+#include "proxfusion/transport/fake_node.h"
+#include "proxfusion/transport/qos.h"
+#include "support/cloud_msg.h"
 #include "proxfusion/perception/model_library.h"
 #include "proxfusion/perception/pcd_io.h"
 #include "proxfusion/perception/pipeline.h"
@@ -139,6 +152,77 @@ void BM_Frame(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_Frame)->Unit(benchmark::kMillisecond);
+
+void BM_Stream30Hz(benchmark::State& state) {
+  const int frames = static_cast<int>(state.range(0));
+  const SyntheticFrame& f = synthetic_frame();
+  pb::PerceptionConfig config;
+  config.mutable_recognition()->set_max_per_frame(static_cast<uint32_t>(state.range(1)));
+  const StampNs period = kNsPerSecond / 30;
+  double processed = 0, dropped = 0, latency_median = 0, latency_max = 0, labelled = 0;
+  for (auto _ : state) {
+    FakeBus bus;
+    Executor executor;
+    Diagnostics service_diagnostics, feeder_diagnostics;
+    FakeNode service_node(bus, executor, service_diagnostics), feeder(bus, executor, feeder_diagnostics);
+    PerceptionAdapter adapter(service_node, config, library());
+    auto raw = feeder.advertise<geometry_msgs::msg::TransformStamped>("rt/artag/extrinsics", qos::kLatched);
+    raw.publish(msgs::to_transform_stamped(f.scene.X_WorldCamera, 0, "base", "camera_color_optical_frame"));
+    // Latency: from the moment a cloud is handed to the transport to its objects' arrival.
+    std::mutex mutex;
+    std::vector<std::chrono::steady_clock::time_point> sent(static_cast<size_t>(frames));
+    std::vector<double> latencies;
+    size_t last_objects = 0, last_labelled = 0;
+    auto objects = feeder.subscribe<proxfusion_msgs::msg::DetectedObjectArray>(
+        "rt/perception/objects", qos::kState, [&](const proxfusion_msgs::msg::DetectedObjectArray& m) {
+          const auto index = static_cast<size_t>(msgs::to_stamp(m.header().stamp()) / period);
+          std::lock_guard<std::mutex> lock(mutex);
+          latencies.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - sent[index]).count());
+          last_objects = m.objects().size();
+          last_labelled = static_cast<size_t>(std::count_if(m.objects().begin(), m.objects().end(),
+                                                            [](const auto& o) { return o.label() != "unknown"; }));
+        });
+    auto cloud_pub = feeder.advertise<sensor_msgs::msg::PointCloud2>("rt/camera/points", qos::kSensorLarge);
+    std::vector<sensor_msgs::msg::PointCloud2> clouds;
+    for (int i = 0; i < frames; ++i) clouds.push_back(testing::to_point_cloud2(f.rendered.cloud, i * period));
+    executor.spin_until([] { return false; }, std::chrono::milliseconds(50));  // extrinsics in
+    std::atomic<bool> done{false};
+    std::thread camera([&] {
+      auto next = std::chrono::steady_clock::now();
+      for (int i = 0; i < frames; ++i) {
+        std::this_thread::sleep_until(next);
+        {
+          std::lock_guard<std::mutex> lock(mutex);
+          sent[static_cast<size_t>(i)] = std::chrono::steady_clock::now();
+        }
+        cloud_pub.publish(clouds[static_cast<size_t>(i)]);
+        next += std::chrono::nanoseconds(period);
+      }
+      done = true;
+    });
+    executor.spin_until(
+        [&] {
+          return done && service_diagnostics.value("frames/processed") + service_diagnostics.value("dropped/rt/camera/points") >=
+                             static_cast<uint64_t>(frames) &&
+                 latencies.size() >= service_diagnostics.value("frames/processed");
+        },
+        std::chrono::seconds(120));
+    camera.join();
+    processed = static_cast<double>(service_diagnostics.value("frames/processed"));
+    dropped = static_cast<double>(service_diagnostics.value("dropped/rt/camera/points"));
+    std::sort(latencies.begin(), latencies.end());
+    latency_median = latencies.empty() ? 0 : latencies[latencies.size() / 2];
+    latency_max = latencies.empty() ? 0 : latencies.back();
+    labelled = static_cast<double>(last_labelled) / std::max<size_t>(1, last_objects);
+  }
+  state.counters["sent"] = frames;
+  state.counters["processed"] = processed;
+  state.counters["dropped"] = dropped;
+  state.counters["latency_median_ms"] = latency_median;
+  state.counters["latency_max_ms"] = latency_max;
+  state.counters["labelled_last_frame"] = labelled;
+}
+BENCHMARK(BM_Stream30Hz)->Args({150, 2})->Args({150, 0})->Iterations(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace proxfusion::perception

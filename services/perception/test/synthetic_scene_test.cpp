@@ -21,15 +21,8 @@ std::shared_ptr<const ModelLibrary> library() {
   return lib;
 }
 
-const Vector3 kTableTarget(0.6, 0.0, 0.0);
-
-SyntheticScene table_scene(uint32_t seed) {
-  SyntheticScene scene;
-  scene.X_WorldCamera = testing::camera_looking_at(kTableTarget, 1.0, 40.0, 0.0);
-  scene.table_center = Eigen::Vector2d(0.6, 0.0);
-  scene.seed = seed;
-  return scene;
-}
+using testing::kTableTarget;
+SyntheticScene table_scene(uint32_t seed) { return testing::tabletop_scene(seed); }
 
 TEST(SyntheticScenes, EveryCubeIsFoundAndItsCentroidErrorIsMeasured) {
   const double size = 0.025;

@@ -148,6 +148,35 @@ Isometry3 camera_looking_at(const Vector3& target, double distance, double eleva
   return look_at(eye, target, Vector3::UnitZ());
 }
 
+SyntheticScene tabletop_scene(uint32_t seed) {
+  SyntheticScene scene;
+  scene.X_WorldCamera = camera_looking_at(kTableTarget, 1.0, 40.0, 0.0);
+  scene.table_center = kTableTarget.head<2>();
+  scene.seed = seed;
+  return scene;
+}
+
+std::vector<Vector3> add_cubes(SyntheticScene* scene, int count, uint32_t seed, double size, double spread) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> along(-spread, spread), yaw(-M_PI, M_PI);
+  std::vector<Vector3> centres;
+  int attempts = 0;
+  while (static_cast<int>(centres.size()) < count && ++attempts < 10000) {
+    const Vector3 c = kTableTarget + Vector3(along(rng), along(rng), size / 2);
+    bool clear = true;
+    for (const Vector3& other : centres) clear = clear && (other - c).norm() > 0.07;
+    const double angle = yaw(rng);
+    if (!clear) continue;
+    centres.push_back(c);
+    SceneObject cube;
+    cube.name = "cube";
+    cube.box_size = Vector3::Constant(size);
+    cube.X_WorldObject = make_pose_rpy(c - Vector3(0, 0, size / 2), 0, 0, angle);
+    scene->objects.push_back(cube);
+  }
+  return centres;
+}
+
 RenderedScene render(const SyntheticScene& scene) {
   const PinholeIntrinsics& cam = scene.camera;
   RenderedScene out;

@@ -52,6 +52,15 @@ RenderedScene render(const SyntheticScene& scene);
 /// the direction `azimuth_deg` (about +z from +x), looking at the target, image up = world up.
 Isometry3 camera_looking_at(const Vector3& target, double distance, double elevation_deg, double azimuth_deg);
 
+/// The standard test view: a 1.6 x 1.2 m table, top at world z = 0, centred on kTableTarget; the
+/// camera 1 m from the target, 40 degrees above the table, on the +x side, looking at it.
+inline const Vector3 kTableTarget(0.6, 0.0, 0.0);
+SyntheticScene tabletop_scene(uint32_t seed = 1);
+
+/// Adds `count` cubes of side `size` (m) at seeded random places within +-`spread` of the target,
+/// at least 7 cm apart, with random yaw; returns their centres (world frame).
+std::vector<Vector3> add_cubes(SyntheticScene* scene, int count, uint32_t seed, double size = 0.025, double spread = 0.15);
+
 /// Pixels of object `index` whose hit point satisfies `predicate` (in the object's frame).
 template <class Predicate>
 int count_pixels(const RenderedScene& rendered, int index, Predicate predicate) {

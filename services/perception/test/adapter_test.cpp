@@ -1,0 +1,255 @@
+// The adapter on the in-process transport: clouds in, objects out in the base frame through the
+// extrinsics (corrected over raw over none), bad input counted, debug clouds only on demand.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+
+#include "perception.pb.h"
+#include "proxfusion/perception/adapter.h"
+#include "proxfusion/perception/model_library.h"
+#include "proxfusion/transport/fake_node.h"
+#include "proxfusion/transport/qos.h"
+#include "support/cloud_msg.h"
+#include "support/synthetic_scene.h"
+
+namespace proxfusion::perception {
+namespace {
+
+using namespace std::chrono_literals;
+using proxfusion_msgs::msg::DetectedObjectArray;
+namespace Constants = proxfusion_msgs::msg::DetectedObjectArray_Constants;
+
+std::shared_ptr<const ModelLibrary> library() {
+  static const auto lib = std::make_shared<const ModelLibrary>(load_library(PERCEPTION_MODELS_FILE));
+  return lib;
+}
+
+struct CubeFrame {
+  testing::SyntheticScene scene;
+  std::vector<Vector3> centres;
+  Cloud cloud;
+};
+
+const CubeFrame& cube_frame() {
+  static const CubeFrame frame = [] {
+    CubeFrame f;
+    f.scene = testing::tabletop_scene(3);
+    f.centres = testing::add_cubes(&f.scene, 4, 3);
+    f.cloud = testing::render(f.scene).cloud;
+    return f;
+  }();
+  return frame;
+}
+
+class AdapterTest : public ::testing::Test {
+ protected:
+  AdapterTest()
+      : service_node_(bus_, executor_, service_diagnostics_), test_node_(bus_, executor_, test_diagnostics_) {
+    config_.mutable_recognition()->set_max_per_frame(0);  // every object, every frame
+    adapter_ = std::make_unique<PerceptionAdapter>(service_node_, config_, library());
+    cloud_pub_ = test_node_.advertise<sensor_msgs::msg::PointCloud2>("rt/camera/points", qos::kSensorLarge);
+    raw_pub_ = test_node_.advertise<geometry_msgs::msg::TransformStamped>("rt/artag/extrinsics", qos::kLatched);
+    corrected_pub_ = test_node_.advertise<geometry_msgs::msg::TransformStamped>("rt/calibration/extrinsics", qos::kLatched);
+    objects_sub_ = test_node_.subscribe<DetectedObjectArray>("rt/perception/objects", qos::kState,
+                                                             [this](const DetectedObjectArray& m) { objects_.push_back(m); });
+  }
+
+  // Publishes a cloud and waits until the adapter has dealt with it.
+  void send(const sensor_msgs::msg::PointCloud2& cloud) {
+    const uint64_t before = handled();
+    const uint64_t processed = service_diagnostics_.value("frames/processed");
+    const size_t received = objects_.size();
+    cloud_pub_.publish(cloud);
+    // Handled, and when processed, its objects have reached our subscription too.
+    ASSERT_TRUE(executor_.spin_until(
+        [&] {
+          return handled() > before &&
+                 (service_diagnostics_.value("frames/processed") == processed || objects_.size() > received);
+        },
+        20s));
+  }
+  uint64_t handled() const {
+    return service_diagnostics_.value("frames/processed") + service_diagnostics_.value("frames/no_table") +
+           service_diagnostics_.value("malformed/rt/camera/points");
+  }
+  void send_extrinsics(const Isometry3& X_BaseCamera, bool corrected, const std::string& child = "camera_color_optical_frame") {
+    (corrected ? corrected_pub_ : raw_pub_).publish(msgs::to_transform_stamped(X_BaseCamera, 5 * kNsPerSecond, "base", child));
+    executor_.spin_until([] { return false; }, 50ms);  // let the latched sample through the mailbox
+  }
+
+  FakeBus bus_;
+  Executor executor_;
+  Diagnostics service_diagnostics_, test_diagnostics_;
+  FakeNode service_node_, test_node_;
+  pb::PerceptionConfig config_;
+  std::unique_ptr<PerceptionAdapter> adapter_;
+  Publisher<sensor_msgs::msg::PointCloud2> cloud_pub_;
+  Publisher<geometry_msgs::msg::TransformStamped> raw_pub_, corrected_pub_;
+  Subscription objects_sub_;
+  std::vector<DetectedObjectArray> objects_;
+};
+
+// Every cube's reported centroid in the base frame is near its true centre (visible-side bias < 2 cm).
+void expect_cubes_in_base(const DetectedObjectArray& msg, const std::vector<Vector3>& centres, const Vector3& shift) {
+  ASSERT_EQ(msg.objects().size(), centres.size());
+  for (const Vector3& truth : centres) {
+    double best = 1e9;
+    for (const auto& o : msg.objects()) best = std::min(best, (msgs::to_eigen(o.centroid()) - shift - truth).norm());
+    EXPECT_LT(best, 0.02) << truth.transpose();
+  }
+}
+
+TEST_F(AdapterTest, ObjectsArriveInTheBaseFrameThroughTheRawExtrinsics) {
+  const CubeFrame& f = cube_frame();
+  send_extrinsics(f.scene.X_WorldCamera, false);
+  send(testing::to_point_cloud2(f.cloud, 7 * kNsPerSecond));
+  ASSERT_EQ(objects_.size(), 1u);
+  const DetectedObjectArray& msg = objects_.back();
+  EXPECT_EQ(msg.header().frame_id(), "base");
+  EXPECT_EQ(msgs::to_stamp(msg.header().stamp()), 7 * kNsPerSecond);
+  EXPECT_EQ(msg.extrinsics_source(), Constants::EXTRINSICS_RAW);
+  EXPECT_EQ(msgs::to_stamp(msg.extrinsics_stamp()), 5 * kNsPerSecond);
+  expect_cubes_in_base(msg, f.centres, Vector3::Zero());
+  for (const auto& o : msg.objects()) {
+    // The centroid in the camera frame is the same point.
+    const Vector3 back = f.scene.X_WorldCamera * msgs::to_eigen(o.centroid_camera());
+    EXPECT_LT((back - msgs::to_eigen(o.centroid())).norm(), 1e-6);
+    EXPECT_GT(o.track_id(), 0u);
+    EXPECT_GT(o.point_count(), 100u);
+    EXPECT_GT(o.extent().x(), 0.015);
+    EXPECT_LT(o.extent().x(), 0.05);
+    EXPECT_TRUE(msgs::is_valid(o.pose()));
+    if (o.label() == "wooden_cube") {
+      EXPECT_TRUE(o.recognized_this_frame());
+      EXPECT_GT(o.confidence(), 0.3);
+    }
+    EXPECT_FALSE(o.handle_visible());
+  }
+}
+
+TEST_F(AdapterTest, CorrectedExtrinsicsWinOverRawOnes) {
+  const CubeFrame& f = cube_frame();
+  send_extrinsics(f.scene.X_WorldCamera, false);
+  Isometry3 corrected = f.scene.X_WorldCamera;
+  corrected.translation() += Vector3(0.03, 0, 0);  // the calibration moved the camera 3 cm
+  send_extrinsics(corrected, true);
+  send(testing::to_point_cloud2(f.cloud, 8 * kNsPerSecond));
+  ASSERT_EQ(objects_.size(), 1u);
+  EXPECT_EQ(objects_.back().extrinsics_source(), Constants::EXTRINSICS_CORRECTED);
+  EXPECT_EQ(objects_.back().header().frame_id(), "base");
+  expect_cubes_in_base(objects_.back(), f.centres, Vector3(0.03, 0, 0));
+}
+
+TEST_F(AdapterTest, WithoutExtrinsicsObjectsStayInTheCameraFrame) {
+  const CubeFrame& f = cube_frame();
+  send_extrinsics(f.scene.X_WorldCamera, true, "some_other_camera");  // not this cloud's frame: unused
+  send(testing::to_point_cloud2(f.cloud, 9 * kNsPerSecond));
+  ASSERT_EQ(objects_.size(), 1u);
+  EXPECT_EQ(objects_.back().extrinsics_source(), Constants::EXTRINSICS_NONE);
+  EXPECT_EQ(objects_.back().header().frame_id(), "camera_color_optical_frame");
+  EXPECT_GE(service_diagnostics_.value("extrinsics/frame_mismatch"), 1u);
+  for (const auto& o : objects_.back().objects()) {
+    EXPECT_LT((msgs::to_eigen(o.centroid()) - msgs::to_eigen(o.centroid_camera())).norm(), 1e-9);
+  }
+}
+
+TEST_F(AdapterTest, MalformedCloudsAreRejectedCountedAndTheServiceCarriesOn) {
+  const CubeFrame& f = cube_frame();
+  const sensor_msgs::msg::PointCloud2 good = testing::to_point_cloud2(f.cloud, 10 * kNsPerSecond);
+
+  sensor_msgs::msg::PointCloud2 empty = good;
+  empty.width(0);
+  empty.height(0);
+  empty.row_step(0);
+  empty.data().clear();
+  send(empty);
+
+  Cloud nan_cloud = f.cloud;
+  for (CloudPoint& p : nan_cloud.points) p.x = p.y = p.z = NAN;
+  send(testing::to_point_cloud2(nan_cloud, 11 * kNsPerSecond));
+
+  sensor_msgs::msg::PointCloud2 short_data = good;
+  short_data.data().resize(good.data().size() - 16);  // one point missing
+  send(short_data);
+
+  sensor_msgs::msg::PointCloud2 billion = good;
+  billion.width(1000000000u);
+  billion.height(1);
+  billion.row_step(16u * 1000000u);  // consistent with nothing
+  send(billion);
+  sensor_msgs::msg::PointCloud2 billion_consistent = good;  // consistent sizes, absurd payload
+  billion_consistent.width(1u << 27);
+  billion_consistent.height(8);
+  billion_consistent.row_step(16u << 27);
+  send(billion_consistent);
+
+  sensor_msgs::msg::PointCloud2 no_z = good;
+  no_z.fields().resize(2);  // x and y only
+  send(no_z);
+
+  EXPECT_EQ(service_diagnostics_.value("malformed/rt/camera/points"), 6u);
+  EXPECT_TRUE(objects_.empty());
+  send(good);
+  ASSERT_EQ(objects_.size(), 1u);
+  EXPECT_EQ(objects_.back().header().frame_id(), "camera_color_optical_frame");  // no extrinsics yet
+  EXPECT_EQ(objects_.back().objects().size(), f.centres.size());
+}
+
+TEST_F(AdapterTest, BadTransformsAreRejectedAndCounted) {
+  geometry_msgs::msg::TransformStamped bad = msgs::to_transform_stamped(Isometry3::Identity(), 1, "base", "camera_color_optical_frame");
+  bad.transform().rotation().w(2.0);  // not a unit quaternion
+  raw_pub_.publish(bad);
+  executor_.spin_until([&] { return service_diagnostics_.value("malformed/rt/artag/extrinsics") > 0; }, 2s);
+  EXPECT_EQ(service_diagnostics_.value("malformed/rt/artag/extrinsics"), 1u);
+  send(testing::to_point_cloud2(cube_frame().cloud, kNsPerSecond));
+  ASSERT_EQ(objects_.size(), 1u);
+  EXPECT_EQ(objects_.back().extrinsics_source(), Constants::EXTRINSICS_NONE);
+}
+
+TEST_F(AdapterTest, TheTablePlaneIsInTheBaseFrameAndLatchedForLateJoiners) {
+  const CubeFrame& f = cube_frame();
+  send_extrinsics(f.scene.X_WorldCamera, false);
+  send(testing::to_point_cloud2(f.cloud, 12 * kNsPerSecond));
+  std::vector<proxfusion_msgs::msg::TablePlane> planes;
+  auto late = test_node_.subscribe<proxfusion_msgs::msg::TablePlane>(
+      "rt/perception/table", qos::kLatched, [&](const proxfusion_msgs::msg::TablePlane& p) { planes.push_back(p); });
+  ASSERT_TRUE(executor_.spin_until([&] { return !planes.empty(); }, 2s));
+  const auto& c = planes.back().coefficients();
+  EXPECT_EQ(planes.back().header().frame_id(), "base");
+  EXPECT_NEAR(c[2], 1.0, 0.002);   // normal up
+  EXPECT_NEAR(c[3], 0.0, 0.003);   // table top at z = 0
+  EXPECT_GT(planes.back().inlier_count(), 50000u);
+}
+
+TEST_F(AdapterTest, ClusterCloudsArePublishedOnlyWhileSomeoneSubscribes) {
+  const CubeFrame& f = cube_frame();
+  send(testing::to_point_cloud2(f.cloud, 13 * kNsPerSecond));
+  EXPECT_EQ(bus_.published_count("rt/perception/clusters"), 0u);
+  std::vector<sensor_msgs::msg::PointCloud2> clusters;
+  auto sub = test_node_.subscribe<sensor_msgs::msg::PointCloud2>(
+      "rt/perception/clusters", qos::kSensorLarge, [&](const sensor_msgs::msg::PointCloud2& c) { clusters.push_back(c); });
+  send(testing::to_point_cloud2(f.cloud, 14 * kNsPerSecond));
+  ASSERT_TRUE(executor_.spin_until([&] { return !clusters.empty(); }, 2s));
+  uint32_t points = 0;
+  for (const auto& o : objects_.back().objects()) points += o.point_count();
+  EXPECT_EQ(clusters.back().width() * clusters.back().height(), points);
+  EXPECT_EQ(clusters.back().point_step(), 20u);
+}
+
+TEST_F(AdapterTest, TrackIdsPersistAcrossFrames) {
+  const CubeFrame& f = cube_frame();
+  send_extrinsics(f.scene.X_WorldCamera, false);
+  send(testing::to_point_cloud2(f.cloud, 20 * kNsPerSecond));
+  send(testing::to_point_cloud2(f.cloud, 20 * kNsPerSecond + kNsPerSecond / 30));
+  ASSERT_EQ(objects_.size(), 2u);
+  std::vector<uint32_t> first, second;
+  for (const auto& o : objects_[0].objects()) first.push_back(o.track_id());
+  for (const auto& o : objects_[1].objects()) second.push_back(o.track_id());
+  std::sort(first.begin(), first.end());
+  std::sort(second.begin(), second.end());
+  EXPECT_EQ(first, second);
+}
+
+}  // namespace
+}  // namespace proxfusion::perception
