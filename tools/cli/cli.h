@@ -27,5 +27,8 @@ int run_sim_finger_samples(Args args);
 /// Detects AprilTags in an image file (artag_extrinsics' detector); see cmd_detect_tags.cpp.
 int run_detect_tags(Args args);
 int run_finger_calibrate(Args args);
+int run_build_models(Args args);
+int run_segment(Args args);
+int run_recognize(Args args);
 
 }  // namespace proxfusion::cli

@@ -26,6 +26,9 @@ const Command kCommands[] = {
     {"sim-render", "render one simulated RGB-D frame of a scene to files", proxfusion::cli::run_sim_render},
     {"finger-calibrate", "fit the finger sensors' Equation 1 constants from distance/count samples",
      proxfusion::cli::run_finger_calibrate},
+    {"build-models", "build perception's model library from its recipe", proxfusion::cli::run_build_models},
+    {"segment", "table plane and objects of a PCD cloud (perception's pipeline)", proxfusion::cli::run_segment},
+    {"recognize", "instances of a PCD model in a PCD scene, with their poses", proxfusion::cli::run_recognize},
 };
 
 int help() {
