@@ -47,7 +47,7 @@ scene_calibration {
   tag_pose_position { x: 0.55 y: 0.0 z: 0.25 }
   home_position { x: 0.30 y: 0.42 z: 0.32 }
   goal_timeout_s: 60
-  cube_labels: "cube"
+  cube_labels: "wooden_cube"
 }
 exit_when_done: true
 report_dir: ")" + dir + R"(/reports"

@@ -60,6 +60,7 @@ struct Board {
   std::optional<ids::ArmState> arm;
   std::optional<geometry_msgs::msg::TransformStamped> raw, corrected;
   std::optional<ids::CalibrationStatus> calibration_status;
+  std::optional<ids::TablePlane> table;
   std::vector<std::pair<StampNs, ids::ExtrinsicsQuality>> qualities;  // recent
   std::vector<ids::DetectedObjectArray> objects;                      // recent
   std::map<std::string, ids::CalibrationResult> calibration_results;
@@ -274,20 +275,35 @@ struct CoordinatorService::Impl {
       return frames.size() >= e.vision_frames();
     });
     // Average each track's camera-frame centroid over the frames.
+    std::optional<ids::TablePlane> table;
+    {
+      std::lock_guard<std::mutex> lock(board.mutex);
+      table = board.table;
+    }
+    // A track counts as a cube when its latest frame carries a cube label (perception labels a
+    // couple of objects a frame and its tracker carries labels on); its centroid is averaged over
+    // every frame it appears in.
     std::map<uint32_t, std::pair<Vector3, int>> sums;
+    std::map<uint32_t, bool> cube_now;
     for (const auto& f : frames) {
       for (const auto& o : f.objects()) {
-        const bool cube_sized = o.extent().x() < 2.5 * e.cube_size() && o.extent().y() < 2.5 * e.cube_size() &&
-                                o.extent().z() < 2.5 * e.cube_size();
-        if (!is_cube_label(o.label(), e) && !(o.label() == "unknown" && cube_sized)) continue;
-        auto& slot = sums[o.track_id()];
-        slot.first += msgs::to_eigen(o.centroid_camera());
-        ++slot.second;
+        bool on_table = true;
+        if (table) {
+          const auto& c = table->coefficients();  // a x + b y + c z + d = 0 in base, unit normal up
+          const Vector3 p = msgs::to_eigen(o.centroid());
+          const double height = c[0] * p.x() + c[1] * p.y() + c[2] * p.z() + c[3];
+          on_table = height > 0.0 && height < 3.0 * e.cube_size();
+        }
+        cube_now[o.track_id()] = is_cube_label(o.label(), e) && on_table;
+        auto [slot, inserted] = sums.try_emplace(o.track_id(), Vector3::Zero(), 0);
+        slot->second.first += msgs::to_eigen(o.centroid_camera());
+        ++slot->second.second;
       }
     }
     std::vector<VisionCube> vision;
     for (const auto& [track, sum] : sums) {
-      if (sum.second * 2 < static_cast<int>(frames.size())) continue;  // seen in too few frames
+      if (!cube_now[track]) continue;
+      if (sum.second * 3 < static_cast<int>(frames.size())) continue;  // seen in too few frames
       VisionCube v;
       v.track_id = track;
       v.p_camera = sum.first / sum.second;
@@ -301,6 +317,11 @@ struct CoordinatorService::Impl {
       }
     }
     match_to_truth(vision, truth, X_raw, e.match_distance());
+    for (const auto& v : vision) {
+      const Vector3 p = X_raw * v.p_camera;
+      PF_LOG(Info) << "vision cube track " << v.track_id << " at (" << p.x() << ", " << p.y() << ", " << p.z() << ")"
+                   << (v.truth_index >= 0 ? " = " + truth[static_cast<size_t>(v.truth_index)].id : std::string(" (no true cube near)"));
+    }
     run.set_cubes_in_scene(static_cast<uint32_t>(truth.size()));
     run.set_cubes_seen_by_vision(static_cast<uint32_t>(vision.size()));
     const auto add_row = [&](uint32_t k, const std::string& update, const Isometry3& X) {
@@ -322,6 +343,11 @@ struct CoordinatorService::Impl {
     std::shuffle(order.begin(), order.end(), std::mt19937(seed));
     Isometry3 X_current = X_raw;
     uint32_t verified = 0;
+    uint32_t status_revision = 0;
+    {
+      std::lock_guard<std::mutex> lock(board.mutex);
+      if (board.calibration_status) status_revision = board.calibration_status->revision();
+    }
     double touch_error_sum = 0;
     int touch_errors = 0;
     std::vector<bool> touched(vision.size(), false);
@@ -354,8 +380,17 @@ struct CoordinatorService::Impl {
       }
       ++verified;
       touched[candidate] = true;
-      // The correction as the calibration service applies it: T * X_raw.
-      X_current = msgs::to_eigen(result.correction()) * X_raw;
+      // The corrected extrinsics as the calibration service publishes them (its correction applied
+      // to the raw extrinsics it holds, which the AR-tag service may have refined meanwhile).
+      wait(20.0, "the calibration status with " + std::to_string(verified) + " pairs", [&] {
+        return board.calibration_status && board.calibration_status->pair_count() == verified &&
+               board.calibration_status->revision() > status_revision;
+      });
+      {
+        std::lock_guard<std::mutex> lock(board.mutex);
+        X_current = msgs::to_eigen(board.calibration_status->corrected_extrinsics().transform());
+        status_revision = board.calibration_status->revision();
+      }
       static const char* names[] = {"none", "translation", "averaged translation", "rigid transformation"};
       add_row(verified, names[std::min<int>(result.update(), 3)], X_current);
     }
@@ -534,6 +569,11 @@ CoordinatorService::CoordinatorService(ServiceContext& context, const pb::Coordi
           if (b.objects.size() > 60) b.objects.erase(b.objects.begin());
         });
       }));
+  s.subs.push_back(context.node.subscribe<ids::TablePlane>(
+      t.table(), qos::kLatched, [store, &b](const ids::TablePlane& m) { store([&] { b.table = m; }); }));
+  s.subs.push_back(context.node.subscribe<ids::CalibrationStatus>(
+      t.calibration_status(), qos::kLatched,
+      [store, &b](const ids::CalibrationStatus& m) { store([&] { b.calibration_status = m; }); }));
   s.subs.push_back(context.node.subscribe<ids::CalibrationResult>(
       t.calibration_result(), qos::kCommand,
       [store, &b](const ids::CalibrationResult& m) { store([&] { b.calibration_results[m.goal_id()] = m; }); }));

@@ -14,6 +14,10 @@ constexpr int kRightInner = 14;  // its partner on the right finger
 // A failed step of the behaviour (not an exception to the caller: it becomes a result).
 struct Failure {
   std::string why;
+  // Where the cube probably is, relative to the hand (object frame), when the failure says so
+  // (a false bottom: the cube is under one finger); the next attempt starts there.
+  bool has_shift = false;
+  double shift_u = 0.0, shift_v = 0.0;
 };
 
 // Guarded motions in the object's frame F: origin at the estimate, axes turned by `yaw`;
@@ -63,6 +67,59 @@ class Mover {
 
 // Whether an inner reading sees the cube (not merely the other finger's pad at the far side).
 bool sees_cube(const FingerReading& r, int sensor, double limit) { return r.valid[sensor] && r.x[sensor] < limit; }
+
+// Height (base z) of what the tips see, or nothing.
+std::optional<double> tip_surface(const FingerReading& r, int tip) {
+  if (!r.valid[tip]) return std::nullopt;
+  return r.point(tip).z();
+}
+
+// A cube under one of the fingers (one tip sees a surface well above the other, or above the
+// table): the hand must move so the cube comes between the pads instead.
+void check_under_fingers(const FingerReading& r, std::optional<double> table, double hazard, double shift,
+                         double v_here) {
+  const auto left = tip_surface(r, robot::kLeftTip), right = tip_surface(r, robot::kRightTip);
+  const bool left_high = left && ((right && *left - *right > hazard) || (table && *left - *table > hazard));
+  const bool right_high = right && ((left && *right - *left > hazard) || (table && *right - *table > hazard));
+  if (left_high || right_high) {
+    Failure f{std::string("false bottom: something under the ") + (left_high ? "left" : "right") + " finger"};
+    f.has_shift = true;
+    f.shift_u = left_high ? -shift : shift;
+    f.shift_v = v_here;
+    throw f;
+  }
+}
+
+// 0. Down until the tips see the table within `clearance`, checking that nothing is under a
+//    finger; returns the table height as proximity sees it.
+double hover(Hand& hand, Mover& m, const CentroidParameters& p, double clearance, double floor_z, double hazard,
+             double shift) {
+  for (;;) {
+    const FingerReading r = hand.fingers();
+    check_under_fingers(r, std::nullopt, hazard, shift, m.v());
+    const auto left = tip_surface(r, robot::kLeftTip), right = tip_surface(r, robot::kRightTip);
+    double step = p.coarse_step * 2;
+    if (left || right) {
+      const double x = std::min(left ? r.x[robot::kLeftTip] : 1.0, right ? r.x[robot::kRightTip] : 1.0);
+      if (x <= clearance) return left && right ? 0.5 * (*left + *right) : (left ? *left : *right);
+      step = std::clamp(0.6 * (x - clearance), p.fine_step, 2 * p.coarse_step);
+    }
+    if (m.tip_z() - step < floor_z) throw Failure{"no table under the fingers down to " + std::to_string(floor_z) + " m"};
+    m.go(m.u(), m.v(), m.tip_z() - step, p.slow_speed * 2);
+  }
+}
+
+// 0b. At hover height, along the path the Y sweep will take: the tips see a cube that would be
+//     under a finger down there (and in the way of the sweep) before the fingers go down.
+void hazard_sweep(Hand& hand, Mover& m, const CentroidParameters& p, double table, double hazard, double shift) {
+  const double half = p.search_radius + p.sweep_margin;
+  const double u = m.u();
+  for (double v = -half; v <= half + 1e-9; v += p.coarse_step) {
+    m.go(u, v, m.tip_z(), p.slow_speed * 2);
+    check_under_fingers(hand.fingers(), table, hazard, shift, v);
+  }
+  m.go(u, 0.0, m.tip_z(), p.slow_speed * 2);
+}
 
 // 1. Descend until the tips see the table at eps_table, then touch it. Returns the table height
 //    (base z of the fingertip pads at contact).
@@ -171,12 +228,18 @@ CentroidResult find_object_centroid(Hand& hand, const Vector3& estimate, double 
   const double half_free = 0.5 * (p.open_width - size);  // pad to cube face when centred
   // Starting points of successive attempts, in the object frame: the estimate, then shifted
   // along u and v by the search radius.
-  const std::vector<std::pair<double, double>> starts = {
-      {0.0, 0.0}, {0.0, 2.0 * p.search_radius}, {0.0, -2.0 * p.search_radius}, {-p.search_radius, 0.0}, {p.search_radius, 0.0}};
+  // Starting points of successive attempts, in the object frame: the estimate; then where a
+  // false bottom says the cube is; otherwise shifted along u (the cube beyond the pads) and along
+  // v (beyond the sweep) by the search radius.
+  std::vector<std::pair<double, double>> fallbacks = {
+      {-p.search_radius, 0.0}, {p.search_radius, 0.0}, {0.0, 2.0 * p.search_radius}, {0.0, -2.0 * p.search_radius}};
+  std::pair<double, double> start = {0.0, 0.0};
+  const double finger_offset = 0.5 * p.open_width + 0.5 * p.gripper.finger_thickness;  // tip sensor from the hand centre
+  const double hazard = 0.5 * size;  // a surface this far above the table is something standing on it
   std::string last_failure = "not attempted";
-  for (int attempt = 0; attempt < std::min<int>(p.max_attempts, static_cast<int>(starts.size())); ++attempt) {
+  for (int attempt = 0; attempt < p.max_attempts; ++attempt) {
     result.attempts = attempt + 1;
-    Mover m(hand, estimate + rotation_z(p.yaw) * Vector3(starts[attempt].first, starts[attempt].second, 0.0), p, &result);
+    Mover m(hand, estimate + rotation_z(p.yaw) * Vector3(start.first, start.second, 0.0), p, &result);
     try {
       hand.report("approach", result.attempts);
       const double start_tip = estimate.z() + 0.5 * size + p.approach_height;
@@ -184,8 +247,13 @@ CentroidResult find_object_centroid(Hand& hand, const Vector3& estimate, double 
       m.gripper(p.open_width, false, 0.05);
       m.go(0.0, 0.0, start_tip, p.fast_speed);
 
+      hand.report("hover", result.attempts);
+      const double floor_z = estimate.z() - 0.5 * size - 0.04;
+      const double table_seen = hover(hand, m, p, size + 0.006, floor_z, hazard, finger_offset);
+      hazard_sweep(hand, m, p, table_seen, hazard, finger_offset);
+
       hand.report("descend", result.attempts);
-      const double table = descend(hand, m, p, estimate.z() - 0.5 * size - 0.04);
+      const double table = descend(hand, m, p, floor_z);
       result.table_height = table;
 
       hand.report("find_line", result.attempts);
@@ -266,6 +334,12 @@ CentroidResult find_object_centroid(Hand& hand, const Vector3& estimate, double 
     } catch (const Failure& failure) {
       last_failure = failure.why;
       hand.report("retry: " + failure.why, result.attempts);
+      if (failure.has_shift) {
+        start = {start.first + failure.shift_u, start.second + failure.shift_v};
+      } else if (!fallbacks.empty()) {
+        start = fallbacks.front();
+        fallbacks.erase(fallbacks.begin());
+      }
       // Back out upwards before the next attempt (a failed move leaves the arm where it stopped).
       try {
         hand.set_gripper(p.open_width, false, 0.05);

@@ -2,9 +2,12 @@
 // Algorithm 1's find_object_centroid: find the centre of a cube that vision placed roughly, by
 // touch and proximity, without pushing it. Written as the paper writes it, as a sequence of
 // guarded moves, on the Hand interface:
-//   1. above the estimate, gripper wide open (the cube fits between the fingers anywhere within
-//      the search radius); descend until the tip sensors (7, 15) see the table at eps_table —
-//      the table height comes from them;
+//   0. above the estimate, gripper wide open (the cube fits between the fingers anywhere within
+//      the search radius), lower until the tip sensors (7, 15) see the table a little more than
+//      a cube's height below; at that height sweep along Y once with the tips: a tip that sees a
+//      surface above the table has a cube under its finger (a false bottom), and the next
+//      attempt starts where that cube is rather than letting the finger land on or sweep into it;
+//   1. descend until the tips see the table at eps_table, then touch it: the table height;
 //   2. sweep along Y until the inner sensors 6/14 see the cube between the fingers (the paper's
 //      "timeout, retry from a shifted estimate", over the search radius);
 //   3. move along X until sensor 6 reports contact, slowing down as x6 falls (proximity
@@ -36,7 +39,7 @@ struct CentroidParameters {
   double edge_gap = 0.004;         ///< m between each pad and the cube while finding the Y edges
   double edge_step = 0.0005;       ///< m per step near a Y edge
   double centre_tolerance = 0.0005;  ///< m of |x6 - x14| accepted as centred
-  int max_attempts = 3;            ///< shifted estimates tried before giving up
+  int max_attempts = 5;            ///< attempts (the first and shifted estimates) before giving up
   double yaw = 0.0;                ///< rad, the cube's faces relative to base x
   double sweep_margin = 0.015;     ///< m beyond the search radius that the Y sweep covers
   int max_steps = 3000;            ///< guarded motions before the behaviour gives up
