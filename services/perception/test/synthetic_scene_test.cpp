@@ -1,10 +1,9 @@
-// Cubes and the YCB mug on a table, rendered by the synthetic camera (test/support) from ~1 m,
+// Cubes and the YCB mug on a table, rendered by the synthetic camera (test/support) from 1 m,
 // looking down at 40 degrees, with Kinect-like depth noise; results compared with the scene's
 // ground truth. These stand in for simulator scenes until robot_sim renders them.
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <random>
 
 #include "proxfusion/perception/model_library.h"
 #include "proxfusion/perception/pipeline.h"
@@ -21,110 +20,188 @@ std::shared_ptr<const ModelLibrary> library() {
   return lib;
 }
 
-using testing::kTableTarget;
-SyntheticScene table_scene(uint32_t seed) { return testing::tabletop_scene(seed); }
-
-TEST(SyntheticScenes, EveryCubeIsFoundAndItsCentroidErrorIsMeasured) {
-  const double size = 0.025;
-  std::vector<double> errors, model_errors;
-  int labelled = 0, total = 0;
-  for (uint32_t seed = 1; seed <= 4; ++seed) {
-    SyntheticScene scene = table_scene(seed);
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<double> along(-0.15, 0.15), yaw(-M_PI, M_PI);
-    std::vector<Vector3> centres;
-    while (centres.size() < 5) {
-      const Vector3 c = kTableTarget + Vector3(along(rng), along(rng), size / 2);
-      bool clear = true;
-      for (const Vector3& other : centres) clear = clear && (other - c).norm() > 0.07;
-      if (!clear) continue;
-      centres.push_back(c);
-      SceneObject cube;
-      cube.name = "cube";
-      cube.box_size = Vector3::Constant(size);
-      cube.X_WorldObject = make_pose_rpy(c - Vector3(0, 0, size / 2), 0, 0, yaw(rng));
-      scene.objects.push_back(cube);
-    }
-    const testing::RenderedScene rendered = testing::render(scene);
-    Pipeline pipeline(PipelineParams{}, library());
-    const FrameResult frame = pipeline.process(rendered.cloud, 0, scene.X_WorldCamera);
-    ASSERT_TRUE(frame.ok) << frame.failure;
-    EXPECT_EQ(frame.objects.size(), centres.size()) << "seed " << seed;
-    for (const Vector3& truth : centres) {
-      const ObjectResult* nearest = nullptr;
-      for (const ObjectResult& o : frame.objects) {
-        if (!nearest || (o.centroid - truth).norm() < (nearest->centroid - truth).norm()) nearest = &o;
-      }
-      ASSERT_NE(nearest, nullptr);
-      const double error = (nearest->centroid - truth).norm();
-      ++total;
-      EXPECT_LT(error, 0.02) << "seed " << seed << " cube at " << truth.transpose();
-      errors.push_back(error);
-      const bool is_cube = nearest->label == "wooden_cube";
-      labelled += is_cube ? 1 : 0;
-      double model_error = NAN;
-      if (is_cube) {
-        model_error = (nearest->pose * Vector3(0, 0, size / 2) - truth).norm();
-        model_errors.push_back(model_error);
-      }
-      std::printf("seed %u cube (%.3f %.3f): %zu points, visible-centroid error %.1f mm (%+.1f %+.1f %+.1f), %s %.2f, model-centre error %.1f mm\n",
-                  seed, truth.x(), truth.y(), nearest->point_count, error * 1e3, (nearest->centroid - truth).x() * 1e3,
-                  (nearest->centroid - truth).y() * 1e3, (nearest->centroid - truth).z() * 1e3, nearest->label.c_str(),
-                  nearest->confidence, model_error * 1e3);
-    }
-    std::printf("seed %u: %.1f ms (segmentation %.1f, recognition %.1f)\n", seed, frame.timings.total_ms,
-                frame.timings.segmentation_ms, frame.timings.recognition_ms);
-  }
-  double mean = 0, model_mean = 0;
-  for (double e : errors) mean += e / static_cast<double>(errors.size());
-  for (double e : model_errors) model_mean += e / static_cast<double>(model_errors.size());
-  std::printf("cubes: %d, labelled wooden_cube %d; visible-centroid error mean %.1f mm; model-centre error mean %.1f mm (%zu)\n",
-              total, labelled, mean * 1e3, model_mean * 1e3, model_errors.size());
-}
-
-}  // namespace
-}  // namespace proxfusion::perception
-
-namespace proxfusion::perception {
-namespace {
-
 const TriangleMesh& mug_mesh() {
   static const TriangleMesh mesh = load_obj(std::string(PROXFUSION_SHARED_DATA_DIR) + "/ycb/025_mug/mug_visual.obj");
   return mesh;
 }
 
-TEST(SyntheticScenes, MugIsLabelledAndItsHandleFoundWhenVisible) {
+const ObjectResult* nearest_object(const FrameResult& frame, const Vector3& p_World) {
+  const ObjectResult* best = nullptr;
+  for (const ObjectResult& o : frame.objects) {
+    if (!best || (o.centroid - p_World).norm() < (best->centroid - p_World).norm()) best = &o;
+  }
+  return best;
+}
+
+double mean(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return v.empty() ? NAN : s / static_cast<double>(v.size());
+}
+
+TEST(SyntheticScenes, EveryCubeIsFoundAndItsCentroidErrorIsMeasured) {
+  const double size = 0.025;
+  std::vector<double> errors, model_errors, along_view, up;
+  int labelled = 0, total = 0;
+  for (uint32_t seed = 1; seed <= 4; ++seed) {
+    SyntheticScene scene = testing::tabletop_scene(seed);
+    const std::vector<Vector3> centres = testing::add_cubes(&scene, 5, seed, size);
+    Pipeline pipeline(PipelineParams{}, library());  // every object recognised, one frame
+    const FrameResult frame = pipeline.process(testing::render(scene).cloud, 0, scene.X_WorldCamera);
+    ASSERT_TRUE(frame.ok) << frame.failure;
+    EXPECT_EQ(frame.objects.size(), centres.size()) << "seed " << seed;
+    const Vector3 toward_camera = (scene.X_WorldCamera.translation() - testing::kTableTarget).normalized();
+    for (const Vector3& truth : centres) {
+      const ObjectResult* cube = nearest_object(frame, truth);
+      ASSERT_NE(cube, nullptr);
+      const Vector3 error = cube->centroid - truth;
+      ++total;
+      EXPECT_LT(error.norm(), 0.02) << "seed " << seed << ", cube at " << truth.transpose();
+      errors.push_back(error.norm());
+      along_view.push_back(Vector3(toward_camera.x(), toward_camera.y(), 0).normalized().dot(error));
+      up.push_back(error.z());
+      if (cube->label == "wooden_cube") {
+        ++labelled;
+        // The recognised pose knows the hidden sides: the model's centre is the cube's.
+        model_errors.push_back((cube->pose * Vector3(0, 0, size / 2) - truth).norm());
+      }
+    }
+  }
+  std::printf("cubes: %d found of %d, %d labelled wooden_cube in one frame; centroid of the visible points vs true centre: "
+              "mean %.1f mm (%.1f mm towards the camera, %.1f mm up); recognised model centre vs true centre: mean %.1f mm\n",
+              total, total, labelled, mean(errors) * 1e3, mean(along_view) * 1e3, mean(up) * 1e3, mean(model_errors) * 1e3);
+  // The visible sides (top, two faces towards the camera; the bottom 6 mm cut with the table)
+  // pull the centroid towards the camera and up by about a third of the cube.
+  EXPECT_GT(mean(along_view), 0.002);
+  EXPECT_GT(mean(up), 0.004);
+  EXPECT_LT(mean(errors), 0.015);
+  EXPECT_GE(labelled, total * 3 / 4);
+  EXPECT_LT(mean(model_errors), 0.003);
+}
+
+TEST(SyntheticScenes, TheMugIsLabelledAndItsHandleFoundWhenVisibleAndNotWhenHidden) {
   const Model& mug = library()->models[static_cast<size_t>(library()->find("025_mug"))];
-  int labelled = 0, runs = 0;
+  const double handle_from = mug.body_axis_point.x() + mug.body_radius + 0.005;  // mesh frame
+  int labelled = 0, runs = 0, visible_checked = 0, hidden_checked = 0;
+  std::vector<double> angle_errors, position_errors;
   for (int position = 0; position < 2; ++position) {
     for (int step = 0; step < 8; ++step) {
-      const double yaw = step * M_PI / 4;
-      SyntheticScene scene = table_scene(static_cast<uint32_t>(10 + step + 8 * position));
+      const double yaw = step * M_PI / 4;  // the camera is at +x: yaw 0 turns the handle to it
+      SyntheticScene scene = testing::tabletop_scene(static_cast<uint32_t>(10 + step + 8 * position));
       SceneObject object;
       object.mesh = &mug_mesh();
-      const Vector3 base = kTableTarget + Vector3(position ? -0.08 : 0.05, position ? 0.1 : -0.05, 0);
+      const Vector3 base = testing::kTableTarget + Vector3(position ? -0.08 : 0.05, position ? 0.1 : -0.05, 0);
       object.X_WorldObject = make_pose_rpy(base, 0, 0, yaw);
       scene.objects.push_back(object);
       const testing::RenderedScene rendered = testing::render(scene);
-      // Ground truth: pixels of the handle (mesh frame: beyond the body radius + 5 mm along +x).
-      const double handle_from = mug.body_axis_point.x() + mug.body_radius + 0.005;
-      const int handle_pixels = testing::count_pixels(rendered, 0, [&](const Eigen::Vector3f& p) { return p.x() > handle_from; });
+      // Ground truth: the pixels that see the handle, and where they are.
+      Vector3 truth_sum = Vector3::Zero();
+      int handle_pixels = 0;
+      for (size_t i = 0; i < rendered.hit_in_object.size(); ++i) {
+        if (rendered.object_of_pixel[i] == 0 && rendered.hit_in_object[i].x() > handle_from) {
+          ++handle_pixels;
+          truth_sum += object.X_WorldObject * rendered.hit_in_object[i].cast<double>();
+        }
+      }
       Pipeline pipeline(PipelineParams{}, library());
       const FrameResult frame = pipeline.process(rendered.cloud, 0, scene.X_WorldCamera);
       ASSERT_TRUE(frame.ok) << frame.failure;
-      for (const ObjectResult& o : frame.objects) std::printf("   object %zu points %s\n", o.point_count, o.label.c_str());
-      ASSERT_GE(frame.objects.size(), 1u);
+      ASSERT_EQ(frame.objects.size(), 1u) << "yaw " << yaw << ": the mug, its handle merged";
       const ObjectResult& o = frame.objects[0];
       ++runs;
-      labelled += o.label == "025_mug" ? 1 : 0;
-      const double true_angle = yaw;
-      std::printf("pos %d yaw %3.0f: %zu points, %s %.2f, handle pixels %d, handle %s %d pts angle %.0f (true %.0f)\n", position,
-                  yaw * 180 / M_PI, o.point_count, o.label.c_str(), o.confidence, handle_pixels,
-                  o.handle_checked ? (o.handle.visible ? "visible" : "not visible") : "unchecked", o.handle.points,
-                  o.handle_angle * 180 / M_PI, wrap_angle(true_angle) * 180 / M_PI);
+      if (o.label != "025_mug") {
+        std::printf("position %d yaw %3.0f: not labelled\n", position, yaw * 180 / M_PI);
+        continue;
+      }
+      ++labelled;
+      ASSERT_TRUE(o.handle_checked);
+      const char* seen = o.handle.visible ? "visible" : "not visible";
+      if (handle_pixels >= 50) {  // clearly in view
+        ++visible_checked;
+        EXPECT_TRUE(o.handle.visible) << "yaw " << yaw * 180 / M_PI << ", " << handle_pixels << " handle pixels";
+        if (o.handle.visible) {
+          angle_errors.push_back(std::abs(wrap_angle(o.handle_angle - yaw)));
+          position_errors.push_back((o.handle_position - truth_sum / handle_pixels).norm());
+          EXPECT_LT(angle_errors.back(), 15 * M_PI / 180) << "yaw " << yaw * 180 / M_PI;
+          EXPECT_LT(position_errors.back(), 0.015) << "yaw " << yaw * 180 / M_PI;
+        }
+      } else if (handle_pixels == 0) {  // the mug hides it
+        ++hidden_checked;
+        EXPECT_FALSE(o.handle.visible) << "yaw " << yaw * 180 / M_PI;
+      }
+      std::printf("position %d yaw %3.0f: %zu points, %s %.2f, %d handle pixels in view, handle %s (%d points)\n", position,
+                  yaw * 180 / M_PI, o.point_count, o.label.c_str(), o.confidence, handle_pixels, seen, o.handle.points);
     }
   }
-  std::printf("mug labelled %d of %d\n", labelled, runs);
+  std::printf("mug: labelled %d of %d views; handle in view %d times: angle error mean %.1f deg, position error mean %.1f mm; "
+              "hidden %d times\n",
+              labelled, runs, visible_checked, mean(angle_errors) * 180 / M_PI, mean(position_errors) * 1e3, hidden_checked);
+  EXPECT_GE(labelled, runs - 2);
+  EXPECT_GE(visible_checked, 8);
+  EXPECT_GE(hidden_checked, 2);
+}
+
+TEST(SyntheticScenes, ACubeHiddenByTheArmKeepsItsTrackAndLabel) {
+  SyntheticScene scene = testing::tabletop_scene(21);
+  const std::vector<Vector3> cubes = testing::add_cubes(&scene, 3, 21);
+  PipelineParams params;
+  params.max_recognitions_per_frame = 2;  // as the service runs: labels carried between tries
+  Pipeline pipeline(params, library());
+  const StampNs dt = kNsPerSecond / 10;
+  StampNs t = 100 * kNsPerSecond;
+  const testing::RenderedScene clear = testing::render(scene);
+  FrameResult before;
+  for (int i = 0; i < 6; ++i) before = pipeline.process(clear.cloud, t += dt, scene.X_WorldCamera);
+  ASSERT_EQ(before.objects.size(), 3u);
+  const ObjectResult* hidden_before = nearest_object(before, cubes[0]);
+  ASSERT_EQ(hidden_before->label, "wooden_cube") << "labelled within the first frames";
+  const uint32_t track = hidden_before->track_id;
+
+  // The arm hangs between the camera and cube 0, off the table.
+  SyntheticScene occluded = scene;
+  const Vector3 toward_camera = (scene.X_WorldCamera.translation() - cubes[0]).normalized();
+  SceneObject arm;
+  arm.box_size = Vector3(0.07, 0.07, 0.25);
+  arm.X_WorldObject = make_pose_rpy(cubes[0] + 0.25 * toward_camera - Vector3(0, 0, 0.125), 0, 0, 0);
+  occluded.objects.push_back(arm);
+  const testing::RenderedScene with_arm = testing::render(occluded);
+  ASSERT_EQ(testing::count_pixels(with_arm, 0, [](const Eigen::Vector3f&) { return true; }), 0) << "cube 0 is in view";
+  for (int i = 0; i < 7; ++i) {
+    const FrameResult frame = pipeline.process(with_arm.cloud, t += dt, scene.X_WorldCamera);
+    ASSERT_TRUE(frame.ok);
+    for (const ObjectResult& o : frame.objects) EXPECT_NE(o.track_id, track) << "the hidden cube is not reported";
+  }
+
+  const FrameResult after = pipeline.process(clear.cloud, t += dt, scene.X_WorldCamera);
+  const ObjectResult* back = nearest_object(after, cubes[0]);
+  ASSERT_NE(back, nullptr);
+  EXPECT_EQ(back->track_id, track);
+  EXPECT_EQ(back->label, "wooden_cube");
+
+  // Long unseen (in message time), tracks expire: the same cubes get new ids.
+  const FrameResult much_later = pipeline.process(clear.cloud, t + 10 * kNsPerSecond, scene.X_WorldCamera);
+  EXPECT_NE(nearest_object(much_later, cubes[0])->track_id, track);
+}
+
+TEST(SyntheticScenes, WithARecognitionBudgetEveryObjectIsLabelledWithinAFewFrames) {
+  SyntheticScene scene = testing::tabletop_scene(31);
+  const std::vector<Vector3> cubes = testing::add_cubes(&scene, 5, 31);
+  PipelineParams params;
+  params.max_recognitions_per_frame = 2;
+  Pipeline pipeline(params, library());
+  const Cloud cloud = testing::render(scene).cloud;
+  int frames = 0;
+  size_t labelled = 0;
+  for (StampNs t = 0; frames < 30 && labelled < cubes.size(); t += kNsPerSecond / 30, ++frames) {
+    const FrameResult frame = pipeline.process(cloud, t, scene.X_WorldCamera);
+    EXPECT_LE(frame.timings.recognitions, 2);
+    labelled = static_cast<size_t>(std::count_if(frame.objects.begin(), frame.objects.end(),
+                                                 [](const ObjectResult& o) { return o.label == "wooden_cube"; }));
+  }
+  std::printf("budget of 2 recognitions a frame: %zu of %zu cubes labelled after %d frames\n", labelled, cubes.size(), frames);
+  // Three frames to try every cube once; one that failed is tried again 0.2 s later (6 frames).
+  EXPECT_EQ(labelled, cubes.size());
+  EXPECT_LE(frames, 12);
 }
 
 }  // namespace

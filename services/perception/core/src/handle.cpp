@@ -1,5 +1,6 @@
 #include "proxfusion/perception/handle.h"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -66,7 +67,9 @@ HandleResult detect_handle(const Points& points, const Points& nearby, const Pla
       best = c;
     }
   }
-  if (best_inliers < std::max<size_t>(10, points.size() / 5)) {
+  // The body is most of a mug's points (70-85 % in the synthetic views: the rest is the inside,
+  // the rim and the handle); a circle through a fifth of them is a coincidence.
+  if (best_inliers < std::max<size_t>(10, points.size() * 2 / 5)) {
     result.reason = "no body of radius " + std::to_string(R) + " m in the points";
     return result;
   }
@@ -88,9 +91,22 @@ HandleResult detect_handle(const Points& points, const Points& nearby, const Pla
     centre += step;
     if (step.norm() < 1e-6) break;
   }
+  // A body is seen around a good part of its circle; a flat face touching the circle is not.
+  std::vector<double> angles;
+  for (const Eigen::Vector2d& p : q) {
+    if (std::abs((p - centre).norm() - R) < params.body_band_m) angles.push_back(std::atan2(p.y() - centre.y(), p.x() - centre.x()));
+  }
+  std::sort(angles.begin(), angles.end());
+  double largest_gap = angles.empty() ? 2 * M_PI : 2 * M_PI - (angles.back() - angles.front());
+  for (size_t i = 1; i < angles.size(); ++i) largest_gap = std::max(largest_gap, angles[i] - angles[i - 1]);
+  const double arc = 2 * M_PI - largest_gap;
+  result.body_points = static_cast<int>(angles.size());
+  if (arc < params.min_body_arc_deg * M_PI / 180) {
+    result.reason = "no body: points on the circle span only " + std::to_string(arc * 180 / M_PI) + " degrees";
+    return result;
+  }
   result.axis_found = true;
   result.axis_point = origin + centre.x() * u + centre.y() * v;
-  result.body_points = static_cast<int>(count_inliers(centre));
 
   // Handle: beyond the radius by the margin (and not absurdly far: a stray point is no handle),
   // below the rim.

@@ -501,13 +501,18 @@ std::vector<Instance> Recognizer::find_instances(const Points& scene, const Eige
       instance.correspondences = h.correspondences;
       instance.X_SceneModel = Impl::refine(m, every_nth(near, 3000), h.X_SceneModel, params_);
       Impl::verify_seen(m, instance.X_SceneModel, scene_index, viewpoint, params_, &instance);
-      instance.confidence = instance.seen;
+      // In clutter a wrong pose still finds scene points near its visible side (a carton lying on
+      // the table has its face on it), but not as close as the right pose: the mean distance
+      // counts too.
+      instance.confidence = instance.seen * std::max(0.0, 1.0 - instance.mean_distance / params_.inlier_distance_m);
       if (instance.confidence < params_.min_scene_confidence) continue;
-      // One instance per place: a second group of the same model landing on it is the same object.
+      // One instance per place: a second group of the same model landing on it is the same object
+      // (compared where the model's centre lands: a model's origin may lie far from its points).
       bool merged = false;
+      const Vector3 centre_here = instance.X_SceneModel * model_centre.cast<double>();
       for (Instance& other : instances) {
         if (other.model != instance.model) continue;
-        const double apart = (other.X_SceneModel.translation() - instance.X_SceneModel.translation()).norm();
+        const double apart = (other.X_SceneModel * model_centre.cast<double>() - centre_here).norm();
         if (apart < 0.5 * model.diameter()) {
           if (instance.confidence > other.confidence) other = instance;
           merged = true;

@@ -76,9 +76,23 @@ SegmentationResult segment(const Cloud& cloud, const SegmentationParams& params)
     table.plane.offset = -table.plane.offset;
   }
 
-  // 2. The outline: convex hull of the subset's inliers in plane coordinates. Only the farthest
-  // inlier from their centre in each of 720 directions can be a hull vertex worth having (a
-  // vertex missed between two of them moves the outline by well under a millimetre at 1 m).
+  // 2. The outline: convex hull of the table's inliers in plane coordinates. The table is the
+  // largest connected part of the inliers (anything else crossing the plane's height is not
+  // table). Only the farthest inlier from their centre in each of 720 directions can be a hull
+  // vertex worth having (one missed between two moves the outline well under 1 mm at 1 m).
+  {
+    Points inlier_points;
+    inlier_points.reserve(inliers.indices.size());
+    for (int i : inliers.indices) inlier_points.push_back(subset->points[static_cast<size_t>(i)].getVector3fMap());
+    std::vector<std::vector<int>> parts = euclidean_clusters(inlier_points, params.table_connect_m);
+    const auto largest = std::max_element(parts.begin(), parts.end(), [](const std::vector<int>& a, const std::vector<int>& b) {
+      return a.size() < b.size();
+    });
+    std::vector<int> table_indices;
+    table_indices.reserve(largest->size());
+    for (int k : *largest) table_indices.push_back(inliers.indices[static_cast<size_t>(k)]);
+    inliers.indices = std::move(table_indices);
+  }
   Vector3 mean = Vector3::Zero();
   for (int i : inliers.indices) mean += subset->points[static_cast<size_t>(i)].getVector3fMap().cast<double>();
   mean /= static_cast<double>(inliers.indices.size());

@@ -11,6 +11,7 @@ PipelineParams pipeline_params(const pb::PerceptionConfig& config) {
   p.segmentation.plane_max_iterations = static_cast<int>(s.plane_max_iterations());
   p.segmentation.plane_stride = static_cast<int>(s.plane_stride());
   p.segmentation.min_plane_inliers = static_cast<int>(s.min_plane_inliers());
+  p.segmentation.table_connect_m = s.table_connect_m();
   p.segmentation.min_height_m = s.min_height_m();
   p.segmentation.max_height_m = s.max_height_m();
   p.segmentation.cluster_tolerance_m = s.cluster_tolerance_m();
@@ -44,6 +45,7 @@ PipelineParams pipeline_params(const pb::PerceptionConfig& config) {
   p.handle.min_points = static_cast<int>(h.min_points());
   p.handle.body_band_m = h.body_band_m();
   p.handle.rim_margin_m = h.rim_margin_m();
+  p.handle.min_body_arc_deg = h.min_body_arc_deg();
   p.min_finite_points = config.min_finite_points();
   return p;
 }

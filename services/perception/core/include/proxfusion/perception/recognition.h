@@ -26,7 +26,7 @@ struct RecognitionParams {
   double inlier_distance_m = 0.005;
   double min_confidence = 0.3;        ///< recognize_object: explained x seen
   double accept_confidence = 0.8;     ///< a hypothesis this good ends the search
-  double min_scene_confidence = 0.8;  ///< find_instances: seen (clutter makes "explained" meaningless)
+  double min_scene_confidence = 0.5;  ///< find_instances: seen x (1 - mean distance / inlier distance)
   double descriptor_eps = 4.0;  ///< approximate kd search: branches pruned (1 + eps) early
 };
 
@@ -62,7 +62,9 @@ class Recognizer {
   std::vector<Instance> recognize_object(const Points& object, const Eigen::Vector3f& viewpoint,
                                          RecognitionStats* stats = nullptr) const;
   /// Instances of every model in a whole scene (clutter and table included), verified against the
-  /// scene around each, keypoints scene_keypoint_spacing_m apart; confidence = seen fraction (>= min_scene_confidence). Overlapping instances of one model are merged.
+  /// scene around each, keypoints scene_keypoint_spacing_m apart; confidence = seen fraction x
+  /// (1 - mean distance / inlier distance), at least min_scene_confidence ("explained" means
+  /// nothing in clutter). Overlapping instances of one model are merged.
   std::vector<Instance> find_instances(const Points& scene, const Eigen::Vector3f& viewpoint,
                                        RecognitionStats* stats = nullptr) const;
 

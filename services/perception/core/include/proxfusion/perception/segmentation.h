@@ -14,6 +14,7 @@ struct SegmentationParams {
   int plane_max_iterations = 200;
   int plane_stride = 3;             ///< plane fitted on every stride-th row/column (stride^2-th point)
   int min_plane_inliers = 500;      ///< in the strided subset
+  double table_connect_m = 0.05;    ///< the table: largest part of the inliers connected at this distance
   double min_height_m = 0.006;      ///< object points: this far above the plane...
   double max_height_m = 0.5;        ///< ...and at most this far
   double cluster_tolerance_m = 0.012;  ///< r_s
