@@ -63,6 +63,14 @@ if(PROXFUSION_BUILD_TESTS)
     DEPENDS perception_models)
   target_compile_definitions(perception_adapter_test PRIVATE PERCEPTION_MODELS_FILE="${PERCEPTION_MODELS_FILE}")
 
+  # The CLI's perception commands, run as processes.
+  proxfusion_add_test(perception_cli_test
+    SOURCES test/cli_test.cpp
+    LINK perception_core proxfusion_proto
+    LABELS integration
+    DEPENDS proxfusion perception_models)
+  target_compile_definitions(perception_cli_test PRIVATE PERCEPTION_MODELS_FILE="${PERCEPTION_MODELS_FILE}")
+
   # The real executable over loopback DDS (the harness starts it with the shipped config).
   proxfusion_add_test(perception_integration_test
     SOURCES test/perception_integration_test.cpp

@@ -11,6 +11,15 @@
 int main(int argc, char** argv) {
   proxfusion::pb::PerceptionConfig config;
   return proxfusion::run_service(argc, argv, "perception", &config, [&](proxfusion::ServiceContext& context) {
+    // Rules between fields (each field's own range is in the schema).
+    const auto& s = config.segmentation();
+    if (s.max_height_m() <= s.min_height_m()) context.config_file.fail("segmentation.max_height_m", "must exceed min_height_m");
+    if (s.max_cluster_points() < s.min_cluster_points()) {
+      context.config_file.fail("segmentation.max_cluster_points", "must be at least min_cluster_points");
+    }
+    if (config.recognition().accept_confidence() < config.recognition().min_confidence()) {
+      context.config_file.fail("recognition.accept_confidence", "must be at least min_confidence");
+    }
     std::shared_ptr<const proxfusion::perception::ModelLibrary> library;
     if (config.recognition().enabled()) {
       // A missing or unreadable library is a configuration error (exit 2, naming the field).
