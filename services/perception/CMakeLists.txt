@@ -49,7 +49,8 @@ endif()
 
 if(PROXFUSION_BUILD_TESTS)
   proxfusion_add_test(perception_core_test
-    SOURCES test/segmentation_test.cpp test/recognition_test.cpp test/synthetic_scene_test.cpp
+    SOURCES test/segmentation_test.cpp test/recognition_test.cpp test/synthetic_scene_test.cpp test/tracker_test.cpp
+            test/handle_test.cpp
     LINK perception_test_support proxfusion_proto
     LABELS unit
     DEPENDS perception_models)
@@ -61,6 +62,14 @@ if(PROXFUSION_BUILD_TESTS)
     LABELS unit
     DEPENDS perception_models)
   target_compile_definitions(perception_adapter_test PRIVATE PERCEPTION_MODELS_FILE="${PERCEPTION_MODELS_FILE}")
+
+  # The CLI's perception commands, run as processes.
+  proxfusion_add_test(perception_cli_test
+    SOURCES test/cli_test.cpp
+    LINK perception_core proxfusion_proto
+    LABELS integration
+    DEPENDS proxfusion perception_models)
+  target_compile_definitions(perception_cli_test PRIVATE PERCEPTION_MODELS_FILE="${PERCEPTION_MODELS_FILE}")
 
   # The real executable over loopback DDS (the harness starts it with the shipped config).
   proxfusion_add_test(perception_integration_test
