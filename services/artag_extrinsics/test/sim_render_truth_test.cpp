@@ -121,8 +121,12 @@ TEST(SimRenderTruth, ExtrinsicsErrorIsSmallWithTheNominalMountingAndAsDesignedWh
             << " mm; estimate to prediction " << 1000 * b.error_to_predicted.translation << " mm)\n";
   EXPECT_LT(a.error_to_truth.translation, 0.015);
   EXPECT_LT(a.error_to_truth.rotation, 1.0 * M_PI / 180);
-  EXPECT_GT(b.error_to_truth.translation, 0.03);  // the designed calibration error shows up
+  // The designed calibration error shows up (mostly a rotation in the cubes scene: a few degrees),
+  // and it is what the mounting error predicts.
+  EXPECT_GT(b.error_to_truth.rotation, 2.0 * M_PI / 180);
+  EXPECT_GT(b.error_to_truth.rotation, 5.0 * a.error_to_truth.rotation);
   EXPECT_LT(b.error_to_predicted.translation, 0.015);
+  EXPECT_LT(b.error_to_predicted.rotation, 1.0 * M_PI / 180);
 }
 
 }  // namespace

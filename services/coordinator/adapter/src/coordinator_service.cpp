@@ -133,6 +133,14 @@ struct CoordinatorService::Impl {
                  << message;
   }
 
+  // A sample written before the peer's reader is matched never reaches it (volatile QoS): wait
+  // for the match (the peer being up) first.
+  template <class T>
+  void publish_to(const Publisher<T>& publisher, const T& sample, const std::string& peer) {
+    wait(60.0, peer + " to be listening (is it running?)", [&] { return publisher.matched_subscribers() > 0; });
+    publisher.publish(sample);
+  }
+
   // ---------------------------------------------------------------------------- robot steps
   StampNs move_arm(const Vector3& position, double yaw) {
     ids::ArmCommand command;
@@ -140,7 +148,7 @@ struct CoordinatorService::Impl {
     command.command_id(id);
     command.target_tool_pose(msgs::to_pose(robot::tool_pose_pointing_down(position, yaw)));
     command.max_linear_speed(0.25);
-    arm_pub.publish(command);
+    publish_to(arm_pub, command, "the arm driver");
     StampNs done = 0;
     wait(config.scene_calibration().motion_timeout_s(), "the arm (is robot_sim or the robot driver running?)", [&] {
       if (!board.arm || board.arm->last_command_id() != id || board.arm->active_command_id() == id) return false;
@@ -163,7 +171,7 @@ struct CoordinatorService::Impl {
     const auto& e = config.scene_calibration();
     for (uint32_t attempt = 0; attempt <= e.goal_retries() + 1; ++attempt) {
       goal.goal_id("coordinator-cal-" + std::to_string(++goal_counter));
-      calibration_pub.publish(goal);
+      publish_to(calibration_pub, goal, "the calibration service");
       const std::string id = goal.goal_id();
       if (wait_quietly(e.goal_timeout_s() / 4, [&] { return board.calibration_results.count(id) > 0; })) {
         std::lock_guard<std::mutex> lock(board.mutex);
@@ -185,7 +193,7 @@ struct CoordinatorService::Impl {
       goal.object_size(size);
       goal.timeout(e.goal_timeout_s());
       const std::string id = goal.goal_id();
-      exploration_pub.publish(goal);
+      publish_to(exploration_pub, goal, "the exploration service");
       if (!wait_quietly(e.goal_timeout_s() + 10.0, [&] { return board.exploration_results.count(id) > 0; })) {
         // A silent peer (crashed, restarted): cancel in case it is still at it, and retry.
         ids::ExplorationCancel cancel;
@@ -233,7 +241,7 @@ struct CoordinatorService::Impl {
       reset.command_id(++command_counter);
       reset.command(ids::SimCommand_Constants::RESET_SCENE);
       reset.seed(seed);
-      sim_pub.publish(reset);
+      publish_to(sim_pub, reset, "the simulator");
       wait(30.0, "the simulator to reset the scene (is robot_sim running?)",
            [&] { return board.truth && board.truth->seed() == seed && board.truth->trial() > previous_trial; });
     } else {

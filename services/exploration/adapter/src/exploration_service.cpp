@@ -57,6 +57,7 @@ class DdsHand : public Hand {
     std::lock_guard<std::mutex> lock(mutex_);
     arm_ = state;
     have_arm_ = true;
+    if (goal_start_ == 0) goal_start_ = msgs::to_stamp(state.header().stamp());
     changed_.notify_all();
   }
   void on_gripper_state(const ids::GripperState& state) {
@@ -81,6 +82,7 @@ class DdsHand : public Hand {
     std::lock_guard<std::mutex> lock(mutex_);
     goal_id_ = goal_id;
     stop_.reset();
+    goal_start_ = have_arm_ ? msgs::to_stamp(arm_.header().stamp()) : 0;
   }
 
   // ---- the Hand, used by the worker thread
@@ -90,7 +92,7 @@ class DdsHand : public Hand {
     command.command_id(id);
     command.target_tool_pose(msgs::to_pose(X_BaseTool));
     command.max_linear_speed(speed);
-    arm_pub_.publish(command);
+    publish_when_matched(arm_pub_, command, "the arm driver");
     std::unique_lock<std::mutex> lock(mutex_);
     wait(lock, config_.motion_timeout_s(), "the arm to finish a motion",
          [&] { return have_arm_ && arm_.last_command_id() == id && arm_.active_command_id() != id; });
@@ -110,7 +112,7 @@ class DdsHand : public Hand {
     command.width(width);
     command.max_speed(speed);
     command.stop_on_contact(stop_on_contact);
-    gripper_pub_.publish(command);
+    publish_when_matched(gripper_pub_, command, "the gripper driver");
     std::unique_lock<std::mutex> lock(mutex_);
     wait(lock, config_.motion_timeout_s(), "the gripper to stop",
          [&] { return have_gripper_ && gripper_state_.last_command_id() == id && gripper_state_.active_command_id() != id; });
@@ -180,6 +182,11 @@ class DdsHand : public Hand {
     std::lock_guard<std::mutex> lock(mutex_);
     return msgs::to_stamp(arm_.header().stamp());
   }
+  /// Robot time at the start of the current goal (its first arm state if none had come before).
+  StampNs goal_start() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return goal_start_;
+  }
 
  private:
   static FingerReading to_reading(const ids::FingerState& state) {
@@ -199,6 +206,24 @@ class DdsHand : public Hand {
     // Unique across restarts of this service (the arm may still report an older id).
     static std::atomic<uint64_t> counter{static_cast<uint64_t>(wall_now_ns())};
     return ++counter;
+  }
+
+  // A command written before the driver's reader is matched would never reach it (volatile QoS):
+  // wait for the match first.
+  template <class T>
+  void publish_when_matched(const Publisher<T>& publisher, const T& sample, const char* who) {
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(config_.motion_timeout_s());
+      while (publisher.matched_subscribers() == 0) {
+        if (stop_) throw BehaviourStopped(*stop_, "stopped");
+        if (std::chrono::steady_clock::now() >= deadline) {
+          throw BehaviourStopped(BehaviourStopped::Why::kTimedOut, std::string("no ") + who + " listening");
+        }
+        changed_.wait_for(lock, std::chrono::milliseconds(20));
+      }
+    }
+    publisher.publish(sample);
   }
 
   template <class Ready>
@@ -226,6 +251,7 @@ class DdsHand : public Hand {
   StampNs done_stamp_ = 0;
   std::optional<BehaviourStopped::Why> stop_;
   std::string goal_id_;
+  StampNs goal_start_ = 0;
 };
 
 struct ExplorationService::Impl {
@@ -311,7 +337,6 @@ struct ExplorationService::Impl {
     worker = std::thread([this, id, estimate, size, p] {
       ids::ExplorationResult out;
       out.goal_id(id);
-      const StampNs start = hand->last_stamp();
       try {
         const CentroidResult r = find_object_centroid(*hand, estimate, size, p);
         out.status(r.found ? ids::GoalStatus_Constants::SUCCEEDED : ids::GoalStatus_Constants::FAILED);
@@ -336,7 +361,7 @@ struct ExplorationService::Impl {
       }
       const StampNs end = hand->last_stamp();
       out.header(msgs::make_header(end, "base"));
-      out.duration(to_seconds(end - start));
+      out.duration(to_seconds(end - hand->goal_start()));
       // Hand the end back to the executor thread (watchdog, busy flag), then publish.
       context.executor.post([this, out] {
         context.executor.cancel(watchdog);
