@@ -179,7 +179,8 @@ void encode_struct(const Schema& schema, const StructDef& def, const Value& valu
   if (value.kind != Value::Kind::kStruct || value.fields.size() != def.fields.size()) {
     throw IdlError("value does not match struct " + def.scoped_name);
   }
-  for (size_t k = 0; k < def.fields.size(); ++k) encode_type(schema, def.fields[k].type, value.fields[k].second, out, 0);
+  for (size_t k = 0; k < def.fields.size(); ++k)
+    encode_type(schema, def.fields[k].type, value.fields[k].second, out, 0);
 }
 
 void encode_element(const Schema& schema, const TypeRef& type, const Value& value, Writer& out) {
@@ -294,12 +295,24 @@ Value test_type(const Schema& schema, const TypeRef& type, std::mt19937_64& rng,
 std::string scalar_text(const Value& v) {
   std::ostringstream out;
   switch (v.kind) {
-    case Value::Kind::kBool: out << (v.b ? "true" : "false"); break;
-    case Value::Kind::kInt: out << v.i; break;
-    case Value::Kind::kUInt: out << v.u; break;
-    case Value::Kind::kFloat: out.precision(17); out << v.f; break;
-    case Value::Kind::kString: out << '"' << v.s << '"'; break;
-    default: break;
+    case Value::Kind::kBool:
+      out << (v.b ? "true" : "false");
+      break;
+    case Value::Kind::kInt:
+      out << v.i;
+      break;
+    case Value::Kind::kUInt:
+      out << v.u;
+      break;
+    case Value::Kind::kFloat:
+      out.precision(17);
+      out << v.f;
+      break;
+    case Value::Kind::kString:
+      out << '"' << v.s << '"';
+      break;
+    default:
+      break;
   }
   return out.str();
 }
@@ -413,7 +426,8 @@ std::string first_difference(const Value& a, const Value& b, const std::string& 
         }
         for (size_t k = 0; k < a.bytes.size(); ++k) {
           if (a.bytes[k] != b.bytes[k]) {
-            return here + "[" + std::to_string(k) + "]: " + std::to_string(a.bytes[k]) + " != " + std::to_string(b.bytes[k]);
+            return here + "[" + std::to_string(k) + "]: " + std::to_string(a.bytes[k]) +
+                   " != " + std::to_string(b.bytes[k]);
           }
         }
         return {};

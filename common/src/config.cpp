@@ -29,8 +29,7 @@ class CollectErrors : public gp::io::ErrorCollector {
   explicit CollectErrors(const std::string& name) : name_(name) {}
   void AddError(int line, int column, const std::string& message) override {
     if (first_.empty()) {
-      first_ = name_ + ":" + std::to_string(line + 1) + ":" + std::to_string(column + 1) + ": " +
-               message;
+      first_ = name_ + ":" + std::to_string(line + 1) + ":" + std::to_string(column + 1) + ": " + message;
     }
   }
   void AddWarning(int, int, const std::string&) override {}
@@ -126,12 +125,12 @@ void check_rules(const gp::Message& msg, const std::string& prefix, const Fail& 
         fail(prefix, "field '" + path + "' is required");
       }
       if (present && rules.non_empty()) {
-        const bool empty = field->is_repeated()
-                               ? count == 0
-                               : (field->cpp_type() == gp::FieldDescriptor::CPPTYPE_STRING &&
-                                  r->GetString(msg, field).empty());
-        if (empty) fail(r->HasField(msg, field) || field->is_repeated() ? path : prefix,
-                        "field '" + path + "' must not be empty");
+        const bool empty = field->is_repeated() ? count == 0
+                                                : (field->cpp_type() == gp::FieldDescriptor::CPPTYPE_STRING &&
+                                                   r->GetString(msg, field).empty());
+        if (empty)
+          fail(r->HasField(msg, field) || field->is_repeated() ? path : prefix,
+               "field '" + path + "' must not be empty");
       }
       if (is_numeric(field)) {
         for (int k = 0; k < count; ++k) {
@@ -143,8 +142,7 @@ void check_rules(const gp::Message& msg, const std::string& prefix, const Fail& 
                          format_number(rules.min()) + " (is " + format_number(v) + ")");
           }
           if (rules.has_max() && !(v <= rules.max())) {
-            fail(at, "field '" + at + "' must be <= " + format_number(rules.max()) + " (is " +
-                         format_number(v) + ")");
+            fail(at, "field '" + at + "' must be <= " + format_number(rules.max()) + " (is " + format_number(v) + ")");
           }
         }
       }
@@ -231,13 +229,13 @@ std::string ConfigFile::location(const std::string& field_path) const {
     const int index = field->is_repeated() ? std::max(step.index, 0) : -1;
     const gp::TextFormat::ParseLocationRange loc = tree->GetLocationRange(field, index);
     if (loc.start.line < 0) break;
-    best = impl_->name + ":" + std::to_string(loc.start.line + 1) + ":" +
-           std::to_string(loc.start.column + 1);
+    best = impl_->name + ":" + std::to_string(loc.start.line + 1) + ":" + std::to_string(loc.start.column + 1);
     if (field->cpp_type() != gp::FieldDescriptor::CPPTYPE_MESSAGE) break;
     tree = tree->GetTreeForNested(field, index);
     const gp::Reflection* r = msg->GetReflection();
-    msg = field->is_repeated() ? (index < r->FieldSize(*msg, field) ? &r->GetRepeatedMessage(*msg, field, index) : nullptr)
-                               : &r->GetMessage(*msg, field);
+    msg = field->is_repeated()
+              ? (index < r->FieldSize(*msg, field) ? &r->GetRepeatedMessage(*msg, field, index) : nullptr)
+              : &r->GetMessage(*msg, field);
   }
   return best;
 }

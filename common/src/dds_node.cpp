@@ -1,5 +1,6 @@
 #include "proxfusion/transport/dds_node.h"
 
+#include <fastdds/rtps/common/SerializedPayload.h>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
@@ -11,7 +12,6 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
-#include <fastdds/rtps/common/SerializedPayload.h>
 
 #include <algorithm>
 #include <cstdlib>
@@ -134,8 +134,8 @@ struct DdsNode::Impl : public dds::DomainParticipantListener {
     auto it = topics.find(name);
     if (it != topics.end()) {
       if (it->second->get_type_name() != type.dds_name) {
-        throw std::logic_error("topic " + name + " is used with type " + it->second->get_type_name() +
-                               " and " + type.dds_name + " in one process");
+        throw std::logic_error("topic " + name + " is used with type " + it->second->get_type_name() + " and " +
+                               type.dds_name + " in one process");
       }
       return it->second;
     }
@@ -214,8 +214,9 @@ DdsNode::DdsNode(const DdsOptions& options, Executor& executor, Diagnostics& dia
   dds::DomainParticipantQos qos;
   if (!options.participant_profile.empty() &&
       factory->get_participant_qos_from_profile(options.participant_profile, qos) != ReturnCode_t::RETCODE_OK) {
-    throw std::runtime_error("no participant profile '" + options.participant_profile + "' in " +
-                             (options.profiles_file.empty() ? std::string("(no profiles file)") : options.profiles_file));
+    throw std::runtime_error(
+        "no participant profile '" + options.participant_profile + "' in " +
+        (options.profiles_file.empty() ? std::string("(no profiles file)") : options.profiles_file));
   }
   if (!options.participant_name.empty()) qos.name(options.participant_name);
   impl_->participant = factory->create_participant(options.domain_id, qos, impl_.get(), dds::StatusMask::none());
@@ -236,7 +237,8 @@ std::shared_ptr<detail::WriterImpl> DdsNode::create_writer(const std::string& to
   std::lock_guard<std::mutex> lock(impl_->mutex);
   dds::Topic* dds_topic = impl_->topic_for(topic, type);
   dds::DataWriter* writer = impl_->publisher->create_datawriter_with_profile(dds_topic, qos_profile);
-  if (!writer) throw std::runtime_error("cannot create writer on " + topic + " (is QoS profile '" + qos_profile + "' defined?)");
+  if (!writer)
+    throw std::runtime_error("cannot create writer on " + topic + " (is QoS profile '" + qos_profile + "' defined?)");
   return std::make_shared<DdsWriter>(impl_, writer);
 }
 
@@ -250,7 +252,8 @@ std::shared_ptr<detail::ReaderImpl> DdsNode::create_reader(const std::string& to
     reader = std::make_shared<DdsReader>(impl_, impl_->register_type(type), std::move(on_sample));
     dds::DataReader* dds_reader = impl_->subscriber->create_datareader_with_profile(
         dds_topic, qos_profile, reader.get(), dds::StatusMask::data_available());
-    if (!dds_reader) throw std::runtime_error("cannot create reader on " + topic + " (is QoS profile '" + qos_profile + "' defined?)");
+    if (!dds_reader)
+      throw std::runtime_error("cannot create reader on " + topic + " (is QoS profile '" + qos_profile + "' defined?)");
     reader->attach(dds_reader);
   }
   return reader;

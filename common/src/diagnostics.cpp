@@ -4,11 +4,16 @@ namespace proxfusion {
 
 const char* to_string(Health health) {
   switch (health) {
-    case Health::kStarting: return "STARTING";
-    case Health::kOk: return "OK";
-    case Health::kWarn: return "WARN";
-    case Health::kError: return "ERROR";
-    case Health::kStopping: return "STOPPING";
+    case Health::kStarting:
+      return "STARTING";
+    case Health::kOk:
+      return "OK";
+    case Health::kWarn:
+      return "WARN";
+    case Health::kError:
+      return "ERROR";
+    case Health::kStopping:
+      return "STOPPING";
   }
   return "UNKNOWN";
 }

@@ -14,9 +14,7 @@ struct FakeBus::Reader : detail::ReaderImpl {
 };
 
 namespace {
-bool is_latched(const std::string& profile) {
-  return profile == qos::kLatched || profile == qos::kLatchedLarge;
-}
+bool is_latched(const std::string& profile) { return profile == qos::kLatched || profile == qos::kLatchedLarge; }
 }  // namespace
 
 class FakeWriter : public detail::WriterImpl {
@@ -68,8 +66,7 @@ std::shared_ptr<detail::WriterImpl> FakeBus::add_writer(const std::string& topic
 }
 
 std::shared_ptr<detail::ReaderImpl> FakeBus::add_reader(const std::string& topic, const idl::TypeInfo& type,
-                                                        const std::string& qos_profile,
-                                                        detail::ErasedHandler handler) {
+                                                        const std::string& qos_profile, detail::ErasedHandler handler) {
   auto reader = std::make_shared<Reader>();
   reader->bus = this;
   reader->topic = topic;

@@ -49,7 +49,7 @@ Quaternion average_rotation(const std::vector<Quaternion>& rotations, const std:
   }
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> solver(accumulator);
   const Eigen::Vector4d best = solver.eigenvectors().col(3);  // largest eigenvalue
-  Quaternion mean(best(3), best(0), best(1), best(2));       // coeffs() order is x y z w
+  Quaternion mean(best(3), best(0), best(1), best(2));        // coeffs() order is x y z w
   return mean.normalized();
 }
 

@@ -16,17 +16,22 @@ namespace proxfusion::idlcodec {
 namespace {
 
 std::string normalize_primitive(const std::string& name) {
-  static const std::map<std::string, std::string> synonyms = {
-      {"octet", "uint8"},          {"short", "int16"},           {"unsigned short", "uint16"},
-      {"long", "int32"},           {"unsigned long", "uint32"},  {"long long", "int64"},
-      {"unsigned long long", "uint64"}, {"bool", "boolean"},     {"char", "char"}};
+  static const std::map<std::string, std::string> synonyms = {{"octet", "uint8"},
+                                                              {"short", "int16"},
+                                                              {"unsigned short", "uint16"},
+                                                              {"long", "int32"},
+                                                              {"unsigned long", "uint32"},
+                                                              {"long long", "int64"},
+                                                              {"unsigned long long", "uint64"},
+                                                              {"bool", "boolean"},
+                                                              {"char", "char"}};
   const auto it = synonyms.find(name);
   return it == synonyms.end() ? name : it->second;
 }
 
 const std::set<std::string>& primitives() {
-  static const std::set<std::string> names = {"boolean", "char", "int8", "uint8", "int16", "uint16", "int32",
-                                              "uint32", "int64", "uint64", "float", "double"};
+  static const std::set<std::string> names = {"boolean", "char",   "int8",  "uint8",  "int16", "uint16",
+                                              "int32",   "uint32", "int64", "uint64", "float", "double"};
   return names;
 }
 
@@ -126,10 +131,12 @@ class Parser {
         token.text = text_.substr(i, j - i);
         i = j;
       } else if (std::isdigit(static_cast<unsigned char>(c)) ||
-                 ((c == '-' || c == '.') && i + 1 < text_.size() && std::isdigit(static_cast<unsigned char>(text_[i + 1])))) {
+                 ((c == '-' || c == '.') && i + 1 < text_.size() &&
+                  std::isdigit(static_cast<unsigned char>(text_[i + 1])))) {
         size_t j = i + 1;
-        while (j < text_.size() && (std::isalnum(static_cast<unsigned char>(text_[j])) || text_[j] == '.' ||
-                                    ((text_[j] == '-' || text_[j] == '+') && (text_[j - 1] == 'e' || text_[j - 1] == 'E')))) {
+        while (j < text_.size() &&
+               (std::isalnum(static_cast<unsigned char>(text_[j])) || text_[j] == '.' ||
+                ((text_[j] == '-' || text_[j] == '+') && (text_[j - 1] == 'e' || text_[j - 1] == 'E')))) {
           ++j;
         }
         token.kind = Token::Kind::kNumber;
@@ -379,8 +386,8 @@ class Parser {
 void Schema::add_struct(StructDef def) {
   const auto it = struct_index_.find(def.scoped_name);
   if (it != struct_index_.end()) {
-    throw IdlError(def.file + ":" + std::to_string(def.line) + ": struct " + def.scoped_name + " is already defined in " +
-                   structs_[it->second].file);
+    throw IdlError(def.file + ":" + std::to_string(def.line) + ": struct " + def.scoped_name +
+                   " is already defined in " + structs_[it->second].file);
   }
   struct_index_[def.scoped_name] = structs_.size();
   structs_.push_back(std::move(def));
@@ -402,7 +409,8 @@ void Schema::parse_file(const std::string& path, const std::vector<std::string>&
   Parser(*this, text.str(), path, dirs).run();
 }
 
-void Schema::parse_text(const std::string& text, const std::string& name, const std::vector<std::string>& include_dirs) {
+void Schema::parse_text(const std::string& text, const std::string& name,
+                        const std::vector<std::string>& include_dirs) {
   Parser(*this, text, name, include_dirs).run();
 }
 

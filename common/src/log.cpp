@@ -21,17 +21,20 @@ const char* basename_of(const char* path) {
 
 char level_letter(Level level) {
   switch (level) {
-    case Level::kDebug: return 'D';
-    case Level::kInfo: return 'I';
-    case Level::kWarn: return 'W';
-    case Level::kError: return 'E';
+    case Level::kDebug:
+      return 'D';
+    case Level::kInfo:
+      return 'I';
+    case Level::kWarn:
+      return 'W';
+    case Level::kError:
+      return 'E';
   }
   return '?';
 }
 
 int64_t steady_now_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
       .count();
 }
 
@@ -45,11 +48,16 @@ void set_program_name(const std::string& name) {
 void set_level(Level level) { g_level.store(static_cast<int>(level)); }
 
 bool set_level(const std::string& level) {
-  if (level == "debug") set_level(Level::kDebug);
-  else if (level == "info") set_level(Level::kInfo);
-  else if (level == "warn") set_level(Level::kWarn);
-  else if (level == "error") set_level(Level::kError);
-  else return false;
+  if (level == "debug")
+    set_level(Level::kDebug);
+  else if (level == "info")
+    set_level(Level::kInfo);
+  else if (level == "warn")
+    set_level(Level::kWarn);
+  else if (level == "error")
+    set_level(Level::kError);
+  else
+    return false;
   return true;
 }
 
@@ -60,15 +68,15 @@ Line::Line(Level level, const char* file, int line) : level_(level), file_(file)
 Line::~Line() {
   const auto now = std::chrono::system_clock::now();
   const std::time_t seconds = std::chrono::system_clock::to_time_t(now);
-  const int millis = static_cast<int>(
-      std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000);
+  const int millis =
+      static_cast<int>(std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000);
   std::tm utc{};
   gmtime_r(&seconds, &utc);
   char when[32];
   std::strftime(when, sizeof(when), "%Y-%m-%dT%H:%M:%S", &utc);
   std::lock_guard<std::mutex> lock(g_mutex);
-  std::fprintf(stderr, "%s.%03dZ %c %s] %s  (%s:%d)\n", when, millis, level_letter(level_),
-               g_program.c_str(), stream_.str().c_str(), basename_of(file_), line_);
+  std::fprintf(stderr, "%s.%03dZ %c %s] %s  (%s:%d)\n", when, millis, level_letter(level_), g_program.c_str(),
+               stream_.str().c_str(), basename_of(file_), line_);
   std::fflush(stderr);
 }
 

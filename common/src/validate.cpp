@@ -43,11 +43,20 @@ std::string validate_camera_info(const sensor_msgs::msg::CameraInfo& info) {
 
 size_t datatype_size(uint8_t datatype) {
   switch (datatype) {
-    case 1: case 2: return 1;  // INT8, UINT8
-    case 3: case 4: return 2;  // INT16, UINT16
-    case 5: case 6: case 7: return 4;  // INT32, UINT32, FLOAT32
-    case 8: return 8;  // FLOAT64
-    default: return 0;
+    case 1:
+    case 2:
+      return 1;  // INT8, UINT8
+    case 3:
+    case 4:
+      return 2;  // INT16, UINT16
+    case 5:
+    case 6:
+    case 7:
+      return 4;  // INT32, UINT32, FLOAT32
+    case 8:
+      return 8;  // FLOAT64
+    default:
+      return 0;
   }
 }
 
@@ -67,7 +76,8 @@ std::string validate_point_cloud(const sensor_msgs::msg::PointCloud2& cloud, con
   const uint64_t expected = row * cloud.height();
   if (expected > kMaxPayloadBytes) return "header claims " + std::to_string(expected) + " bytes";
   if (cloud.data().size() != expected) {
-    return "data has " + std::to_string(cloud.data().size()) + " bytes, row_step * height is " + std::to_string(expected);
+    return "data has " + std::to_string(cloud.data().size()) + " bytes, row_step * height is " +
+           std::to_string(expected);
   }
   if (cloud.is_bigendian()) return "big-endian clouds are not supported";
   for (const auto& field : cloud.fields()) {

@@ -53,7 +53,8 @@ TEST(ConfigFile, SyntaxErrorNamesLine) {
 
 TEST(ConfigFile, FailNamesTheLineOfANestedField) {
   pb::ServiceSettings settings;
-  const ConfigFile file = ConfigFile::parse("instance: \"a\"\ndds {\n  participant_profile: \"x\"\n}\n", "f", &settings);
+  const ConfigFile file =
+      ConfigFile::parse("instance: \"a\"\ndds {\n  participant_profile: \"x\"\n}\n", "f", &settings);
   try {
     file.fail("dds.participant_profile", "no such profile");
     FAIL() << "fail() returned";

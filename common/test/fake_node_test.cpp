@@ -88,11 +88,11 @@ TEST(FakeNode, DestroyedSubscriptionReceivesNothing) {
 TEST(FakeNode, ThrowingCallbackIsCountedAndTheNextSampleStillArrives) {
   TwoNodes t;
   int calls = 0;
-  auto sub = t.b.subscribe<builtin_interfaces::msg::Time>("rt/t", qos::kState,
-                                                          [&](const builtin_interfaces::msg::Time& time) {
-                                                            ++calls;
-                                                            if (time.sec() == 1) throw std::runtime_error("bad");
-                                                          });
+  auto sub =
+      t.b.subscribe<builtin_interfaces::msg::Time>("rt/t", qos::kState, [&](const builtin_interfaces::msg::Time& time) {
+        ++calls;
+        if (time.sec() == 1) throw std::runtime_error("bad");
+      });
   auto pub = t.a.advertise<builtin_interfaces::msg::Time>("rt/t", qos::kState);
   builtin_interfaces::msg::Time time;
   time.sec(1);

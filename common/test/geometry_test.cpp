@@ -34,8 +34,8 @@ TEST(Geometry, AveragePoseOfNoisyPosesIsNearTheTruth) {
   const Isometry3 truth = make_pose_rpy(Vector3(0.5, -0.2, 1.0), 0.1, -0.2, 0.3);
   std::vector<Isometry3> poses;
   for (int i = 0; i < 200; ++i) {
-    poses.push_back(make_pose_rpy(truth.translation() + Vector3(noise(rng), noise(rng), noise(rng)),
-                                  0.1 + noise(rng), -0.2 + noise(rng), 0.3 + noise(rng)));
+    poses.push_back(make_pose_rpy(truth.translation() + Vector3(noise(rng), noise(rng), noise(rng)), 0.1 + noise(rng),
+                                  -0.2 + noise(rng), 0.3 + noise(rng)));
   }
   const PoseDifference diff = pose_difference(average_pose(poses), truth);
   EXPECT_LT(diff.translation, 0.003);

@@ -24,7 +24,8 @@ TEST(IdlSchema, ReadsModulesStructsArraysSequencesAndKeys) {
       };
     }; };
     #endif
-  )", "inline.idl");
+  )",
+                    "inline.idl");
   const StructDef* thing = schema.find("pkg::msg::Thing");
   ASSERT_NE(thing, nullptr);
   ASSERT_EQ(thing->fields.size(), 6u);

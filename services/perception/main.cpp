@@ -13,7 +13,8 @@ int main(int argc, char** argv) {
   return proxfusion::run_service(argc, argv, "perception", &config, [&](proxfusion::ServiceContext& context) {
     // Rules between fields (each field's own range is in the schema).
     const auto& s = config.segmentation();
-    if (s.max_height_m() <= s.min_height_m()) context.config_file.fail("segmentation.max_height_m", "must exceed min_height_m");
+    if (s.max_height_m() <= s.min_height_m())
+      context.config_file.fail("segmentation.max_height_m", "must exceed min_height_m");
     if (s.max_cluster_points() < s.min_cluster_points()) {
       context.config_file.fail("segmentation.max_cluster_points", "must be at least min_cluster_points");
     }
@@ -23,7 +24,8 @@ int main(int argc, char** argv) {
     std::shared_ptr<const proxfusion::perception::ModelLibrary> library;
     if (config.recognition().enabled()) {
       // A missing or unreadable library is a configuration error (exit 2, naming the field).
-      const std::string path = proxfusion::resolve_path(proxfusion::directory_of(context.config_path), config.model_library());
+      const std::string path =
+          proxfusion::resolve_path(proxfusion::directory_of(context.config_path), config.model_library());
       try {
         library = std::make_shared<proxfusion::perception::ModelLibrary>(proxfusion::perception::load_library(path));
       } catch (const proxfusion::perception::LibraryError& error) {

@@ -3,10 +3,10 @@
 // their ROS 2 type names; bad config and malformed samples are handled as promised.
 #include <gtest/gtest.h>
 
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
-#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fstream>
 #include <map>
 #include <mutex>
@@ -97,10 +97,9 @@ TEST(ContractRoundTrip, EveryTypeCrossesTwoProcessesFieldForField) {
     const std::string topic = "rt/contract/" + topic_suffix(channel.type->cpp_name);
     channel.writer = system.node().advertise_erased(topic, *channel.type, qos::kCommand);
     Channel* c = &channel;
-    channel.reader = system.node().subscribe_erased(topic + "/echo", *channel.type, qos::kCommand,
-                                                    [c](const void* sample) {
-                                                      c->echoed = serialize_sample(*c->type, sample);
-                                                    });
+    channel.reader =
+        system.node().subscribe_erased(topic + "/echo", *channel.type, qos::kCommand,
+                                       [c](const void* sample) { c->echoed = serialize_sample(*c->type, sample); });
   }
   ASSERT_TRUE(system.wait_for(
       [&] {
@@ -211,9 +210,12 @@ TEST(ContractRoundTrip, MalformedSamplesAreDroppedAndCountedAndTheServiceKeepsRu
         if (d.service() != "contract_peer") return;
         for (const auto& c : d.counters()) counters[c.name()] = c.value();
       });
-  ASSERT_TRUE(system.wait_for([&] { return image_pub.matched_subscribers() > 0 && cloud_pub.matched_subscribers() > 0 &&
-                                           echo_sub.matched_publishers() > 0; },
-                              30s))
+  ASSERT_TRUE(system.wait_for(
+      [&] {
+        return image_pub.matched_subscribers() > 0 && cloud_pub.matched_subscribers() > 0 &&
+               echo_sub.matched_publishers() > 0;
+      },
+      30s))
       << system.logs();
 
   sensor_msgs::msg::Image bad_image;

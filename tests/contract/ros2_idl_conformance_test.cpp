@@ -66,10 +66,11 @@ TEST(Ros2IdlConformance, EveryRosTypeOfTheProjectMatchesTheReference) {
 
 TEST(Ros2IdlConformance, TheTypesTheSystemPromisesExist) {
   const Schema ours = idlcodec::load_project_schema();
-  for (const char* name : {"builtin_interfaces::msg::Time", "std_msgs::msg::Header", "sensor_msgs::msg::Image",
-                           "sensor_msgs::msg::CameraInfo", "sensor_msgs::msg::PointCloud2", "sensor_msgs::msg::PointField",
-                           "geometry_msgs::msg::TransformStamped", "tf2_msgs::msg::TFMessage",
-                           "geometry_msgs::msg::PoseStamped", "sensor_msgs::msg::JointState"}) {
+  for (const char* name :
+       {"builtin_interfaces::msg::Time", "std_msgs::msg::Header", "sensor_msgs::msg::Image",
+        "sensor_msgs::msg::CameraInfo", "sensor_msgs::msg::PointCloud2", "sensor_msgs::msg::PointField",
+        "geometry_msgs::msg::TransformStamped", "tf2_msgs::msg::TFMessage", "geometry_msgs::msg::PoseStamped",
+        "sensor_msgs::msg::JointState"}) {
     EXPECT_NE(ours.find(name), nullptr) << name;
   }
   const auto* joint_state = ours.find("sensor_msgs::msg::JointState");

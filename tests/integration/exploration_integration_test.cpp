@@ -43,7 +43,8 @@ struct Chain {
   }
 
   bool ready() {
-    return system.wait_for([&] { return truth && goals.matched_subscribers() > 0 && result_sub.matched_publishers() > 0; }, 30s);
+    return system.wait_for(
+        [&] { return truth && goals.matched_subscribers() > 0 && result_sub.matched_publishers() > 0; }, 30s);
   }
 
   void send(const std::string& id, const Vector3& estimate) {

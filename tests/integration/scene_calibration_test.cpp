@@ -86,9 +86,9 @@ void expect_calibration_helped(const pb::SceneCalibrationReport& report) {
   ASSERT_GE(report.rows_size(), 4) << report.DebugString();
   const double before = report.rows(0).mean_offset_cm();
   const double after = report.rows(3).mean_offset_cm();
-  std::cout << "one seed: offset " << before << " cm before, " << report.rows(1).mean_offset_cm() << " cm after one cube, "
-            << after << " cm after three (" << report.rows(3).update() << "); disturbed " << report.objects_disturbed()
-            << "\n";
+  std::cout << "one seed: offset " << before << " cm before, " << report.rows(1).mean_offset_cm()
+            << " cm after one cube, " << after << " cm after three (" << report.rows(3).update() << "); disturbed "
+            << report.objects_disturbed() << "\n";
   EXPECT_GT(before, 1.5);
   EXPECT_LT(after, 0.8);
   EXPECT_LT(after, 0.5 * before);
@@ -105,7 +105,8 @@ TEST(SceneCalibration, TouchCorrectedExtrinsicsReduceTheOffsetOfEveryVisionCentr
 TEST(SceneCalibration, RestartingTheCalibrationServiceMidwayLeavesTheResultWithinBounds) {
   Experiment experiment("scene_calibration_restart");
   // After the second cube is in, take the calibration service down hard and bring it back.
-  ASSERT_TRUE(experiment.system.wait_for([&] { return experiment.saw("measured", 2); }, 240s)) << experiment.system.logs();
+  ASSERT_TRUE(experiment.system.wait_for([&] { return experiment.saw("measured", 2); }, 240s))
+      << experiment.system.logs();
   experiment.system.process("calibration").send_signal(SIGKILL);
   experiment.system.process("calibration").wait_for_exit(5s);
   experiment.start_calibration();

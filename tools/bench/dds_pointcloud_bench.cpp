@@ -88,11 +88,13 @@ int run_receiver(const pf::DdsOptions& options, const std::string& out_path) {
       pf::SubscribeOptions{64});
   std::map<int, int> sent;
   bool done = false;
-  auto control_sub = node.subscribe<builtin_interfaces::msg::Time>(
-      kControlTopic, pf::qos::kCommand, [&](const builtin_interfaces::msg::Time& t) {
-        if (t.sec() < 0) done = true;
-        else sent[t.sec()] = static_cast<int>(t.nanosec());
-      });
+  auto control_sub = node.subscribe<builtin_interfaces::msg::Time>(kControlTopic, pf::qos::kCommand,
+                                                                   [&](const builtin_interfaces::msg::Time& t) {
+                                                                     if (t.sec() < 0)
+                                                                       done = true;
+                                                                     else
+                                                                       sent[t.sec()] = static_cast<int>(t.nanosec());
+                                                                   });
   // Ready when both readers are matched: tell the sender through a file it polls.
   executor.spin_until([&] { return cloud_sub.matched_publishers() > 0 && control_sub.matched_publishers() > 0; }, 30s);
   std::ofstream(out_path + ".ready") << "ready\n";
@@ -134,11 +136,14 @@ int main(int argc, char** argv) {
 
   // Sender: start the receiver process, wait until it is matched.
   std::remove((out_path + ".ready").c_str());
-  pf::launch::ProcessSpec spec{"receiver", self_path(),
-                               {"--role", "receive", "--profiles", options.profiles_file, "--profile",
-                                options.participant_profile, "--domain", std::to_string(options.domain_id), "--out",
-                                out_path},
-                               {}, out_path + ".log", false};
+  pf::launch::ProcessSpec spec{
+      "receiver",
+      self_path(),
+      {"--role", "receive", "--profiles", options.profiles_file, "--profile", options.participant_profile, "--domain",
+       std::to_string(options.domain_id), "--out", out_path},
+      {},
+      out_path + ".log",
+      false};
   auto receiver = pf::launch::Process::spawn(spec);
   pf::Executor executor;
   pf::Diagnostics diagnostics;
@@ -259,8 +264,8 @@ int main(int argc, char** argv) {
     std::ofstream json(json_path);
     json << "{\"bytes\": " << bytes << ", \"profile\": \"" << options.participant_profile
          << "\", \"memcpy_median_ms\": " << memcpy_median << ", \"memcpy_uncached_median_ms\": " << memcpy_cold_median
-         << ", \"latency_median_ms\": " << median
-         << ", \"latency_p99_ms\": " << p99 << ", \"latency_over_memcpy\": " << median / memcpy_median
+         << ", \"latency_median_ms\": " << median << ", \"latency_p99_ms\": " << p99
+         << ", \"latency_over_memcpy\": " << median / memcpy_median
          << ", \"latency_over_uncached_memcpy\": " << median / memcpy_cold_median
          << ", \"sustained_hz_without_loss\": " << sustained << "}\n";
   }

@@ -25,7 +25,8 @@ int run_arm(Args args) {
     while (std::getline(in, part, ',')) v.push_back(std::stod(part));
   }
   if (v.size() != 4) {
-    std::cerr << "usage: proxfusion arm X,Y,Z,YAW [--speed M_PER_S] [--timeout SECONDS] [--domain N] [--profile NAME]\n";
+    std::cerr
+        << "usage: proxfusion arm X,Y,Z,YAW [--speed M_PER_S] [--timeout SECONDS] [--domain N] [--profile NAME]\n";
     return 2;
   }
   Executor executor;
@@ -33,11 +34,13 @@ int run_arm(Args args) {
   DdsNode node(options, executor, diagnostics);
   namespace ids = proxfusion_msgs::msg;
   std::optional<ids::ArmState> state;
-  auto sub = node.subscribe<ids::ArmState>(topics::kArmState, qos::kState, [&](const ids::ArmState& s) { state = s; },
-                                           SubscribeOptions{1024});
+  auto sub = node.subscribe<ids::ArmState>(
+      topics::kArmState, qos::kState, [&](const ids::ArmState& s) { state = s; }, SubscribeOptions{1024});
   auto pub = node.advertise<ids::ArmCommand>(topics::kArmCommand, qos::kCommand);
-  if (!executor.spin_until([&] { return pub.matched_subscribers() > 0 && state.has_value(); }, std::chrono::seconds(10))) {
-    std::cerr << "no robot driver on domain " << options.domain_id << " (nothing reads " << topics::kArmCommand << ")\n";
+  if (!executor.spin_until([&] { return pub.matched_subscribers() > 0 && state.has_value(); },
+                           std::chrono::seconds(10))) {
+    std::cerr << "no robot driver on domain " << options.domain_id << " (nothing reads " << topics::kArmCommand
+              << ")\n";
     return 1;
   }
   ids::ArmCommand command;
@@ -46,9 +49,9 @@ int run_arm(Args args) {
   command.target_tool_pose(msgs::to_pose(robot::tool_pose_pointing_down(Vector3(v[0], v[1], v[2]), v[3])));
   command.max_linear_speed(speed);
   pub.publish(command);
-  const bool done = executor.spin_until(
-      [&] { return state && state->last_command_id() == id && state->active_command_id() != id; },
-      std::chrono::milliseconds(static_cast<int64_t>(timeout_s * 1000)));
+  const bool done =
+      executor.spin_until([&] { return state && state->last_command_id() == id && state->active_command_id() != id; },
+                          std::chrono::milliseconds(static_cast<int64_t>(timeout_s * 1000)));
   if (!done) {
     std::cerr << "the arm did not report the end of the motion within " << timeout_s << " s\n";
     return 1;

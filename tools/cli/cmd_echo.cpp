@@ -39,7 +39,8 @@ int run_echo(Args args) {
       },
       std::chrono::milliseconds(static_cast<int64_t>(timeout_s * 1000)));
   if (!seen) {
-    std::cerr << "no writer of " << topic << " seen on domain " << options.domain_id << " within " << timeout_s << " s\n";
+    std::cerr << "no writer of " << topic << " seen on domain " << options.domain_id << " within " << timeout_s
+              << " s\n";
     return 1;
   }
   const idl::TypeInfo* type = idl::find_type_by_dds_name(found.type);

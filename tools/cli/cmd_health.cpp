@@ -16,7 +16,8 @@ int run_health(Args args) {
   const double timeout_s = std::stod(take_option(args, "--timeout", "5"));
   DdsOptions options = take_dds_options(args, "proxfusion-cli/health");
   if (args.size() != 1) {
-    std::cerr << "usage: proxfusion health SERVICE [--instance NAME] [--timeout SECONDS] [--domain N] [--profile NAME]\n";
+    std::cerr
+        << "usage: proxfusion health SERVICE [--instance NAME] [--timeout SECONDS] [--domain N] [--profile NAME]\n";
     return 2;
   }
   const std::string service = args[0];
@@ -30,15 +31,17 @@ int run_health(Args args) {
         if (!instance.empty() && d.instance() != service + "/" + instance) return;
         found = d;
       });
-  executor.spin_until([&] { return found.has_value(); }, std::chrono::milliseconds(static_cast<int64_t>(timeout_s * 1000)));
+  executor.spin_until([&] { return found.has_value(); },
+                      std::chrono::milliseconds(static_cast<int64_t>(timeout_s * 1000)));
   if (!found) {
     std::cout << service << ": no heartbeat on domain " << options.domain_id << " within " << timeout_s << " s\n";
     return 1;
   }
   static const char* names[] = {"STARTING", "OK", "WARN", "ERROR", "STOPPING"};
   const uint8_t health = found->health();
-  std::cout << found->instance() << ": " << (health < 5 ? names[health] : "?") << (found->message().empty() ? "" : " - ")
-            << found->message() << " (pid " << found->pid() << ", up " << static_cast<int>(found->uptime()) << " s)\n";
+  std::cout << found->instance() << ": " << (health < 5 ? names[health] : "?")
+            << (found->message().empty() ? "" : " - ") << found->message() << " (pid " << found->pid() << ", up "
+            << static_cast<int>(found->uptime()) << " s)\n";
   for (const auto& c : found->counters()) std::cout << "  " << c.name() << ": " << c.value() << "\n";
   return health == proxfusion_msgs::msg::ServiceDiagnostics_Constants::OK ||
                  health == proxfusion_msgs::msg::ServiceDiagnostics_Constants::WARN

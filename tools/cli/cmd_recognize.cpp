@@ -44,8 +44,9 @@ int run_recognize(Args args) {
   const std::string spacing = take_option(args, "--scene-spacing", "0.02");
   const std::string min_confidence = take_option(args, "--min-confidence", "");
   if (!args.empty() || model_path.empty() || scene_path.empty()) {
-    std::cerr << "usage: proxfusion recognize --model MODEL.pcd --scene SCENE.pcd [--json] [--config perception.textproto] "
-                 "[--scene-spacing M] [--min-confidence F]\n";
+    std::cerr
+        << "usage: proxfusion recognize --model MODEL.pcd --scene SCENE.pcd [--json] [--config perception.textproto] "
+           "[--scene-spacing M] [--min-confidence F]\n";
     return 2;
   }
   pb::PerceptionConfig config;
@@ -63,7 +64,8 @@ int run_recognize(Args args) {
   library->dense_spacing = defaults.dense_spacing_m();
   Eigen::Vector3f origin = Eigen::Vector3f::Zero();
   const perception::Cloud model_cloud = perception::load_pcd(model_path, &origin);
-  library->models.push_back(perception::build_view_model(stem(model_path), finite_points(model_cloud), origin, *library));
+  library->models.push_back(
+      perception::build_view_model(stem(model_path), finite_points(model_cloud), origin, *library));
   Eigen::Vector3f scene_origin = Eigen::Vector3f::Zero();
   const perception::Cloud scene_cloud = perception::load_pcd(scene_path, &scene_origin);
   perception::Recognizer recognizer(library, params);
@@ -77,7 +79,8 @@ int run_recognize(Args args) {
   report.set_model_keypoints(static_cast<uint32_t>(library->models[0].keypoints.size()));
   report.set_scene_keypoints(static_cast<uint32_t>(stats.scene_keypoints));
   report.set_correspondences(static_cast<uint32_t>(stats.correspondences));
-  for (const perception::Instance& instance : instances) perception::fill_instance_report(instance, report.add_instance());
+  for (const perception::Instance& instance : instances)
+    perception::fill_instance_report(instance, report.add_instance());
   report.set_milliseconds(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
   if (json) {
     google::protobuf::util::JsonPrintOptions options;
@@ -94,7 +97,8 @@ int run_recognize(Args args) {
       std::cout << "  " << i.label() << ": t = (" << i.translation().x() << ", " << i.translation().y() << ", "
                 << i.translation().z() << ") q = (" << i.rotation().w() << ", " << i.rotation().x() << ", "
                 << i.rotation().y() << ", " << i.rotation().z() << "), " << i.correspondences()
-                << " correspondences, seen " << i.seen_fraction() << ", mean distance " << i.mean_distance_m() << " m\n";
+                << " correspondences, seen " << i.seen_fraction() << ", mean distance " << i.mean_distance_m()
+                << " m\n";
     }
   }
   return instances.empty() ? 3 : 0;

@@ -25,7 +25,8 @@ int run_sim_finger_samples(Args args) {
                  "                                  [--max-distance M] [--step M] [--base N]\n";
     return 2;
   }
-  if (scene.find('/') == std::string::npos) scene = std::string(PROXFUSION_SOURCE_DIR) + "/deploy/scenes/" + scene + ".textproto";
+  if (scene.find('/') == std::string::npos)
+    scene = std::string(PROXFUSION_SOURCE_DIR) + "/deploy/scenes/" + scene + ".textproto";
   sim::MeshCache meshes;
   sim::World world = sim::build_world(sim::load_scene_file(scene), 1, meshes);
   world.objects.clear();  // an empty table: nothing but the plate in front of the sensors
@@ -56,7 +57,8 @@ int run_sim_finger_samples(Args args) {
     for (int i = 0; i < robot::kSensorCount; ++i) out << i << ",base," << counts[i] << "\n";
   }
   // A 4 cm square plate, 2 mm thick, facing each sensor in turn at each distance.
-  auto plate_mesh = std::make_shared<sim::TriangleMesh>(sim::make_box_at(Vector3(0.04, 0.04, 0.002), Vector3(0, 0, -0.001)));
+  auto plate_mesh =
+      std::make_shared<sim::TriangleMesh>(sim::make_box_at(Vector3(0.04, 0.04, 0.002), Vector3(0, 0, -0.001)));
   sim::SimObject plate;
   plate.id = "calibration_plate";
   plate.type = "box";
@@ -65,7 +67,8 @@ int run_sim_finger_samples(Args args) {
   plate.reflectivity = reflectivity;
   plate.fixed = true;
   plate.contact.half_extents = Vector3(0.02, 0.02, 0.001);
-  const auto poses = robot::sensor_poses(world.robot.gripper, simulation.arm_state().X_BaseTool, simulation.gripper_state().width);
+  const auto poses =
+      robot::sensor_poses(world.robot.gripper, simulation.arm_state().X_BaseTool, simulation.gripper_state().width);
   for (int i = 0; i < robot::kSensorCount; ++i) {
     for (double d = 0.0025; d <= max_distance + 1e-9; d += step) {
       // The plate's front face (its +z side) at distance d along the sensor's axis, facing it.

@@ -17,7 +17,8 @@ int run_sim_render(Args args) {
   const std::string width = take_option(args, "--width", "");
   const bool no_noise = take_flag(args, "--no-noise");
   if (args.size() != 1 || out.empty()) {
-    std::cerr << "usage: proxfusion sim-render SCENE --out DIR [--seed N] [--tool X,Y,Z,YAW] [--width M] [--no-noise]\n";
+    std::cerr
+        << "usage: proxfusion sim-render SCENE --out DIR [--seed N] [--tool X,Y,Z,YAW] [--width M] [--no-noise]\n";
     return 2;
   }
   std::string scene = args[0];

@@ -5,10 +5,10 @@
 namespace proxfusion::topics {
 
 // robot_sim device streams (a real robot replaces these with its own drivers)
-inline constexpr const char* kSimRgbd = "rt/sim/camera/rgbd";              // RgbdFrame
-inline constexpr const char* kSimFingerCounts = "rt/sim/finger/counts";    // FingerRawCounts
-inline constexpr const char* kSimGroundTruth = "rt/sim/ground_truth";      // SimGroundTruth (evaluation only)
-inline constexpr const char* kSimCommand = "rt/sim/command";               // SimCommand
+inline constexpr const char* kSimRgbd = "rt/sim/camera/rgbd";            // RgbdFrame
+inline constexpr const char* kSimFingerCounts = "rt/sim/finger/counts";  // FingerRawCounts
+inline constexpr const char* kSimGroundTruth = "rt/sim/ground_truth";    // SimGroundTruth (evaluation only)
+inline constexpr const char* kSimCommand = "rt/sim/command";             // SimCommand
 
 // robot driver interface (the simulator, or a real robot's driver)
 inline constexpr const char* kArmCommand = "rt/robot/arm/command";          // ArmCommand
@@ -19,26 +19,26 @@ inline constexpr const char* kJointStates = "rt/joint_states";              // s
 inline constexpr const char* kTf = "rt/tf";                                 // tf2_msgs/TFMessage
 
 // camera_capture
-inline constexpr const char* kColorImage = "rt/camera/color/image_raw";     // Image rgb8
-inline constexpr const char* kDepthImage = "rt/camera/depth/image_raw";     // Image 16UC1 (mm)
-inline constexpr const char* kCameraInfo = "rt/camera/color/camera_info";   // CameraInfo
-inline constexpr const char* kPoints = "rt/camera/points";                  // PointCloud2 XYZRGB, organized
+inline constexpr const char* kColorImage = "rt/camera/color/image_raw";    // Image rgb8
+inline constexpr const char* kDepthImage = "rt/camera/depth/image_raw";    // Image 16UC1 (mm)
+inline constexpr const char* kCameraInfo = "rt/camera/color/camera_info";  // CameraInfo
+inline constexpr const char* kPoints = "rt/camera/points";                 // PointCloud2 XYZRGB, organized
 
 // artag_extrinsics
-inline constexpr const char* kRawExtrinsics = "rt/artag/extrinsics";                // TransformStamped X_BaseCamera
-inline constexpr const char* kRawExtrinsicsQuality = "rt/artag/extrinsics_quality"; // ExtrinsicsQuality
-inline constexpr const char* kTagDetections = "rt/artag/detections";                // TagDetectionArray
+inline constexpr const char* kRawExtrinsics = "rt/artag/extrinsics";                 // TransformStamped X_BaseCamera
+inline constexpr const char* kRawExtrinsicsQuality = "rt/artag/extrinsics_quality";  // ExtrinsicsQuality
+inline constexpr const char* kTagDetections = "rt/artag/detections";                 // TagDetectionArray
 
 // perception
-inline constexpr const char* kObjects = "rt/perception/objects";     // DetectedObjectArray
-inline constexpr const char* kTable = "rt/perception/table";         // TablePlane
-inline constexpr const char* kClusters = "rt/perception/clusters";   // PointCloud2 (only when subscribed)
+inline constexpr const char* kObjects = "rt/perception/objects";    // DetectedObjectArray
+inline constexpr const char* kTable = "rt/perception/table";        // TablePlane
+inline constexpr const char* kClusters = "rt/perception/clusters";  // PointCloud2 (only when subscribed)
 
 // finger_sensing
-inline constexpr const char* kFingerState = "rt/finger/state";                      // FingerState
-inline constexpr const char* kProximityPoints = "rt/finger/proximity_points";       // PointCloud2
-inline constexpr const char* kScanRequest = "rt/finger/scan/request";               // ProximityScanRequest
-inline constexpr const char* kScanReply = "rt/finger/scan/reply";                   // ProximityScanReply
+inline constexpr const char* kFingerState = "rt/finger/state";                 // FingerState
+inline constexpr const char* kProximityPoints = "rt/finger/proximity_points";  // PointCloud2
+inline constexpr const char* kScanRequest = "rt/finger/scan/request";          // ProximityScanRequest
+inline constexpr const char* kScanReply = "rt/finger/scan/reply";              // ProximityScanReply
 inline constexpr const char* kFingerCalibrationRequest = "rt/finger/calibration/request";
 inline constexpr const char* kFingerCalibrationReply = "rt/finger/calibration/reply";
 

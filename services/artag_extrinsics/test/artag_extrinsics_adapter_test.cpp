@@ -169,9 +169,9 @@ TEST(ArtagExtrinsicsAdapter, TheShippedConfigStatesTheNominalMountingOfEveryShip
     pb::Scene scene;
     ConfigFile::load(std::string(PROXFUSION_SOURCE_DIR) + "/deploy/scenes/" + scene_name + ".textproto", &scene);
     const auto& n = scene.tag().nominal_mounting();
-    const Isometry3 nominal = make_pose(Vector3(n.translation().x(), n.translation().y(), n.translation().z()),
-                                        Quaternion(n.quaternion().w(), n.quaternion().x(), n.quaternion().y(),
-                                                   n.quaternion().z()));
+    const Isometry3 nominal =
+        make_pose(Vector3(n.translation().x(), n.translation().y(), n.translation().z()),
+                  Quaternion(n.quaternion().w(), n.quaternion().x(), n.quaternion().y(), n.quaternion().z()));
     EXPECT_TRUE(s.X_WristTag.isApprox(nominal, 1e-6)) << scene_name;
     EXPECT_EQ(scene.tag().id(), 0u) << scene_name;
     EXPECT_DOUBLE_EQ(scene.tag().size(), 0.06) << scene_name;

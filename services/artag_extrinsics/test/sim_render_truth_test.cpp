@@ -14,8 +14,8 @@ namespace {
 
 sim::World cubes_world() {
   sim::MeshCache meshes;
-  return sim::build_world(sim::load_scene_file(std::string(PROXFUSION_SOURCE_DIR) + "/deploy/scenes/cubes.textproto"), 1,
-                          meshes);
+  return sim::build_world(sim::load_scene_file(std::string(PROXFUSION_SOURCE_DIR) + "/deploy/scenes/cubes.textproto"),
+                          1, meshes);
 }
 
 void move(sim::Simulation& sim, const Vector3& p, double yaw) {
@@ -46,7 +46,9 @@ cv::Mat render_color(sim::Simulation& sim, uint64_t seed) {
 }
 
 // Small wiggles of the wrist around the pose the coordinator shows the tag from.
-Vector3 wiggle(int k) { return Vector3(0.55 + 0.01 * std::sin(k), 0.012 * std::cos(1.3 * k), 0.25 + 0.008 * std::sin(0.7 * k)); }
+Vector3 wiggle(int k) {
+  return Vector3(0.55 + 0.01 * std::sin(k), 0.012 * std::cos(1.3 * k), 0.25 + 0.008 * std::sin(0.7 * k));
+}
 
 testing::ExtrinsicsCase sim_case(sim::World world, const std::string& name, int frames) {
   sim::Simulation sim(world, 0);
@@ -114,11 +116,12 @@ TEST(SimRenderTruth, ExtrinsicsErrorIsSmallWithTheNominalMountingAndAsDesignedWh
   const testing::ExtrinsicsCase off = sim_case(cubes_world(), "scene_error", 20);
   const testing::ExtrinsicsOutcome b = testing::run_extrinsics_case(off, settings_for(off), d2);
   ASSERT_TRUE(b.estimate.has_value());
-  std::cout << "X_BaseCamera from simulator renders: nominal mounting " << 1000 * a.error_to_truth.translation << " mm / "
-            << a.error_to_truth.rotation * 180 / M_PI << " deg; the scene's mounting error "
+  std::cout << "X_BaseCamera from simulator renders: nominal mounting " << 1000 * a.error_to_truth.translation
+            << " mm / " << a.error_to_truth.rotation * 180 / M_PI << " deg; the scene's mounting error "
             << 1000 * b.error_to_truth.translation << " mm / " << b.error_to_truth.rotation * 180 / M_PI
-            << " deg (the mounting error alone predicts " << 1000 * pose_difference(b.predicted, off.X_BaseCamera_true).translation
-            << " mm; estimate to prediction " << 1000 * b.error_to_predicted.translation << " mm)\n";
+            << " deg (the mounting error alone predicts "
+            << 1000 * pose_difference(b.predicted, off.X_BaseCamera_true).translation << " mm; estimate to prediction "
+            << 1000 * b.error_to_predicted.translation << " mm)\n";
   EXPECT_LT(a.error_to_truth.translation, 0.015);
   EXPECT_LT(a.error_to_truth.rotation, 1.0 * M_PI / 180);
   // The designed calibration error shows up (mostly a rotation in the cubes scene: a few degrees),

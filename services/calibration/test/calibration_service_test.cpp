@@ -25,9 +25,10 @@ struct Running {
   std::unique_ptr<ServiceContext> context;
   std::unique_ptr<CalibrationService> service;
   Running(FakeBus& bus, Executor& ex, const std::string& state_dir) : executor(ex), node(bus, ex, diagnostics) {
-    file = std::make_unique<ConfigFile>(ConfigFile::parse("state_dir: \"" + state_dir + "\"\n", "calibration.textproto", &config));
-    context = std::make_unique<ServiceContext>(ServiceContext{"calibration", "test", "calibration.textproto", executor,
-                                                              diagnostics, node, *file});
+    file = std::make_unique<ConfigFile>(
+        ConfigFile::parse("state_dir: \"" + state_dir + "\"\n", "calibration.textproto", &config));
+    context = std::make_unique<ServiceContext>(
+        ServiceContext{"calibration", "test", "calibration.textproto", executor, diagnostics, node, *file});
     service = std::make_unique<CalibrationService>(*context, config);
   }
 };
@@ -55,13 +56,16 @@ struct Fixture {
     std::system(("rm -rf " + state_dir).c_str());
     raw = test.advertise<geometry_msgs::msg::TransformStamped>("rt/artag/extrinsics", qos::kLatched);
     goals = test.advertise<ids::CalibrationGoal>("rt/calibration/goal", qos::kCommand);
-    result_sub = test.subscribe<ids::CalibrationResult>("rt/calibration/result", qos::kCommand,
-                                                        [this](const ids::CalibrationResult& r) { results.push_back(r); });
+    result_sub = test.subscribe<ids::CalibrationResult>(
+        "rt/calibration/result", qos::kCommand, [this](const ids::CalibrationResult& r) { results.push_back(r); });
     corrected_sub = test.subscribe<geometry_msgs::msg::TransformStamped>(
-        "rt/calibration/extrinsics", qos::kLatched, [this](const geometry_msgs::msg::TransformStamped& t) { corrected = t; });
+        "rt/calibration/extrinsics", qos::kLatched,
+        [this](const geometry_msgs::msg::TransformStamped& t) { corrected = t; });
   }
 
-  void publish_raw() { raw.publish(msgs::to_transform_stamped(E * X_true, 1000, "base", "camera_color_optical_frame")); }
+  void publish_raw() {
+    raw.publish(msgs::to_transform_stamped(E * X_true, 1000, "base", "camera_color_optical_frame"));
+  }
 
   ids::CalibrationGoal add_pairs(const std::string& id, size_t count) {
     ids::CalibrationGoal goal;

@@ -8,9 +8,9 @@ namespace {
 TEST(SceneCalibrationReport, MatchesNearestPairsFirstAndMeasuresOffsets) {
   const std::vector<TruthCube> truth = {{"a", {0.5, 0.0, 0.0125}}, {"b", {0.6, 0.1, 0.0125}}};
   std::vector<VisionCube> vision(3);
-  vision[0].p_camera = {0.52, 0.0, 0.0125};   // 2 cm from a
-  vision[1].p_camera = {0.6, 0.13, 0.0125};   // 3 cm from b
-  vision[2].p_camera = {0.9, -0.3, 0.0125};   // nothing near
+  vision[0].p_camera = {0.52, 0.0, 0.0125};  // 2 cm from a
+  vision[1].p_camera = {0.6, 0.13, 0.0125};  // 3 cm from b
+  vision[2].p_camera = {0.9, -0.3, 0.0125};  // nothing near
   match_to_truth(vision, truth, Isometry3::Identity(), 0.08);
   EXPECT_EQ(vision[0].truth_index, 0);
   EXPECT_EQ(vision[1].truth_index, 1);

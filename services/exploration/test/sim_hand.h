@@ -23,10 +23,14 @@ class SimHand : public Hand {
     run();
     ++moves;
     switch (sim_.arm_state().last_result) {
-      case sim::ArmResult::kSucceeded: return MotionOutcome::kReached;
-      case sim::ArmResult::kCollision: return MotionOutcome::kCollision;
-      case sim::ArmResult::kRejected: return MotionOutcome::kRejected;
-      default: return MotionOutcome::kPreempted;
+      case sim::ArmResult::kSucceeded:
+        return MotionOutcome::kReached;
+      case sim::ArmResult::kCollision:
+        return MotionOutcome::kCollision;
+      case sim::ArmResult::kRejected:
+        return MotionOutcome::kRejected;
+      default:
+        return MotionOutcome::kPreempted;
     }
   }
   MotionOutcome set_gripper(double width, bool stop_on_contact, double speed) override {
@@ -38,13 +42,15 @@ class SimHand : public Hand {
     sim_.command_gripper(command);
     run();
     const auto r = sim_.gripper_state().last_result;
-    return r == sim::GripperResult::kContact ? MotionOutcome::kContact
-                                             : (r == sim::GripperResult::kRejected ? MotionOutcome::kRejected : MotionOutcome::kReached);
+    return r == sim::GripperResult::kContact
+               ? MotionOutcome::kContact
+               : (r == sim::GripperResult::kRejected ? MotionOutcome::kRejected : MotionOutcome::kReached);
   }
   FingerReading fingers() override {
     FingerReading r;
     const auto counts = sim_.sample_fingers();
-    const auto poses = robot::sensor_poses(sim_.world().robot.gripper, sim_.arm_state().X_BaseTool, sim_.gripper_state().width);
+    const auto poses =
+        robot::sensor_poses(sim_.world().robot.gripper, sim_.arm_state().X_BaseTool, sim_.gripper_state().width);
     for (int i = 0; i < robot::kSensorCount; ++i) {
       const auto& p = sim_.sensors().parameters(i);
       const double signal = static_cast<double>(counts[i]) - p.c;

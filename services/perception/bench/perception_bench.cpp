@@ -16,12 +16,12 @@
 
 #include "perception.pb.h"
 #include "proxfusion/perception/adapter.h"
-#include "proxfusion/transport/fake_node.h"
-#include "proxfusion/transport/qos.h"
-#include "support/cloud_msg.h"
 #include "proxfusion/perception/model_library.h"
 #include "proxfusion/perception/pcd_io.h"
 #include "proxfusion/perception/pipeline.h"
+#include "proxfusion/transport/fake_node.h"
+#include "proxfusion/transport/qos.h"
+#include "support/cloud_msg.h"
 #include "support/synthetic_scene.h"
 
 namespace proxfusion::perception {
@@ -49,7 +49,8 @@ const SyntheticFrame& synthetic_frame() {
     const Vector3 target(0.6, 0.0, 0.0);
     f.scene.X_WorldCamera = testing::camera_looking_at(target, 1.0, 40.0, 0.0);
     f.scene.table_center = Eigen::Vector2d(0.6, 0.0);
-    const double cubes[5][3] = {{0.55, 0.12, 0.3}, {0.68, 0.10, 1.1}, {0.50, -0.10, -0.4}, {0.70, -0.12, 0.8}, {0.62, 0.0, 0.0}};
+    const double cubes[5][3] = {
+        {0.55, 0.12, 0.3}, {0.68, 0.10, 1.1}, {0.50, -0.10, -0.4}, {0.70, -0.12, 0.8}, {0.62, 0.0, 0.0}};
     for (const auto& c : cubes) {
       testing::SceneObject cube;
       cube.box_size = Vector3::Constant(0.025);
@@ -67,7 +68,8 @@ const SyntheticFrame& synthetic_frame() {
 }
 
 const Cloud& real_scene() {
-  static const Cloud cloud = load_pcd(std::string(PROXFUSION_SHARED_DATA_DIR) + "/pcl/milk_cartoon_all_small_clorox.pcd");
+  static const Cloud cloud =
+      load_pcd(std::string(PROXFUSION_SHARED_DATA_DIR) + "/pcl/milk_cartoon_all_small_clorox.pcd");
   return cloud;
 }
 
@@ -177,7 +179,8 @@ void BM_Stream30Hz(benchmark::State& state) {
         "rt/perception/objects", qos::kState, [&](const proxfusion_msgs::msg::DetectedObjectArray& m) {
           const auto index = static_cast<size_t>(msgs::to_stamp(m.header().stamp()) / period);
           std::lock_guard<std::mutex> lock(mutex);
-          latencies.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - sent[index]).count());
+          latencies.push_back(
+              std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - sent[index]).count());
           last_objects = m.objects().size();
           last_labelled = static_cast<size_t>(std::count_if(m.objects().begin(), m.objects().end(),
                                                             [](const auto& o) { return o.label() != "unknown"; }));
@@ -202,8 +205,10 @@ void BM_Stream30Hz(benchmark::State& state) {
     });
     executor.spin_until(
         [&] {
-          return done && service_diagnostics.value("frames/processed") + service_diagnostics.value("dropped/rt/camera/points") >=
-                             static_cast<uint64_t>(frames) &&
+          return done &&
+                 service_diagnostics.value("frames/processed") +
+                         service_diagnostics.value("dropped/rt/camera/points") >=
+                     static_cast<uint64_t>(frames) &&
                  latencies.size() >= service_diagnostics.value("frames/processed");
         },
         std::chrono::seconds(120));

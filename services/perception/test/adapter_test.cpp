@@ -44,15 +44,15 @@ const CubeFrame& cube_frame() {
 
 class AdapterTest : public ::testing::Test {
  protected:
-  AdapterTest()
-      : service_node_(bus_, executor_, service_diagnostics_), test_node_(bus_, executor_, test_diagnostics_) {
+  AdapterTest() : service_node_(bus_, executor_, service_diagnostics_), test_node_(bus_, executor_, test_diagnostics_) {
     config_.mutable_recognition()->set_max_per_frame(0);  // every object, every frame
     adapter_ = std::make_unique<PerceptionAdapter>(service_node_, config_, library());
     cloud_pub_ = test_node_.advertise<sensor_msgs::msg::PointCloud2>("rt/camera/points", qos::kSensorLarge);
     raw_pub_ = test_node_.advertise<geometry_msgs::msg::TransformStamped>("rt/artag/extrinsics", qos::kLatched);
-    corrected_pub_ = test_node_.advertise<geometry_msgs::msg::TransformStamped>("rt/calibration/extrinsics", qos::kLatched);
-    objects_sub_ = test_node_.subscribe<DetectedObjectArray>("rt/perception/objects", qos::kState,
-                                                             [this](const DetectedObjectArray& m) { objects_.push_back(m); });
+    corrected_pub_ =
+        test_node_.advertise<geometry_msgs::msg::TransformStamped>("rt/calibration/extrinsics", qos::kLatched);
+    objects_sub_ = test_node_.subscribe<DetectedObjectArray>(
+        "rt/perception/objects", qos::kState, [this](const DetectedObjectArray& m) { objects_.push_back(m); });
   }
 
   // Publishes a cloud and waits until the adapter has dealt with it.
@@ -73,8 +73,10 @@ class AdapterTest : public ::testing::Test {
     return service_diagnostics_.value("frames/processed") + service_diagnostics_.value("frames/no_table") +
            service_diagnostics_.value("malformed/rt/camera/points");
   }
-  void send_extrinsics(const Isometry3& X_BaseCamera, bool corrected, const std::string& child = "camera_color_optical_frame") {
-    (corrected ? corrected_pub_ : raw_pub_).publish(msgs::to_transform_stamped(X_BaseCamera, 5 * kNsPerSecond, "base", child));
+  void send_extrinsics(const Isometry3& X_BaseCamera, bool corrected,
+                       const std::string& child = "camera_color_optical_frame") {
+    (corrected ? corrected_pub_ : raw_pub_)
+        .publish(msgs::to_transform_stamped(X_BaseCamera, 5 * kNsPerSecond, "base", child));
     executor_.spin_until([] { return false; }, 50ms);  // let the latched sample through the mailbox
   }
 
@@ -197,7 +199,8 @@ TEST_F(AdapterTest, MalformedCloudsAreRejectedCountedAndTheServiceCarriesOn) {
 }
 
 TEST_F(AdapterTest, BadTransformsAreRejectedAndCounted) {
-  geometry_msgs::msg::TransformStamped bad = msgs::to_transform_stamped(Isometry3::Identity(), 1, "base", "camera_color_optical_frame");
+  geometry_msgs::msg::TransformStamped bad =
+      msgs::to_transform_stamped(Isometry3::Identity(), 1, "base", "camera_color_optical_frame");
   bad.transform().rotation().w(2.0);  // not a unit quaternion
   raw_pub_.publish(bad);
   executor_.spin_until([&] { return service_diagnostics_.value("malformed/rt/artag/extrinsics") > 0; }, 2s);
@@ -217,8 +220,8 @@ TEST_F(AdapterTest, TheTablePlaneIsInTheBaseFrameAndLatchedForLateJoiners) {
   ASSERT_TRUE(executor_.spin_until([&] { return !planes.empty(); }, 2s));
   const auto& c = planes.back().coefficients();
   EXPECT_EQ(planes.back().header().frame_id(), "base");
-  EXPECT_NEAR(c[2], 1.0, 0.002);   // normal up
-  EXPECT_NEAR(c[3], 0.0, 0.003);   // table top at z = 0
+  EXPECT_NEAR(c[2], 1.0, 0.002);  // normal up
+  EXPECT_NEAR(c[3], 0.0, 0.003);  // table top at z = 0
   EXPECT_GT(planes.back().inlier_count(), 50000u);
 }
 
@@ -228,7 +231,8 @@ TEST_F(AdapterTest, ClusterCloudsArePublishedOnlyWhileSomeoneSubscribes) {
   EXPECT_EQ(bus_.published_count("rt/perception/clusters"), 0u);
   std::vector<sensor_msgs::msg::PointCloud2> clusters;
   auto sub = test_node_.subscribe<sensor_msgs::msg::PointCloud2>(
-      "rt/perception/clusters", qos::kSensorLarge, [&](const sensor_msgs::msg::PointCloud2& c) { clusters.push_back(c); });
+      "rt/perception/clusters", qos::kSensorLarge,
+      [&](const sensor_msgs::msg::PointCloud2& c) { clusters.push_back(c); });
   send(testing::to_point_cloud2(f.cloud, 14 * kNsPerSecond));
   ASSERT_TRUE(executor_.spin_until([&] { return !clusters.empty(); }, 2s));
   uint32_t points = 0;

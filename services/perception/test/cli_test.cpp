@@ -41,7 +41,8 @@ Message parse(const std::string& json) {
 }
 
 TEST(Cli, SegmentPrintsThePlaneAndEveryObjectAsJson) {
-  const CommandResult r = run("segment " + kData + "milk_cartoon_all_small_clorox.pcd --json --models " + PERCEPTION_MODELS_FILE);
+  const CommandResult r =
+      run("segment " + kData + "milk_cartoon_all_small_clorox.pcd --json --models " + PERCEPTION_MODELS_FILE);
   ASSERT_EQ(r.status, 0) << r.out;
   const auto report = parse<pb::SegmentReport>(r.out);
   EXPECT_TRUE(report.plane_found());
@@ -64,13 +65,15 @@ TEST(Cli, SegmentPrintsThePlaneAndEveryObjectAsJson) {
 }
 
 TEST(Cli, RecognizePrintsEachInstanceWithItsPoseAndSupport) {
-  const CommandResult r = run("recognize --model " + kData + "milk.pcd --scene " + kData + "milk_cartoon_all_small_clorox.pcd --json");
+  const CommandResult r =
+      run("recognize --model " + kData + "milk.pcd --scene " + kData + "milk_cartoon_all_small_clorox.pcd --json");
   ASSERT_EQ(r.status, 0) << r.out;
   const auto report = parse<pb::RecognizeReport>(r.out);
   ASSERT_EQ(report.instance_size(), 1);
   const pb::InstanceReport& milk = report.instance(0);
   EXPECT_EQ(milk.label(), "milk");
-  EXPECT_LT(std::abs(milk.translation().x()) + std::abs(milk.translation().y()) + std::abs(milk.translation().z()), 0.01);
+  EXPECT_LT(std::abs(milk.translation().x()) + std::abs(milk.translation().y()) + std::abs(milk.translation().z()),
+            0.01);
   EXPECT_NEAR(std::abs(milk.rotation().w()), 1.0, 1e-3);
   EXPECT_GE(milk.correspondences(), 5u);
   EXPECT_GT(report.scene_keypoints(), 100u);

@@ -38,7 +38,8 @@ Points mug(bool with_handle, double handle_angle, bool lip = false) {
     const Vector3 side(-d.y(), d.x(), 0);
     for (double r = kRadius + 0.008; r < kRadius + 0.025; r += 0.002) {
       for (double z = 0.02; z < 0.06; z += 0.003) {
-        for (double w = -0.004; w <= 0.004; w += 0.002) points.push_back((kAxis + r * d + w * side + Vector3(0, 0, z)).cast<float>());
+        for (double w = -0.004; w <= 0.004; w += 0.002)
+          points.push_back((kAxis + r * d + w * side + Vector3(0, 0, z)).cast<float>());
       }
     }
   }
@@ -84,7 +85,8 @@ TEST(Handle, AFlatFaceIsNoMugBody) {
     for (double z = 0.007; z < kHeight; z += 0.002) wall.push_back((kAxis + Vector3(0, y, z)).cast<float>());
   }
   const HandleResult h = detect_handle(wall, {}, table(), kRadius, kEye, HandleParams{});
-  EXPECT_FALSE(h.axis_found) << h.body_points << " of " << wall.size() << " on a circle at " << h.axis_point.transpose() << ", " << h.points << " handle points";
+  EXPECT_FALSE(h.axis_found) << h.body_points << " of " << wall.size() << " on a circle at " << h.axis_point.transpose()
+                             << ", " << h.points << " handle points";
   EXPECT_FALSE(h.visible);
 }
 

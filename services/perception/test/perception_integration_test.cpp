@@ -67,8 +67,10 @@ TEST(PerceptionService, ObjectsArriveInTheBaseFrameAndALateJoinerGetsTheTable) {
   std::vector<DetectedObjectArray> received;
   auto objects = system.node().subscribe<DetectedObjectArray>(
       "rt/perception/objects", qos::kState, [&](const DetectedObjectArray& m) { received.push_back(m); });
-  extrinsics.publish(msgs::to_transform_stamped(s.scene.X_WorldCamera, kNsPerSecond, "base", "camera_color_optical_frame"));
-  ASSERT_TRUE(system.wait_for([&] { return points.matched_subscribers() > 0 && objects.matched_publishers() > 0; }, 30s))
+  extrinsics.publish(
+      msgs::to_transform_stamped(s.scene.X_WorldCamera, kNsPerSecond, "base", "camera_color_optical_frame"));
+  ASSERT_TRUE(
+      system.wait_for([&] { return points.matched_subscribers() > 0 && objects.matched_publishers() > 0; }, 30s))
       << system.logs();
 
   // Clouds until objects come back (best effort: a cloud may be lost; the extrinsics are latched).
@@ -111,7 +113,8 @@ TEST(PerceptionService, KeepsUpWithA30HzStreamCountsDropsAndBadClouds) {
   size_t received = 0;
   auto objects = system.node().subscribe<DetectedObjectArray>("rt/perception/objects", qos::kState,
                                                               [&](const DetectedObjectArray&) { ++received; });
-  ASSERT_TRUE(system.wait_for([&] { return points.matched_subscribers() > 0 && objects.matched_publishers() > 0; }, 30s))
+  ASSERT_TRUE(
+      system.wait_for([&] { return points.matched_subscribers() > 0 && objects.matched_publishers() > 0; }, 30s))
       << system.logs();
 
   sensor_msgs::msg::PointCloud2 bad = s.cloud;
@@ -142,11 +145,13 @@ TEST(PerceptionService, KeepsUpWithA30HzStreamCountsDropsAndBadClouds) {
   const uint64_t beats = counters.heartbeats;
   system.wait_for([&] { return counters.heartbeats >= beats + 2; }, 10s);  // counters as of now
   const uint64_t processed = counters["frames/processed"], dropped = counters["dropped/rt/camera/points"];
-  std::printf("30 Hz stream over loopback DDS: sent %d, processed %llu, dropped for a newer cloud %llu, lost in transport %lld, "
-              "objects messages %zu; mean processing %.1f ms\n",
-              kFrames, static_cast<unsigned long long>(processed), static_cast<unsigned long long>(dropped),
-              static_cast<long long>(kFrames) - static_cast<long long>(processed + dropped), received,
-              processed ? counters["timing/total_us"] / 1000.0 / static_cast<double>(processed) : 0.0);
+  std::printf(
+      "30 Hz stream over loopback DDS: sent %d, processed %llu, dropped for a newer cloud %llu, lost in transport "
+      "%lld, "
+      "objects messages %zu; mean processing %.1f ms\n",
+      kFrames, static_cast<unsigned long long>(processed), static_cast<unsigned long long>(dropped),
+      static_cast<long long>(kFrames) - static_cast<long long>(processed + dropped), received,
+      processed ? counters["timing/total_us"] / 1000.0 / static_cast<double>(processed) : 0.0);
   EXPECT_GE(processed, static_cast<uint64_t>(kFrames / 3));
   EXPECT_LE(processed + dropped, static_cast<uint64_t>(kFrames));
   EXPECT_EQ(counters["malformed/rt/camera/points"], 1u);

@@ -86,8 +86,9 @@ TEST(Recognition, TheMilkCartonIsFoundInTheClutteredSceneAndItsPosePutsTheModelO
   const std::vector<Instance> instances = recognizer.find_instances(scene, Eigen::Vector3f::Zero(), &stats);
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   for (const Instance& i : instances) {
-    std::printf("instance: %d correspondences, seen %.2f, mean %.4f, t %.3f %.3f %.3f\n", i.correspondences, i.seen, i.mean_distance,
-                i.X_SceneModel.translation().x(), i.X_SceneModel.translation().y(), i.X_SceneModel.translation().z());
+    std::printf("instance: %d correspondences, seen %.2f, mean %.4f, t %.3f %.3f %.3f\n", i.correspondences, i.seen,
+                i.mean_distance, i.X_SceneModel.translation().x(), i.X_SceneModel.translation().y(),
+                i.X_SceneModel.translation().z());
   }
   ASSERT_EQ(instances.size(), 1u) << "the carton once, nothing else";
   const Instance& milk = instances.front();
@@ -106,11 +107,12 @@ TEST(Recognition, TheMilkCartonIsFoundInTheClutteredSceneAndItsPosePutsTheModelO
   }
   const double mean = sum / static_cast<double>(model.size());
   const double fraction = static_cast<double>(within) / static_cast<double>(model.size());
-  std::printf("milk: %d scene keypoints, %d correspondences, %d supporting, pose t = (%.4f %.4f %.4f) m, rotation %.3f deg; "
-              "model points to scene: mean %.2f mm, %.1f%% within 5 mm; %.0f ms\n",
-              stats.scene_keypoints, stats.correspondences, milk.correspondences, milk.X_SceneModel.translation().x(),
-              milk.X_SceneModel.translation().y(), milk.X_SceneModel.translation().z(),
-              Eigen::AngleAxisd(milk.X_SceneModel.linear()).angle() * 180 / M_PI, mean * 1e3, fraction * 100, ms);
+  std::printf(
+      "milk: %d scene keypoints, %d correspondences, %d supporting, pose t = (%.4f %.4f %.4f) m, rotation %.3f deg; "
+      "model points to scene: mean %.2f mm, %.1f%% within 5 mm; %.0f ms\n",
+      stats.scene_keypoints, stats.correspondences, milk.correspondences, milk.X_SceneModel.translation().x(),
+      milk.X_SceneModel.translation().y(), milk.X_SceneModel.translation().z(),
+      Eigen::AngleAxisd(milk.X_SceneModel.linear()).angle() * 180 / M_PI, mean * 1e3, fraction * 100, ms);
   EXPECT_LT(mean, 0.002);
   EXPECT_GT(fraction, 0.95);
   // milk.pcd was cut out of this capture, so the true pose is the identity.
@@ -143,8 +145,8 @@ TEST(Recognition, ThePipelineLabelsTheCartonOfTheRealSceneWithTheShippedLibrary)
   int other_cartons = 0;
   for (const ObjectResult& o : frame.objects) other_cartons += (&o != carton && o.label == "milk_carton") ? 1 : 0;
   EXPECT_EQ(other_cartons, 0);
-  std::printf("real scene: %zu objects, carton labelled %s (%.2f), %.0f ms\n", frame.objects.size(), carton->label.c_str(),
-              carton->confidence, frame.timings.total_ms);
+  std::printf("real scene: %zu objects, carton labelled %s (%.2f), %.0f ms\n", frame.objects.size(),
+              carton->label.c_str(), carton->confidence, frame.timings.total_ms);
 }
 
 TEST(ModelLibrary, TheShippedLibraryHasEveryModelAndTheMugsBody) {
@@ -212,7 +214,8 @@ TEST(ModelLibrary, AMissingOrDamagedLibraryIsAClearError) {
     std::ofstream out(inconsistent, std::ios::binary);
     file.SerializeToOstream(&out);
   }
-  EXPECT_NE(message(inconsistent).find("descriptors do not match keypoints"), std::string::npos) << message(inconsistent);
+  EXPECT_NE(message(inconsistent).find("descriptors do not match keypoints"), std::string::npos)
+      << message(inconsistent);
   file.set_format_version(7);
   {
     std::ofstream out(inconsistent, std::ios::binary);
@@ -234,7 +237,8 @@ TEST(Mesh, ABadObjFileNamesItsLine) {
 
 TEST(Mesh, ABoxSeenFromAboveShowsOnlyItsTop) {
   const TriangleMesh box = make_box(Vector3(0.1, 0.1, 0.05));
-  const Points points = render_visible_points(box, look_at(Vector3(0, 0.0001, 1.0), Vector3::Zero(), Vector3::UnitY()), PinholeIntrinsics{});
+  const Points points = render_visible_points(box, look_at(Vector3(0, 0.0001, 1.0), Vector3::Zero(), Vector3::UnitY()),
+                                              PinholeIntrinsics{});
   ASSERT_GT(points.size(), 1000u);  // ~ (0.1 m * 570 px / 0.95 m)^2
   for (const Eigen::Vector3f& p : points) {
     EXPECT_NEAR(p.z(), 0.05, 1e-4);

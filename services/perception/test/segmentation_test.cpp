@@ -51,15 +51,17 @@ TEST(Segmentation, RealTabletopSceneHasATableAndTheMilkCartonIsAClusterOfItsOwn)
   }
   ASSERT_NE(carton, nullptr);
   EXPECT_GT(carton_milk, 0.95 * static_cast<double>(milk_in_objects)) << "the carton is split";
-  EXPECT_GT(static_cast<double>(carton_milk), 0.9 * static_cast<double>(carton->size())) << "the carton is merged with others";
+  EXPECT_GT(static_cast<double>(carton_milk), 0.9 * static_cast<double>(carton->size()))
+      << "the carton is merged with others";
   // Beside it, the other objects of the scene are clusters of their own.
   const size_t large = static_cast<size_t>(std::count_if(result.clusters.begin(), result.clusters.end(),
-                                                          [](const std::vector<int>& c) { return c.size() > 5000; }));
+                                                         [](const std::vector<int>& c) { return c.size() > 5000; }));
   EXPECT_GE(large, 3u);
-  std::printf("real scene: %zu finite points, table %zu inliers, %zu object points, %zu clusters (%zu over 5000 points); "
-              "carton cluster %zu points, %.1f%% of them from milk.pcd\n",
-              result.finite_points, result.table.inlier_count, result.object_points, result.clusters.size(), large,
-              carton->size(), 100.0 * static_cast<double>(carton_milk) / static_cast<double>(carton->size()));
+  std::printf(
+      "real scene: %zu finite points, table %zu inliers, %zu object points, %zu clusters (%zu over 5000 points); "
+      "carton cluster %zu points, %.1f%% of them from milk.pcd\n",
+      result.finite_points, result.table.inlier_count, result.object_points, result.clusters.size(), large,
+      carton->size(), 100.0 * static_cast<double>(carton_milk) / static_cast<double>(carton->size()));
 }
 
 TEST(Segmentation, AnUnorganizedShuffledCloudWithNaNsGivesTheSameObjects) {
@@ -144,10 +146,14 @@ TEST(Geometry, ConvexHullAndInsideTest) {
 std::vector<int> brute_force_labels(const Points& points, double radius) {
   std::vector<int> parent(points.size());
   std::iota(parent.begin(), parent.end(), 0);
-  std::function<int(int)> find = [&](int i) { return parent[static_cast<size_t>(i)] == i ? i : parent[static_cast<size_t>(i)] = find(parent[static_cast<size_t>(i)]); };
+  std::function<int(int)> find = [&](int i) {
+    return parent[static_cast<size_t>(i)] == i ? i
+                                               : parent[static_cast<size_t>(i)] = find(parent[static_cast<size_t>(i)]);
+  };
   for (size_t i = 0; i < points.size(); ++i) {
     for (size_t j = i + 1; j < points.size(); ++j) {
-      if ((points[i] - points[j]).norm() <= radius) parent[static_cast<size_t>(find(static_cast<int>(i)))] = find(static_cast<int>(j));
+      if ((points[i] - points[j]).norm() <= radius)
+        parent[static_cast<size_t>(find(static_cast<int>(i)))] = find(static_cast<int>(j));
     }
   }
   std::vector<int> labels(points.size());

@@ -67,9 +67,10 @@ TEST(SyntheticScenes, EveryCubeIsFoundAndItsCentroidErrorIsMeasured) {
       }
     }
   }
-  std::printf("cubes: %d found of %d, %d labelled wooden_cube in one frame; centroid of the visible points vs true centre: "
-              "mean %.1f mm (%.1f mm towards the camera, %.1f mm up); recognised model centre vs true centre: mean %.1f mm\n",
-              total, total, labelled, mean(errors) * 1e3, mean(along_view) * 1e3, mean(up) * 1e3, mean(model_errors) * 1e3);
+  std::printf(
+      "cubes: %d found of %d, %d labelled wooden_cube in one frame; centroid of the visible points vs true centre: "
+      "mean %.1f mm (%.1f mm towards the camera, %.1f mm up); recognised model centre vs true centre: mean %.1f mm\n",
+      total, total, labelled, mean(errors) * 1e3, mean(along_view) * 1e3, mean(up) * 1e3, mean(model_errors) * 1e3);
   // The visible sides (top, two faces towards the camera; the bottom 6 mm cut with the table)
   // pull the centroid towards the camera and up by about a third of the cube.
   EXPECT_GT(mean(along_view), 0.002);
@@ -129,13 +130,15 @@ TEST(SyntheticScenes, TheMugIsLabelledAndItsHandleFoundWhenVisibleAndNotWhenHidd
         ++hidden_checked;
         EXPECT_FALSE(o.handle.visible) << "yaw " << yaw * 180 / M_PI;
       }
-      std::printf("position %d yaw %3.0f: %zu points, %s %.2f, %d handle pixels in view, handle %s (%d points)\n", position,
-                  yaw * 180 / M_PI, o.point_count, o.label.c_str(), o.confidence, handle_pixels, seen, o.handle.points);
+      std::printf("position %d yaw %3.0f: %zu points, %s %.2f, %d handle pixels in view, handle %s (%d points)\n",
+                  position, yaw * 180 / M_PI, o.point_count, o.label.c_str(), o.confidence, handle_pixels, seen,
+                  o.handle.points);
     }
   }
-  std::printf("mug: labelled %d of %d views; handle in view %d times: angle error mean %.1f deg, position error mean %.1f mm; "
-              "hidden %d times\n",
-              labelled, runs, visible_checked, mean(angle_errors) * 180 / M_PI, mean(position_errors) * 1e3, hidden_checked);
+  std::printf(
+      "mug: labelled %d of %d views; handle in view %d times: angle error mean %.1f deg, position error mean %.1f mm; "
+      "hidden %d times\n",
+      labelled, runs, visible_checked, mean(angle_errors) * 180 / M_PI, mean(position_errors) * 1e3, hidden_checked);
   EXPECT_GE(labelled, runs - 2);
   EXPECT_GE(visible_checked, 8);
   EXPECT_GE(hidden_checked, 2);
@@ -198,7 +201,8 @@ TEST(SyntheticScenes, WithARecognitionBudgetEveryObjectIsLabelledWithinAFewFrame
     labelled = static_cast<size_t>(std::count_if(frame.objects.begin(), frame.objects.end(),
                                                  [](const ObjectResult& o) { return o.label == "wooden_cube"; }));
   }
-  std::printf("budget of 2 recognitions a frame: %zu of %zu cubes labelled after %d frames\n", labelled, cubes.size(), frames);
+  std::printf("budget of 2 recognitions a frame: %zu of %zu cubes labelled after %d frames\n", labelled, cubes.size(),
+              frames);
   // Three frames to try every cube once; one that failed is tried again 0.2 s later (6 frames).
   EXPECT_EQ(labelled, cubes.size());
   EXPECT_LE(frames, 12);

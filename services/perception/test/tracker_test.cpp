@@ -71,7 +71,8 @@ TEST(Tracker, ALabelNotConfirmedWithinTheHoldTimeIsDropped) {
 TEST(Tracker, AnObjectHiddenByTheArmComesBackWithItsIdAndLabel) {
   Tracker tracker(params());
   const auto before = tracker.update(0, {recognized({0.5, 0, 1}, "wooden_cube", 0.9), seen({0.6, 0, 1})});
-  for (StampNs t = 100 * kMs; t <= 1500 * kMs; t += 100 * kMs) tracker.update(t, {seen({0.6, 0, 1})});  // the cube hidden
+  for (StampNs t = 100 * kMs; t <= 1500 * kMs; t += 100 * kMs)
+    tracker.update(t, {seen({0.6, 0, 1})});  // the cube hidden
   const auto after = tracker.update(1600 * kMs, {seen({0.5, 0.004, 1}), seen({0.6, 0, 1})});
   EXPECT_EQ(after[0].track_id, before[0].track_id);
   EXPECT_EQ(after[0].label, "wooden_cube");

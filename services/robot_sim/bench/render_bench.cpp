@@ -10,9 +10,9 @@ namespace {
 proxfusion::sim::Simulation make(const std::string& scene) {
   proxfusion::sim::MeshCache meshes;
   return proxfusion::sim::Simulation(
-      proxfusion::sim::build_world(
-          proxfusion::sim::load_scene_file(std::string(PROXFUSION_SOURCE_DIR) + "/deploy/scenes/" + scene + ".textproto"), 1,
-          meshes),
+      proxfusion::sim::build_world(proxfusion::sim::load_scene_file(std::string(PROXFUSION_SOURCE_DIR) +
+                                                                    "/deploy/scenes/" + scene + ".textproto"),
+                                   1, meshes),
       0);
 }
 

@@ -21,13 +21,14 @@ TEST(Mesh, LoadsTheYcbMugWithItsHandleAlongPlusX) {
   const TriangleMesh mug = load_obj(std::string(PROXFUSION_SHARED_DATA_DIR) + "/ycb/025_mug/mug_visual.obj");
   EXPECT_GT(mug.triangles.size(), 10000u);
   const auto [lo, hi] = mug.bounds();
-  EXPECT_NEAR(lo.z(), 0.0, 0.002);                   // bottom at z = 0
-  EXPECT_GT(hi.x(), -lo.x() + 0.015);                // the handle sticks out along +x
-  EXPECT_NEAR(hi.x() - lo.x(), 0.117, 0.005);        // data README: 0.117 x 0.093 x 0.081 m
+  EXPECT_NEAR(lo.z(), 0.0, 0.002);             // bottom at z = 0
+  EXPECT_GT(hi.x(), -lo.x() + 0.015);          // the handle sticks out along +x
+  EXPECT_NEAR(hi.x() - lo.x(), 0.117, 0.005);  // data README: 0.117 x 0.093 x 0.081 m
 }
 
 TEST(Mesh, BvhAgreesWithBruteForceOnTheMug) {
-  auto mug = std::make_shared<TriangleMesh>(load_obj(std::string(PROXFUSION_SHARED_DATA_DIR) + "/ycb/025_mug/mug_visual.obj"));
+  auto mug =
+      std::make_shared<TriangleMesh>(load_obj(std::string(PROXFUSION_SHARED_DATA_DIR) + "/ycb/025_mug/mug_visual.obj"));
   MeshBvh bvh(mug);
   for (int k = 0; k < 20; ++k) {
     const double a = k * 0.31;

@@ -26,23 +26,24 @@ std::string error_building(const std::string& path) {
 }
 
 TEST(SceneFile, UnknownObjectTypeNamesFileLineAndField) {
-  const std::string path = write_scene("unknown", "name: \"x\"\nobject {\n  id: \"ball\"\n  sphere { radius: 0.1 }\n}\n");
+  const std::string path =
+      write_scene("unknown", "name: \"x\"\nobject {\n  id: \"ball\"\n  sphere { radius: 0.1 }\n}\n");
   const std::string error = error_building(path);
   EXPECT_NE(error.find(path + ":4:"), std::string::npos) << error;
   EXPECT_NE(error.find("sphere"), std::string::npos) << error;
 }
 
 TEST(SceneFile, NegativeSizeNamesFileLineAndField) {
-  const std::string path =
-      write_scene("negative", "name: \"x\"\nobject {\n  id: \"cube\"\n  box { size_x: -0.1 size_y: 0.1 size_z: 0.1 }\n}\n");
+  const std::string path = write_scene(
+      "negative", "name: \"x\"\nobject {\n  id: \"cube\"\n  box { size_x: -0.1 size_y: 0.1 size_z: 0.1 }\n}\n");
   const std::string error = error_building(path);
   EXPECT_NE(error.find(path + ":4:"), std::string::npos) << error;
   EXPECT_NE(error.find("object[0].box.size_x"), std::string::npos) << error;
 }
 
 TEST(SceneFile, MissingMeshNamesFileLineAndField) {
-  const std::string path =
-      write_scene("missing", "name: \"x\"\nobject {\n  id: \"mug\"\n  mesh {\n    path: \"/nonexistent/mug.obj\"\n  }\n}\n");
+  const std::string path = write_scene(
+      "missing", "name: \"x\"\nobject {\n  id: \"mug\"\n  mesh {\n    path: \"/nonexistent/mug.obj\"\n  }\n}\n");
   const std::string error = error_building(path);
   EXPECT_NE(error.find(path + ":5:"), std::string::npos) << error;
   EXPECT_NE(error.find("object[0].mesh.path"), std::string::npos) << error;
@@ -63,7 +64,8 @@ random_layout {
 }
 
 TEST(SceneFile, TheSameSeedGivesTheSameLayoutAndAnotherSeedAnother) {
-  const World a = testing::load_world("cubes", 3), b = testing::load_world("cubes", 3), c = testing::load_world("cubes", 4);
+  const World a = testing::load_world("cubes", 3), b = testing::load_world("cubes", 3),
+              c = testing::load_world("cubes", 4);
   ASSERT_EQ(a.objects.size(), 7u);
   for (size_t i = 0; i < a.objects.size(); ++i) {
     EXPECT_TRUE(a.objects[i].X_BaseObject.isApprox(b.objects[i].X_BaseObject));

@@ -16,7 +16,8 @@ TEST(FingerSensorModel, RateOfChangePeaksAtContactForEveryReflectivity) {
   for (double r : {0.1, 0.2, 0.4, 0.8, 1.0, 1.5}) {
     double best_rate = -1, best_x = 1;
     for (double x = 0.04; x > -0.004; x -= 0.0001) {
-      const double rate = model.expected_count(3, flat_surface(x - 0.0001, r)) - model.expected_count(3, flat_surface(x, r));
+      const double rate =
+          model.expected_count(3, flat_surface(x - 0.0001, r)) - model.expected_count(3, flat_surface(x, r));
       if (rate > best_rate) {
         best_rate = rate;
         best_x = x;

@@ -25,11 +25,11 @@ struct Fixture {
   std::unique_ptr<SimService> service;
 
   explicit Fixture(const std::string& extra = "") {
-    file = std::make_unique<ConfigFile>(ConfigFile::parse("scene: \"../scenes/cubes.textproto\"\ncamera_enabled: false\n" + extra,
-                                                          "robot_sim.textproto", &config));
-    context = std::make_unique<ServiceContext>(ServiceContext{"robot_sim", "test",
-                                                              std::string(PROXFUSION_SOURCE_DIR) + "/deploy/config/robot_sim.textproto",
-                                                              executor, sim_diagnostics, sim_node, *file});
+    file = std::make_unique<ConfigFile>(ConfigFile::parse(
+        "scene: \"../scenes/cubes.textproto\"\ncamera_enabled: false\n" + extra, "robot_sim.textproto", &config));
+    context = std::make_unique<ServiceContext>(
+        ServiceContext{"robot_sim", "test", std::string(PROXFUSION_SOURCE_DIR) + "/deploy/config/robot_sim.textproto",
+                       executor, sim_diagnostics, sim_node, *file});
     service = std::make_unique<SimService>(*context, config);
   }
 };
@@ -38,12 +38,12 @@ TEST(SimService, AnArmCommandCompletesByStateFasterThanTheWallClockInFastMode) {
   Fixture f;
   std::vector<ids::ArmState> states;
   std::vector<ids::FingerRawCounts> counts;
-  auto state_sub = f.test_node.subscribe<ids::ArmState>("rt/robot/arm/state", qos::kState,
-                                                        [&](const ids::ArmState& s) { states.push_back(s); },
-                                                        SubscribeOptions{100000});
-  auto count_sub = f.test_node.subscribe<ids::FingerRawCounts>("rt/sim/finger/counts", qos::kState,
-                                                               [&](const ids::FingerRawCounts& c) { counts.push_back(c); },
-                                                               SubscribeOptions{100000});
+  auto state_sub = f.test_node.subscribe<ids::ArmState>(
+      "rt/robot/arm/state", qos::kState, [&](const ids::ArmState& s) { states.push_back(s); },
+      SubscribeOptions{100000});
+  auto count_sub = f.test_node.subscribe<ids::FingerRawCounts>(
+      "rt/sim/finger/counts", qos::kState, [&](const ids::FingerRawCounts& c) { counts.push_back(c); },
+      SubscribeOptions{100000});
   auto pub = f.test_node.advertise<ids::ArmCommand>("rt/robot/arm/command", qos::kCommand);
   ids::ArmCommand command;
   command.command_id(42);
@@ -51,18 +51,19 @@ TEST(SimService, AnArmCommandCompletesByStateFasterThanTheWallClockInFastMode) {
   command.max_linear_speed(0.05);  // 0.42 m at 5 cm/s: 8.4 s of simulated time
   const auto start = std::chrono::steady_clock::now();
   pub.publish(command);
-  ASSERT_TRUE(f.executor.spin_until(
-      [&] { return !states.empty() && states.back().last_command_id() == 42; }, 20s));
+  ASSERT_TRUE(f.executor.spin_until([&] { return !states.empty() && states.back().last_command_id() == 42; }, 20s));
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const auto& done = states.back();
   EXPECT_EQ(done.last_result(), ids::ArmState_Constants::RESULT_SUCCEEDED);
   EXPECT_NEAR(done.tool_pose().position().x(), 0.5, 1e-9);
-  const double simulated = to_seconds(msgs::to_stamp(done.header().stamp()) - msgs::to_stamp(states.front().header().stamp()));
+  const double simulated =
+      to_seconds(msgs::to_stamp(done.header().stamp()) - msgs::to_stamp(states.front().header().stamp()));
   EXPECT_GT(simulated, 8.0);
   EXPECT_LT(wall, simulated / 2) << "FAST mode should outrun the wall clock";
   // A board sample was taken at the moment the motion completed, with the same stamp.
   bool sample_at_completion = false;
-  for (const auto& c : counts) sample_at_completion |= msgs::to_stamp(c.header().stamp()) == msgs::to_stamp(done.header().stamp());
+  for (const auto& c : counts)
+    sample_at_completion |= msgs::to_stamp(c.header().stamp()) == msgs::to_stamp(done.header().stamp());
   EXPECT_TRUE(sample_at_completion);
   // Stamps only move forward.
   for (size_t i = 1; i < counts.size(); ++i) {
@@ -73,8 +74,8 @@ TEST(SimService, AnArmCommandCompletesByStateFasterThanTheWallClockInFastMode) {
 TEST(SimService, AMalformedCommandIsRejectedAndCounted) {
   Fixture f;
   ids::ArmState last;
-  auto state_sub = f.test_node.subscribe<ids::ArmState>("rt/robot/arm/state", qos::kState,
-                                                        [&](const ids::ArmState& s) { last = s; }, SubscribeOptions{1000});
+  auto state_sub = f.test_node.subscribe<ids::ArmState>(
+      "rt/robot/arm/state", qos::kState, [&](const ids::ArmState& s) { last = s; }, SubscribeOptions{1000});
   auto pub = f.test_node.advertise<ids::ArmCommand>("rt/robot/arm/command", qos::kCommand);
   ids::ArmCommand command;
   command.command_id(7);

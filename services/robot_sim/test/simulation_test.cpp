@@ -192,7 +192,8 @@ TEST(Simulation, AprilTagIsDetectedInRendersOfEveryShippedScene) {
   std::vector<std::string> scenes;
   while (dirent* e = readdir(handle)) {
     const std::string name = e->d_name;
-    if (name.size() > 10 && name.substr(name.size() - 10) == ".textproto") scenes.push_back(name.substr(0, name.size() - 10));
+    if (name.size() > 10 && name.substr(name.size() - 10) == ".textproto")
+      scenes.push_back(name.substr(0, name.size() - 10));
   }
   closedir(handle);
   ASSERT_GE(scenes.size(), 4u);

@@ -62,7 +62,8 @@ Supervisor::Supervisor(pb::LaunchSystem system, SupervisorOptions options)
   const int domain = options_.domain_id >= 0 ? options_.domain_id : static_cast<int>(system_.domain_id());
   std::set<std::string> names;
   for (const pb::LaunchService& service : system_.service()) {
-    if (!names.insert(service.name()).second) throw std::invalid_argument("service '" + service.name() + "' is listed twice");
+    if (!names.insert(service.name()).second)
+      throw std::invalid_argument("service '" + service.name() + "' is listed twice");
     for (const std::string& after : service.after()) {
       if (!names.count(after)) {
         throw std::invalid_argument("service '" + service.name() + "' starts after '" + after +
@@ -74,7 +75,8 @@ Supervisor::Supervisor(pb::LaunchSystem system, SupervisorOptions options)
     ProcessSpec& ps = entry->process_spec;
     ps.name = service.name();
     ps.executable = find_executable(service.executable(), options_.bin_dirs);
-    if (ps.executable.empty()) throw std::invalid_argument("service '" + service.name() + "': no program '" + service.executable() + "'");
+    if (ps.executable.empty())
+      throw std::invalid_argument("service '" + service.name() + "': no program '" + service.executable() + "'");
     if (service.has_config()) {
       ps.args = {"--config", join_path(options_.system_dir, service.config())};
     }
@@ -138,7 +140,8 @@ int Supervisor::run() {
       }
       entry.consecutive_failures = failed ? entry.consecutive_failures + 1 : 0;
       // restart_backoff_s, doubled for every further failure in a row (at most 32 times).
-      const double backoff = entry.spec.restart_backoff_s() * (1 << std::min(std::max(entry.consecutive_failures - 1, 0), 5));
+      const double backoff =
+          entry.spec.restart_backoff_s() * (1 << std::min(std::max(entry.consecutive_failures - 1, 0), 5));
       entry.restart_at = now + std::chrono::milliseconds(static_cast<int64_t>(backoff * 1000));
       options_.report("restarting " + entry.spec.name() + " in " + std::to_string(backoff) + " s");
       ++entry.restarts;

@@ -35,8 +35,8 @@ TEST(Process, RunsAProgramAndReportsItsExitCode) {
 }
 
 TEST(Process, PassesExtraEnvironment) {
-  ProcessSpec spec{"sh", "/bin/sh", {"-c", "echo $PROXFUSION_TEST_VALUE"}, {"PROXFUSION_TEST_VALUE=42"},
-                   temp_log("env"), false};
+  ProcessSpec spec{
+      "sh", "/bin/sh", {"-c", "echo $PROXFUSION_TEST_VALUE"}, {"PROXFUSION_TEST_VALUE=42"}, temp_log("env"), false};
   auto process = Process::spawn(spec);
   ASSERT_TRUE(process->wait_for_exit(5s));
   EXPECT_EQ(read_all(spec.log_path), "42\n");
@@ -55,7 +55,7 @@ TEST(Process, TerminateStopsAProgramThatIgnoresNothing) {
 }
 
 TEST(Process, TerminateKillsAProgramThatIgnoresSigterm) {
-  ProcessSpec spec{"stubborn", "/bin/sh", {"-c", "trap '' TERM; echo ready; sleep 30 & wait"}, {},
+  ProcessSpec spec{"stubborn",           "/bin/sh", {"-c", "trap '' TERM; echo ready; sleep 30 & wait"}, {},
                    temp_log("stubborn"), false};
   auto process = Process::spawn(spec);
   // The trap must be in place before the signal is sent.

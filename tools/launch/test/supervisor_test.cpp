@@ -79,7 +79,8 @@ TEST(Supervisor, AFailingMainServiceIsRestartedBeforeItEndsTheSystem) {
   // First life fails; the second finds the marker and exits cleanly, which ends the system.
   const auto system = parse(R"(
     service { name: "main" executable: "/bin/sh" args: "-c"
-              args: "if [ -f )" + marker + R"( ]; then exit 0; fi; touch )" + marker + R"(; exit 3"
+              args: "if [ -f )" +
+                            marker + R"( ]; then exit 0; fi; touch )" + marker + R"(; exit 3"
               exit_ends_system: true restart_backoff_s: 0 max_restarts: 2 }
   )");
   Supervisor supervisor(system, options_in("main_restart"));

@@ -32,8 +32,7 @@ class ConfigFile {
   static ConfigFile load(const std::string& path, google::protobuf::Message* message,
                          const std::vector<std::string>& override_paths);
   /// Same for text held in memory; `name` is used in messages in place of a file name.
-  static ConfigFile parse(const std::string& text, const std::string& name,
-                          google::protobuf::Message* message);
+  static ConfigFile parse(const std::string& text, const std::string& name, google::protobuf::Message* message);
 
   ConfigFile(ConfigFile&&) noexcept;
   ConfigFile& operator=(ConfigFile&&) noexcept;

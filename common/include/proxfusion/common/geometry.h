@@ -33,8 +33,7 @@ Isometry3 interpolate(const Isometry3& a, const Isometry3& b, double t);
 
 /// Mean of rotations as the principal eigenvector of the sum of quaternion outer products
 /// (Markley et al. 2007); robust to the q/-q ambiguity. Weights default to 1.
-Quaternion average_rotation(const std::vector<Quaternion>& rotations,
-                            const std::vector<double>& weights = {});
+Quaternion average_rotation(const std::vector<Quaternion>& rotations, const std::vector<double>& weights = {});
 /// Mean translation and average_rotation of the poses.
 Isometry3 average_pose(const std::vector<Isometry3>& poses);
 

@@ -49,21 +49,21 @@ class Throttle {
 
 }  // namespace proxfusion::log
 
-#define PF_LOG(level)                                                   \
+#define PF_LOG(level)                                                    \
   if (!::proxfusion::log::enabled(::proxfusion::log::Level::k##level)) { \
-  } else                                                                \
+  } else                                                                 \
     ::proxfusion::log::Line(::proxfusion::log::Level::k##level, __FILE__, __LINE__).stream()
 
 #define PF_LOG_CONCAT_INNER(a, b) a##b
 #define PF_LOG_CONCAT(a, b) PF_LOG_CONCAT_INNER(a, b)
 
 /// Logs at most once per `period_s` seconds from this call site (for per-sample callbacks).
-#define PF_LOG_THROTTLED(level, period_s) PF_LOG_THROTTLED_IMPL(level, period_s, PF_LOG_CONCAT(pf_throttle_, __LINE__), PF_LOG_CONCAT(pf_suppressed_, __LINE__))
-#define PF_LOG_THROTTLED_IMPL(level, period_s, throttle, suppressed)                         \
-  static ::proxfusion::log::Throttle throttle{period_s};                                      \
-  uint64_t suppressed = 0;                                                                    \
-  if (!::proxfusion::log::enabled(::proxfusion::log::Level::k##level) ||                      \
-      !throttle.allow(&suppressed)) {                                                         \
-  } else                                                                                      \
-    ::proxfusion::log::Line(::proxfusion::log::Level::k##level, __FILE__, __LINE__).stream() \
+#define PF_LOG_THROTTLED(level, period_s) \
+  PF_LOG_THROTTLED_IMPL(level, period_s, PF_LOG_CONCAT(pf_throttle_, __LINE__), PF_LOG_CONCAT(pf_suppressed_, __LINE__))
+#define PF_LOG_THROTTLED_IMPL(level, period_s, throttle, suppressed)                                     \
+  static ::proxfusion::log::Throttle throttle{period_s};                                                 \
+  uint64_t suppressed = 0;                                                                               \
+  if (!::proxfusion::log::enabled(::proxfusion::log::Level::k##level) || !throttle.allow(&suppressed)) { \
+  } else                                                                                                 \
+    ::proxfusion::log::Line(::proxfusion::log::Level::k##level, __FILE__, __LINE__).stream()             \
         << (suppressed ? "(" + std::to_string(suppressed) + " similar suppressed) " : std::string())

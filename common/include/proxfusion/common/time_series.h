@@ -42,7 +42,10 @@ class TimeSeries {
     size_t lo = 0, hi = entries_.size() - 1;
     while (lo < hi) {
       const size_t mid = (lo + hi) / 2;
-      if (entries_[mid].stamp < stamp) lo = mid + 1; else hi = mid;
+      if (entries_[mid].stamp < stamp)
+        lo = mid + 1;
+      else
+        hi = mid;
     }
     const Entry* after = &entries_[lo];
     const Entry* before = (after->stamp == stamp || lo == 0) ? after : &entries_[lo - 1];

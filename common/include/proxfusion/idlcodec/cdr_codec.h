@@ -18,8 +18,8 @@ struct Value {
   uint64_t u = 0;
   double f = 0.0;
   std::string s;
-  std::vector<Value> items;                             // sequences and arrays
-  std::vector<std::pair<std::string, Value>> fields;    // structs, in IDL order
+  std::vector<Value> items;                           // sequences and arrays
+  std::vector<std::pair<std::string, Value>> fields;  // structs, in IDL order
   /// For byte sequences the items are kept packed here instead (images are megabytes).
   std::vector<uint8_t> bytes;
   bool packed_bytes = false;

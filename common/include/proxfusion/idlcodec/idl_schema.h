@@ -40,7 +40,7 @@ struct Field {
 struct StructDef {
   std::string scoped_name;  ///< "sensor_msgs::msg::Image"
   std::vector<Field> fields;
-  std::string file;         ///< where it was defined
+  std::string file;  ///< where it was defined
   int line = 0;
   bool keyed() const;
 };
@@ -48,7 +48,7 @@ struct StructDef {
 struct ConstantDef {
   std::string scoped_name;  ///< "sensor_msgs::msg::PointField_Constants::FLOAT32"
   std::string type;
-  std::string value;        ///< as written
+  std::string value;  ///< as written
 };
 
 class Schema {

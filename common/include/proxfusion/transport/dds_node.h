@@ -44,8 +44,7 @@ class DdsNode : public Node {
 
  protected:
   std::shared_ptr<detail::WriterImpl> create_writer(const std::string& topic, const idl::TypeInfo& type,
-                                                    const std::string& qos_profile,
-                                                    detail::ErasedCopy copy) override;
+                                                    const std::string& qos_profile, detail::ErasedCopy copy) override;
   std::shared_ptr<detail::ReaderImpl> create_reader(const std::string& topic, const idl::TypeInfo& type,
                                                     const std::string& qos_profile,
                                                     detail::ErasedHandler on_sample) override;

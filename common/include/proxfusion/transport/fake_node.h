@@ -44,13 +44,11 @@ class FakeBus {
 
 class FakeNode : public Node {
  public:
-  FakeNode(FakeBus& bus, Executor& executor, Diagnostics& diagnostics)
-      : Node(executor, diagnostics), bus_(bus) {}
+  FakeNode(FakeBus& bus, Executor& executor, Diagnostics& diagnostics) : Node(executor, diagnostics), bus_(bus) {}
 
  protected:
   std::shared_ptr<detail::WriterImpl> create_writer(const std::string& topic, const idl::TypeInfo& type,
-                                                    const std::string& qos_profile,
-                                                    detail::ErasedCopy copy) override {
+                                                    const std::string& qos_profile, detail::ErasedCopy copy) override {
     return bus_.add_writer(topic, type, qos_profile, copy);
   }
   std::shared_ptr<detail::ReaderImpl> create_reader(const std::string& topic, const idl::TypeInfo& type,

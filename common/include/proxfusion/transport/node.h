@@ -102,9 +102,7 @@ class Node {
   template <class T>
   Subscription subscribe(const std::string& topic, const std::string& qos_profile,
                          std::function<void(const T&)> callback, SubscribeOptions options = {}) {
-    auto typed = [callback = std::move(callback)](const void* sample) {
-      callback(*static_cast<const T*>(sample));
-    };
+    auto typed = [callback = std::move(callback)](const void* sample) { callback(*static_cast<const T*>(sample)); };
     return Subscription(subscribe_erased(topic, idl::type_info<T>(), qos_profile, std::move(typed), options));
   }
 

@@ -33,8 +33,8 @@ class Message;
 namespace proxfusion {
 
 struct ServiceContext {
-  std::string service;        ///< e.g. "perception"
-  std::string instance;       ///< from the config, e.g. "cam0"
+  std::string service;   ///< e.g. "perception"
+  std::string instance;  ///< from the config, e.g. "cam0"
   std::string config_path;
   Executor& executor;
   Diagnostics& diagnostics;

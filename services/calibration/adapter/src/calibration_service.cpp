@@ -87,9 +87,9 @@ struct CalibrationService::Impl {
     revision = state.revision();
     if (state.has_raw_extrinsics()) {
       const auto& pose = state.raw_extrinsics();
-      X_BaseCamera_raw = make_pose(from_vec(pose.translation()),
-                                   Quaternion(pose.quaternion().w(), pose.quaternion().x(), pose.quaternion().y(),
-                                              pose.quaternion().z()));
+      X_BaseCamera_raw = make_pose(
+          from_vec(pose.translation()),
+          Quaternion(pose.quaternion().w(), pose.quaternion().x(), pose.quaternion().y(), pose.quaternion().z()));
       raw_stamp = state.raw_extrinsics_stamp_ns();
       have_raw = true;
     }
@@ -129,7 +129,8 @@ struct CalibrationService::Impl {
     if (correction.degenerate) context.diagnostics.count("degenerate_sets");
     if (correction.type == UpdateType::kRigidTransformation &&
         correction.rms_residual > config.correction().max_rms_residual()) {
-      context.diagnostics.set_health(Health::kWarn, "rigid fit residual " + std::to_string(correction.rms_residual) + " m");
+      context.diagnostics.set_health(Health::kWarn,
+                                     "rigid fit residual " + std::to_string(correction.rms_residual) + " m");
     } else if (have_raw) {
       context.diagnostics.set_health(Health::kOk);
     }
@@ -210,7 +211,8 @@ struct CalibrationService::Impl {
         }
         feedback_pub.publish(feedback);
         for (const auto& p : goal.pairs()) {
-          CentroidPair pair{p.object_id(), msgs::to_eigen(p.vision_centroid_camera()), msgs::to_eigen(p.touch_centroid_base())};
+          CentroidPair pair{p.object_id(), msgs::to_eigen(p.vision_centroid_camera()),
+                            msgs::to_eigen(p.touch_centroid_base())};
           bool replaced = false;
           for (auto& held : pairs) {
             if (!pair.object_id.empty() && held.object_id == pair.object_id) {
@@ -252,7 +254,8 @@ CalibrationService::CalibrationService(ServiceContext& context, const pb::Calibr
     : impl_(std::make_unique<Impl>(context, config)) {
   Impl& s = *impl_;
   const auto& t = config.topics();
-  s.corrected_pub = context.node.advertise<geometry_msgs::msg::TransformStamped>(t.corrected_extrinsics(), qos::kLatched);
+  s.corrected_pub =
+      context.node.advertise<geometry_msgs::msg::TransformStamped>(t.corrected_extrinsics(), qos::kLatched);
   s.status_pub = context.node.advertise<ids::CalibrationStatus>(t.status(), qos::kLatched);
   s.feedback_pub = context.node.advertise<ids::CalibrationFeedback>(t.feedback(), qos::kCommand);
   s.result_pub = context.node.advertise<ids::CalibrationResult>(t.result(), qos::kCommand);
@@ -262,11 +265,12 @@ CalibrationService::CalibrationService(ServiceContext& context, const pb::Calibr
       t.raw_extrinsics(), qos::kLatched, [&s](const geometry_msgs::msg::TransformStamped& m) { s.on_raw(m); });
   s.goal_sub = context.node.subscribe<ids::CalibrationGoal>(
       t.goal(), qos::kCommand, [&s](const ids::CalibrationGoal& g) { s.on_goal(g); }, SubscribeOptions{64});
-  s.cancel_sub = context.node.subscribe<ids::CalibrationCancel>(
-      t.cancel(), qos::kCommand, [&context](const ids::CalibrationCancel&) {
-        // Calibration goals finish as soon as they arrive: there is never one to cancel.
-        context.diagnostics.count("goals/cancel_ignored");
-      });
+  s.cancel_sub = context.node.subscribe<ids::CalibrationCancel>(t.cancel(), qos::kCommand,
+                                                                [&context](const ids::CalibrationCancel&) {
+                                                                  // Calibration goals finish as soon as they arrive:
+                                                                  // there is never one to cancel.
+                                                                  context.diagnostics.count("goals/cancel_ignored");
+                                                                });
 }
 
 CalibrationService::~CalibrationService() = default;

@@ -8,10 +8,14 @@ namespace proxfusion::calibration {
 
 const char* to_string(UpdateType type) {
   switch (type) {
-    case UpdateType::kNone: return "none";
-    case UpdateType::kTranslation: return "translation";
-    case UpdateType::kAveragedTranslation: return "averaged translation";
-    case UpdateType::kRigidTransformation: return "rigid transformation";
+    case UpdateType::kNone:
+      return "none";
+    case UpdateType::kTranslation:
+      return "translation";
+    case UpdateType::kAveragedTranslation:
+      return "averaged translation";
+    case UpdateType::kRigidTransformation:
+      return "rigid transformation";
   }
   return "unknown";
 }

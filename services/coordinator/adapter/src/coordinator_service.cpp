@@ -102,7 +102,8 @@ struct CoordinatorService::Impl {
     while (!ready()) {
       if (board.stopping) throw Stop{};
       if (board.changed.wait_until(lock, deadline) == std::cv_status::timeout && !ready()) {
-        throw std::runtime_error("timed out after " + std::to_string(static_cast<int>(timeout_s)) + " s waiting for " + what);
+        throw std::runtime_error("timed out after " + std::to_string(static_cast<int>(timeout_s)) + " s waiting for " +
+                                 what);
       }
     }
   }
@@ -129,8 +130,8 @@ struct CoordinatorService::Impl {
     p.message(message);
     p.finished(finished);
     progress_pub.publish(p);
-    PF_LOG(Info) << "[seed " << seed << " " << index + 1 << "/" << count << "] " << phase << (message.empty() ? "" : ": ")
-                 << message;
+    PF_LOG(Info) << "[seed " << seed << " " << index + 1 << "/" << count << "] " << phase
+                 << (message.empty() ? "" : ": ") << message;
   }
 
   // A sample written before the peer's reader is matched never reaches it (volatile QoS): wait
@@ -161,8 +162,9 @@ struct CoordinatorService::Impl {
       result = board.arm->last_result();
     }
     if (result != ids::ArmState_Constants::RESULT_SUCCEEDED) {
-      throw std::runtime_error("the arm did not reach (" + std::to_string(position.x()) + ", " + std::to_string(position.y()) +
-                               ", " + std::to_string(position.z()) + "): result " + std::to_string(result));
+      throw std::runtime_error("the arm did not reach (" + std::to_string(position.x()) + ", " +
+                               std::to_string(position.y()) + ", " + std::to_string(position.z()) + "): result " +
+                               std::to_string(result));
     }
     return done;
   }
@@ -216,9 +218,10 @@ struct CoordinatorService::Impl {
         wait_quietly(5.0, [] { return false; });
         continue;
       }
-      PF_LOG(Warn) << "find_object_centroid " << id << " ended with status " << static_cast<int>(result.status()) << ": "
-                   << result.message();
-      if (result.status() == ids::GoalStatus_Constants::FAILED) return std::nullopt;  // retrying a failed search repeats it
+      PF_LOG(Warn) << "find_object_centroid " << id << " ended with status " << static_cast<int>(result.status())
+                   << ": " << result.message();
+      if (result.status() == ids::GoalStatus_Constants::FAILED)
+        return std::nullopt;  // retrying a failed search repeats it
     }
     return std::nullopt;
   }
@@ -268,9 +271,8 @@ struct CoordinatorService::Impl {
       X_raw = msgs::to_eigen(board.raw->transform());
     }
     // The calibration applies its (now empty) correction to these raw extrinsics and republishes.
-    wait(20.0, "the calibration service to publish corrected extrinsics", [&] {
-      return board.corrected && msgs::to_stamp(board.corrected->header().stamp()) >= raw_stamp;
-    });
+    wait(20.0, "the calibration service to publish corrected extrinsics",
+         [&] { return board.corrected && msgs::to_stamp(board.corrected->header().stamp()) >= raw_stamp; });
 
     progress("vision", seed, index, count, 0, "arm out of view; measuring the cubes");
     const StampNs at_home = move_arm(to_vec(e.home_position()), e.home_yaw());
@@ -278,7 +280,8 @@ struct CoordinatorService::Impl {
     wait(e.vision_timeout_s(), "object lists from perception taken after the arm left (is perception running?)", [&] {
       frames.clear();
       for (const auto& f : board.objects) {
-        if (msgs::to_stamp(f.header().stamp()) >= at_home && msgs::to_stamp(f.extrinsics_stamp()) >= raw_stamp) frames.push_back(f);
+        if (msgs::to_stamp(f.header().stamp()) >= at_home && msgs::to_stamp(f.extrinsics_stamp()) >= raw_stamp)
+          frames.push_back(f);
       }
       return frames.size() >= e.vision_frames();
     });
@@ -328,7 +331,8 @@ struct CoordinatorService::Impl {
     for (const auto& v : vision) {
       const Vector3 p = X_raw * v.p_camera;
       PF_LOG(Info) << "vision cube track " << v.track_id << " at (" << p.x() << ", " << p.y() << ", " << p.z() << ")"
-                   << (v.truth_index >= 0 ? " = " + truth[static_cast<size_t>(v.truth_index)].id : std::string(" (no true cube near)"));
+                   << (v.truth_index >= 0 ? " = " + truth[static_cast<size_t>(v.truth_index)].id
+                                          : std::string(" (no true cube near)"));
     }
     run.set_cubes_in_scene(static_cast<uint32_t>(truth.size()));
     run.set_cubes_seen_by_vision(static_cast<uint32_t>(vision.size()));
@@ -339,8 +343,9 @@ struct CoordinatorService::Impl {
       row->set_update(update);
       row->set_mean_offset_cm(100.0 * o.mean);
       row->set_max_offset_cm(100.0 * o.max);
-      progress("measured", seed, index, count, k,
-               std::to_string(o.count) + " cubes, mean offset " + std::to_string(100.0 * o.mean) + " cm (" + update + ")");
+      progress(
+          "measured", seed, index, count, k,
+          std::to_string(o.count) + " cubes, mean offset " + std::to_string(100.0 * o.mean) + " cm (" + update + ")");
     };
     add_row(0, "none", X_raw);
     if (vision.empty()) throw std::runtime_error("vision found no cubes");
@@ -363,8 +368,8 @@ struct CoordinatorService::Impl {
       if (verified >= e.cubes_to_verify()) break;
       const VisionCube& v = vision[candidate];
       const Vector3 estimate = X_current * v.p_camera;
-      progress("touch", seed, index, count, verified, "find_object_centroid near " + std::to_string(estimate.x()) + ", " +
-                                                          std::to_string(estimate.y()));
+      progress("touch", seed, index, count, verified,
+               "find_object_centroid near " + std::to_string(estimate.x()) + ", " + std::to_string(estimate.y()));
       const auto found = find_centroid(estimate, e.cube_size());
       if (!found) {
         run.set_searches_failed(run.searches_failed() + 1);
@@ -524,8 +529,9 @@ struct CoordinatorService::Impl {
       PF_LOG(Error) << "cannot write the report: " << error.what();
       context.diagnostics.count("report/write_failed");
     }
-    std::cout << "\n" << format_table(report) << "  report: " << report_dir << "/table1.json, "
-              << report_dir << "/fig5_before_calibration.png, " << report_dir << "/fig5_after_calibration.png\n"
+    std::cout << "\n"
+              << format_table(report) << "  report: " << report_dir << "/table1.json, " << report_dir
+              << "/fig5_before_calibration.png, " << report_dir << "/fig5_after_calibration.png\n"
               << std::flush;
     progress("finished", 0, static_cast<uint32_t>(seeds.size()), static_cast<uint32_t>(seeds.size()), 0,
              "report in " + report_dir, true);
@@ -570,13 +576,14 @@ CoordinatorService::CoordinatorService(ServiceContext& context, const pb::Coordi
           if (b.qualities.size() > 200) b.qualities.erase(b.qualities.begin());
         });
       }));
-  s.subs.push_back(context.node.subscribe<ids::DetectedObjectArray>(
-      t.objects(), qos::kState, [store, &b](const ids::DetectedObjectArray& m) {
-        store([&] {
-          b.objects.push_back(m);
-          if (b.objects.size() > 60) b.objects.erase(b.objects.begin());
-        });
-      }));
+  s.subs.push_back(context.node.subscribe<ids::DetectedObjectArray>(t.objects(), qos::kState,
+                                                                    [store, &b](const ids::DetectedObjectArray& m) {
+                                                                      store([&] {
+                                                                        b.objects.push_back(m);
+                                                                        if (b.objects.size() > 60)
+                                                                          b.objects.erase(b.objects.begin());
+                                                                      });
+                                                                    }));
   s.subs.push_back(context.node.subscribe<ids::TablePlane>(
       t.table(), qos::kLatched, [store, &b](const ids::TablePlane& m) { store([&] { b.table = m; }); }));
   s.subs.push_back(context.node.subscribe<ids::CalibrationStatus>(

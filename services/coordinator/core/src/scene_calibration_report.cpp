@@ -28,7 +28,8 @@ void match_to_truth(std::vector<VisionCube>& vision, const std::vector<TruthCube
       if (d <= max_distance) candidates.push_back({d, v, t});
     }
   }
-  std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) { return a.distance < b.distance; });
+  std::sort(candidates.begin(), candidates.end(),
+            [](const Candidate& a, const Candidate& b) { return a.distance < b.distance; });
   std::vector<bool> truth_used(truth.size(), false);
   for (const auto& c : candidates) {
     if (vision[c.vision].truth_index >= 0 || truth_used[c.truth]) continue;
@@ -37,7 +38,8 @@ void match_to_truth(std::vector<VisionCube>& vision, const std::vector<TruthCube
   }
 }
 
-Offsets offsets(const std::vector<VisionCube>& vision, const std::vector<TruthCube>& truth, const Isometry3& X_BaseCamera) {
+Offsets offsets(const std::vector<VisionCube>& vision, const std::vector<TruthCube>& truth,
+                const Isometry3& X_BaseCamera) {
   Offsets o;
   double sum = 0.0;
   for (const auto& v : vision) {
@@ -103,11 +105,13 @@ std::string format_table(const pb::SceneCalibrationReport& report) {
   out << "Table I - scene calibration (" << report.seeds_size() << " seeds, scene " << report.scene() << ")\n";
   out << "  cubes  update                  mean offset (cm)   sd (cm)   paper (cm)\n";
   for (const auto& row : report.rows()) {
-    out << "  " << std::setw(5) << row.cubes_verified() << "  " << std::left << std::setw(22) << row.update() << std::right
-        << std::fixed << std::setprecision(2) << std::setw(12) << row.mean_offset_cm() << std::setw(13)
+    out << "  " << std::setw(5) << row.cubes_verified() << "  " << std::left << std::setw(22) << row.update()
+        << std::right << std::fixed << std::setprecision(2) << std::setw(12) << row.mean_offset_cm() << std::setw(13)
         << row.sd_offset_cm() << std::setw(12);
-    if (row.has_paper_offset_cm()) out << row.paper_offset_cm();
-    else out << "-";
+    if (row.has_paper_offset_cm())
+      out << row.paper_offset_cm();
+    else
+      out << "-";
     out << "\n";
   }
   out << "  objects disturbed: " << report.objects_disturbed() << ", collisions: " << report.collisions()
@@ -137,8 +141,10 @@ void draw_offsets(const pb::SeedRun& run, bool corrected, const std::string& pat
   const auto pixel = [&](double x, double y) {
     return cv::Point(static_cast<int>((y_max - y) * scale), static_cast<int>((x_max - x) * scale));
   };
-  for (double x = 0.3; x <= 0.9 + 1e-9; x += 0.1) cv::line(image, pixel(x, y_min), pixel(x, y_max), cv::Scalar(220, 220, 220));
-  for (double y = -0.3; y <= 0.3 + 1e-9; y += 0.1) cv::line(image, pixel(x_min, y), pixel(x_max, y), cv::Scalar(220, 220, 220));
+  for (double x = 0.3; x <= 0.9 + 1e-9; x += 0.1)
+    cv::line(image, pixel(x, y_min), pixel(x, y_max), cv::Scalar(220, 220, 220));
+  for (double y = -0.3; y <= 0.3 + 1e-9; y += 0.1)
+    cv::line(image, pixel(x_min, y), pixel(x_max, y), cv::Scalar(220, 220, 220));
   const int half_cube = static_cast<int>(0.0125 * scale);
   double sum = 0;
   int n = 0;
@@ -157,7 +163,8 @@ void draw_offsets(const pb::SeedRun& run, bool corrected, const std::string& pat
   std::ostringstream title;
   title << (corrected ? "after calibration" : "before calibration") << ", seed " << run.seed() << ": mean offset "
         << std::fixed << std::setprecision(2) << (n ? 100.0 * sum / n : 0.0) << " cm";
-  cv::putText(image, title.str(), cv::Point(10, 22), cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(30, 30, 30), 1, cv::LINE_AA);
+  cv::putText(image, title.str(), cv::Point(10, 22), cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(30, 30, 30), 1,
+              cv::LINE_AA);
   cv::putText(image, "squares: true cubes (green: touched)  dots: vision centroids", cv::Point(10, size - 12),
               cv::FONT_HERSHEY_SIMPLEX, 0.42, cv::Scalar(60, 60, 60), 1, cv::LINE_AA);
   if (!cv::imwrite(path, image)) throw std::runtime_error("cannot write " + path);

@@ -4,8 +4,8 @@
 #include <condition_variable>
 #include <deque>
 #include <map>
-#include <optional>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include "proxfusion/common/log.h"
@@ -98,10 +98,14 @@ class DdsHand : public Hand {
          [&] { return have_arm_ && arm_.last_command_id() == id && arm_.active_command_id() != id; });
     done_stamp_ = msgs::to_stamp(arm_.header().stamp());
     switch (arm_.last_result()) {
-      case ids::ArmState_Constants::RESULT_SUCCEEDED: return MotionOutcome::kReached;
-      case ids::ArmState_Constants::RESULT_COLLISION: return MotionOutcome::kCollision;
-      case ids::ArmState_Constants::RESULT_REJECTED: return MotionOutcome::kRejected;
-      default: return MotionOutcome::kPreempted;
+      case ids::ArmState_Constants::RESULT_SUCCEEDED:
+        return MotionOutcome::kReached;
+      case ids::ArmState_Constants::RESULT_COLLISION:
+        return MotionOutcome::kCollision;
+      case ids::ArmState_Constants::RESULT_REJECTED:
+        return MotionOutcome::kRejected;
+      default:
+        return MotionOutcome::kPreempted;
     }
   }
 
@@ -114,14 +118,19 @@ class DdsHand : public Hand {
     command.stop_on_contact(stop_on_contact);
     publish_when_matched(gripper_pub_, command, "the gripper driver");
     std::unique_lock<std::mutex> lock(mutex_);
-    wait(lock, config_.motion_timeout_s(), "the gripper to stop",
-         [&] { return have_gripper_ && gripper_state_.last_command_id() == id && gripper_state_.active_command_id() != id; });
+    wait(lock, config_.motion_timeout_s(), "the gripper to stop", [&] {
+      return have_gripper_ && gripper_state_.last_command_id() == id && gripper_state_.active_command_id() != id;
+    });
     done_stamp_ = msgs::to_stamp(gripper_state_.header().stamp());
     switch (gripper_state_.last_result()) {
-      case ids::GripperState_Constants::RESULT_CONTACT: return MotionOutcome::kContact;
-      case ids::GripperState_Constants::RESULT_REJECTED: return MotionOutcome::kRejected;
-      case ids::GripperState_Constants::RESULT_PREEMPTED: return MotionOutcome::kPreempted;
-      default: return MotionOutcome::kReached;
+      case ids::GripperState_Constants::RESULT_CONTACT:
+        return MotionOutcome::kContact;
+      case ids::GripperState_Constants::RESULT_REJECTED:
+        return MotionOutcome::kRejected;
+      case ids::GripperState_Constants::RESULT_PREEMPTED:
+        return MotionOutcome::kPreempted;
+      default:
+        return MotionOutcome::kReached;
     }
   }
 
@@ -214,7 +223,8 @@ class DdsHand : public Hand {
   void publish_when_matched(const Publisher<T>& publisher, const T& sample, const char* who) {
     {
       std::unique_lock<std::mutex> lock(mutex_);
-      const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(config_.motion_timeout_s());
+      const auto deadline =
+          std::chrono::steady_clock::now() + std::chrono::duration<double>(config_.motion_timeout_s());
       while (publisher.matched_subscribers() == 0) {
         if (stop_) throw BehaviourStopped(*stop_, "stopped");
         if (std::chrono::steady_clock::now() >= deadline) {
@@ -350,9 +360,10 @@ struct ExplorationService::Impl {
                      << " attempt(s), " << r.guarded_steps << " motions: " << r.message;
       } catch (const BehaviourStopped& stopped) {
         out.status(stopped.why() == BehaviourStopped::Why::kTimedOut ? ids::GoalStatus_Constants::TIMED_OUT
-                                                                      : ids::GoalStatus_Constants::CANCELED);
+                                                                     : ids::GoalStatus_Constants::CANCELED);
         out.message(stopped.what());
-        context.diagnostics.count(stopped.why() == BehaviourStopped::Why::kTimedOut ? "goals/timed_out" : "goals/canceled");
+        context.diagnostics.count(stopped.why() == BehaviourStopped::Why::kTimedOut ? "goals/timed_out"
+                                                                                    : "goals/canceled");
         PF_LOG(Warn) << "goal " << id << " stopped: " << stopped.what();
       } catch (const std::exception& error) {
         out.status(ids::GoalStatus_Constants::FAILED);
@@ -391,19 +402,18 @@ ExplorationService::ExplorationService(ServiceContext& context, const pb::Explor
                                      context.node.advertise<ids::GripperCommand>(t.gripper_command(), qos::kCommand),
                                      s.feedback_pub);
   DdsHand* hand = s.hand.get();
-  s.arm_sub = context.node.subscribe<ids::ArmState>(t.arm_state(), qos::kState,
-                                                    [hand](const ids::ArmState& m) { hand->on_arm_state(m); },
-                                                    SubscribeOptions{1024});
+  s.arm_sub = context.node.subscribe<ids::ArmState>(
+      t.arm_state(), qos::kState, [hand](const ids::ArmState& m) { hand->on_arm_state(m); }, SubscribeOptions{1024});
   s.gripper_sub = context.node.subscribe<ids::GripperState>(
       t.gripper_state(), qos::kState, [hand](const ids::GripperState& m) { hand->on_gripper_state(m); },
       SubscribeOptions{1024});
-  s.finger_sub = context.node.subscribe<ids::FingerState>(t.finger_state(), qos::kState,
-                                                          [hand](const ids::FingerState& m) { hand->on_finger_state(m); },
-                                                          SubscribeOptions{1024});
+  s.finger_sub = context.node.subscribe<ids::FingerState>(
+      t.finger_state(), qos::kState, [hand](const ids::FingerState& m) { hand->on_finger_state(m); },
+      SubscribeOptions{1024});
   s.goal_sub = context.node.subscribe<ids::ExplorationGoal>(t.goal(), qos::kCommand,
                                                             [&s](const ids::ExplorationGoal& g) { s.on_goal(g); });
-  s.cancel_sub = context.node.subscribe<ids::ExplorationCancel>(t.cancel(), qos::kCommand,
-                                                                [&s](const ids::ExplorationCancel& c) { s.on_cancel(c); });
+  s.cancel_sub = context.node.subscribe<ids::ExplorationCancel>(
+      t.cancel(), qos::kCommand, [&s](const ids::ExplorationCancel& c) { s.on_cancel(c); });
 }
 
 ExplorationService::~ExplorationService() = default;

@@ -37,7 +37,8 @@ class Mover {
   }
 
   void go(double u, double v, double tip_z, double speed) {
-    if (++result_->guarded_steps > p_.max_steps) throw Failure{"gave up after " + std::to_string(p_.max_steps) + " motions"};
+    if (++result_->guarded_steps > p_.max_steps)
+      throw Failure{"gave up after " + std::to_string(p_.max_steps) + " motions"};
     const MotionOutcome outcome = hand_.move_to(robot::tool_pose_pointing_down(to_base(u, v, tip_z), p_.yaw), speed);
     if (outcome == MotionOutcome::kCollision) throw Failure{"the arm reported a collision"};
     if (outcome == MotionOutcome::kRejected) throw Failure{"the arm rejected a motion (outside its workspace?)"};
@@ -104,7 +105,8 @@ double hover(Hand& hand, Mover& m, const CentroidParameters& p, double clearance
       if (x <= clearance) return left && right ? 0.5 * (*left + *right) : (left ? *left : *right);
       step = std::clamp(0.6 * (x - clearance), p.fine_step, 2 * p.coarse_step);
     }
-    if (m.tip_z() - step < floor_z) throw Failure{"no table under the fingers down to " + std::to_string(floor_z) + " m"};
+    if (m.tip_z() - step < floor_z)
+      throw Failure{"no table under the fingers down to " + std::to_string(floor_z) + " m"};
     m.go(m.u(), m.v(), m.tip_z() - step, p.slow_speed * 2);
   }
 }
@@ -142,7 +144,8 @@ double descend(Hand& hand, Mover& m, const CentroidParameters& p, double floor_z
       step = std::clamp(0.6 * (x - p.eps_table), p.fine_step, 2 * p.coarse_step);
       speed = p.slow_speed * 2;
     }
-    if (m.tip_z() - step < floor_z) throw Failure{"no table under the fingers down to " + std::to_string(floor_z) + " m"};
+    if (m.tip_z() - step < floor_z)
+      throw Failure{"no table under the fingers down to " + std::to_string(floor_z) + " m"};
     m.go(m.u(), m.v(), m.tip_z() - step, speed);
   }
   // Proximity put the tips eps_table above the table, but Equation 1 reads long or short with
@@ -234,7 +237,8 @@ CentroidResult find_object_centroid(Hand& hand, const Vector3& estimate, double 
   std::vector<std::pair<double, double>> fallbacks = {
       {-p.search_radius, 0.0}, {p.search_radius, 0.0}, {0.0, 2.0 * p.search_radius}, {0.0, -2.0 * p.search_radius}};
   std::pair<double, double> start = {0.0, 0.0};
-  const double finger_offset = 0.5 * p.open_width + 0.5 * p.gripper.finger_thickness;  // tip sensor from the hand centre
+  const double finger_offset =
+      0.5 * p.open_width + 0.5 * p.gripper.finger_thickness;  // tip sensor from the hand centre
   const double hazard = 0.5 * size;  // a surface this far above the table is something standing on it
   std::string last_failure = "not attempted";
   for (int attempt = 0; attempt < p.max_attempts; ++attempt) {
@@ -310,11 +314,14 @@ CentroidResult find_object_centroid(Hand& hand, const Vector3& estimate, double 
       // Along v until both sensors are clear of the cube: coarse steps, then one back and fine.
       const double coarse_edge_step = 8.0 * p.edge_step;
       const auto find_edge = [&](double direction) {
-        for (int k = 0; k < 100 && !clear(hand.fingers()); ++k) m.go(m.u(), m.v() + direction * coarse_edge_step, m.tip_z(), p.slow_speed);
+        for (int k = 0; k < 100 && !clear(hand.fingers()); ++k)
+          m.go(m.u(), m.v() + direction * coarse_edge_step, m.tip_z(), p.slow_speed);
         m.go(m.u(), m.v() - direction * coarse_edge_step, m.tip_z(), p.slow_speed);
-        for (int k = 0; k < 100 && !clear(hand.fingers()); ++k) m.go(m.u(), m.v() + direction * p.edge_step, m.tip_z(), p.slow_speed);
+        for (int k = 0; k < 100 && !clear(hand.fingers()); ++k)
+          m.go(m.u(), m.v() + direction * p.edge_step, m.tip_z(), p.slow_speed);
         const FingerReading at = hand.fingers();
-        return std::make_pair(m.v() - direction * 0.5 * p.edge_step, 0.5 * (at.S[kLeftInner].translation() + at.S[kRightInner].translation()));
+        return std::make_pair(m.v() - direction * 0.5 * p.edge_step,
+                              0.5 * (at.S[kLeftInner].translation() + at.S[kRightInner].translation()));
       };
       const auto [v_plus, P2] = find_edge(+1.0);
       m.go(m.u(), v_plus - size, m.tip_z(), p.slow_speed);  // back across the cube

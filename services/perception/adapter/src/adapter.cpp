@@ -17,7 +17,8 @@ constexpr uint8_t kUint32 = 6;
 
 int offset_of(const sensor_msgs::msg::PointCloud2& msg, const char* name, uint8_t a, uint8_t b) {
   for (const auto& field : msg.fields()) {
-    if (field.name() == name && (field.datatype() == a || field.datatype() == b)) return static_cast<int>(field.offset());
+    if (field.name() == name && (field.datatype() == a || field.datatype() == b))
+      return static_cast<int>(field.offset());
   }
   return -1;
 }
@@ -64,7 +65,8 @@ std::string from_point_cloud2(const sensor_msgs::msg::PointCloud2& msg, Cloud* c
 }
 
 sensor_msgs::msg::PointCloud2 clusters_to_point_cloud2(const Cloud& cloud, const FrameResult& frame,
-                                                       const Isometry3& X_OutCamera, const std_msgs::msg::Header& header) {
+                                                       const Isometry3& X_OutCamera,
+                                                       const std_msgs::msg::Header& header) {
   sensor_msgs::msg::PointCloud2 msg;
   msg.header(header);
   msg.fields({field("x", 0, kFloat32), field("y", 4, kFloat32), field("z", 8, kFloat32), field("rgb", 12, kFloat32),
@@ -104,7 +106,8 @@ PerceptionAdapter::PerceptionAdapter(Node& node, const pb::PerceptionConfig& con
   table_pub_ = node.advertise<proxfusion_msgs::msg::TablePlane>(topics.table(), qos::kLatched);
   clusters_pub_ = node.advertise<sensor_msgs::msg::PointCloud2>(topics.clusters(), qos::kSensorLarge);
   raw_sub_ = node.subscribe<geometry_msgs::msg::TransformStamped>(
-      topics.raw_extrinsics(), qos::kLatched, [this](const geometry_msgs::msg::TransformStamped& m) { on_extrinsics(m, false); });
+      topics.raw_extrinsics(), qos::kLatched,
+      [this](const geometry_msgs::msg::TransformStamped& m) { on_extrinsics(m, false); });
   corrected_sub_ = node.subscribe<geometry_msgs::msg::TransformStamped>(
       topics.corrected_extrinsics(), qos::kLatched,
       [this](const geometry_msgs::msg::TransformStamped& m) { on_extrinsics(m, true); });
@@ -157,7 +160,8 @@ void PerceptionAdapter::on_cloud(const sensor_msgs::msg::PointCloud2& msg) {
     if (!e->received) continue;
     if (e->child != cloud_frame) {
       diagnostics_.count("extrinsics/frame_mismatch");
-      PF_LOG_THROTTLED(Warn, 10.0) << "extrinsics for '" << e->child << "' do not apply to a cloud in '" << cloud_frame << "'";
+      PF_LOG_THROTTLED(Warn, 10.0) << "extrinsics for '" << e->child << "' do not apply to a cloud in '" << cloud_frame
+                                   << "'";
       continue;
     }
     used = e;

@@ -61,7 +61,9 @@ class CubeTable {
  private:
   static constexpr int64_t kEmpty = -1;  // keys are non-negative
   // Fibonacci hashing: the top bits of the product depend on every bit of the key.
-  size_t hash(int64_t key) const { return static_cast<size_t>((static_cast<uint64_t>(key) * 0x9E3779B97F4A7C15ull) >> shift_); }
+  size_t hash(int64_t key) const {
+    return static_cast<size_t>((static_cast<uint64_t>(key) * 0x9E3779B97F4A7C15ull) >> shift_);
+  }
   std::vector<int64_t> keys_;
   std::vector<int> values_;
   size_t mask_ = 0;
@@ -84,13 +86,15 @@ std::vector<std::vector<int>> euclidean_clusters(const Points& points, double ra
   std::vector<Eigen::Vector3i> cell(points.size());
   std::vector<int> order(points.size());
   for (size_t i = 0; i < points.size(); ++i) {
-    cell[i] = Eigen::Vector3i(static_cast<int>(std::floor(points[i].x() * inv)), static_cast<int>(std::floor(points[i].y() * inv)),
+    cell[i] = Eigen::Vector3i(static_cast<int>(std::floor(points[i].x() * inv)),
+                              static_cast<int>(std::floor(points[i].y() * inv)),
                               static_cast<int>(std::floor(points[i].z() * inv)));
     order[i] = static_cast<int>(i);
   }
   std::vector<int64_t> keys(points.size());
   for (size_t i = 0; i < points.size(); ++i) keys[i] = cell_key(cell[i].x(), cell[i].y(), cell[i].z());
-  std::sort(order.begin(), order.end(), [&](int a, int b) { return keys[static_cast<size_t>(a)] < keys[static_cast<size_t>(b)]; });
+  std::sort(order.begin(), order.end(),
+            [&](int a, int b) { return keys[static_cast<size_t>(a)] < keys[static_cast<size_t>(b)]; });
   // Cubes: [begin, end) ranges of `order`.
   struct Cube {
     Eigen::Vector3i cell;
@@ -104,8 +108,8 @@ std::vector<std::vector<int>> euclidean_clusters(const Points& points, double ra
     const int64_t key = keys[static_cast<size_t>(order[k])];
     while (e < order.size() && keys[static_cast<size_t>(order[e])] == key) ++e;
     cube_keys.push_back(key);
-    Cube cube{cell[static_cast<size_t>(order[k])], static_cast<int>(k), static_cast<int>(e), points[static_cast<size_t>(order[k])],
-              points[static_cast<size_t>(order[k])]};
+    Cube cube{cell[static_cast<size_t>(order[k])], static_cast<int>(k), static_cast<int>(e),
+              points[static_cast<size_t>(order[k])], points[static_cast<size_t>(order[k])]};
     for (size_t i = k; i < e; ++i) {
       cube.lo = cube.lo.cwiseMin(points[static_cast<size_t>(order[i])]);
       cube.hi = cube.hi.cwiseMax(points[static_cast<size_t>(order[i])]);
@@ -133,8 +137,9 @@ std::vector<std::vector<int>> euclidean_clusters(const Points& points, double ra
   const float r2 = static_cast<float>(radius * radius);
   // Touching cubes first: on a continuous surface they join almost everything, and the far
   // offsets (whose pair checks cost the most) are then skipped as already joined.
-  std::stable_sort(offsets.begin(), offsets.end(),
-                   [](const Eigen::Vector3i& a, const Eigen::Vector3i& b) { return a.cwiseAbs().maxCoeff() < b.cwiseAbs().maxCoeff(); });
+  std::stable_sort(offsets.begin(), offsets.end(), [](const Eigen::Vector3i& a, const Eigen::Vector3i& b) {
+    return a.cwiseAbs().maxCoeff() < b.cwiseAbs().maxCoeff();
+  });
   for (const Eigen::Vector3i& d : offsets) {
     for (size_t c = 0; c < cubes.size(); ++c) {
       const Cube& a = cubes[c];

@@ -94,7 +94,8 @@ HandleResult detect_handle(const Points& points, const Points& nearby, const Pla
   // A body is seen around a good part of its circle; a flat face touching the circle is not.
   std::vector<double> angles;
   for (const Eigen::Vector2d& p : q) {
-    if (std::abs((p - centre).norm() - R) < params.body_band_m) angles.push_back(std::atan2(p.y() - centre.y(), p.x() - centre.x()));
+    if (std::abs((p - centre).norm() - R) < params.body_band_m)
+      angles.push_back(std::atan2(p.y() - centre.y(), p.x() - centre.x()));
   }
   std::sort(angles.begin(), angles.end());
   double largest_gap = angles.empty() ? 2 * M_PI : 2 * M_PI - (angles.back() - angles.front());

@@ -34,8 +34,8 @@ void append(const Features& features, Model* model) {
 }
 
 // Circle through three points; false when they are (nearly) collinear.
-bool circle_through(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c, Eigen::Vector2d* centre,
-                    double* radius) {
+bool circle_through(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c,
+                    Eigen::Vector2d* centre, double* radius) {
   const double d = 2 * (a.x() * (b.y() - c.y()) + b.x() * (c.y() - a.y()) + c.x() * (a.y() - b.y()));
   if (std::abs(d) < 1e-12) return false;
   const double a2 = a.squaredNorm(), b2 = b.squaredNorm(), c2 = c.squaredNorm();
@@ -92,9 +92,9 @@ Model build_mesh_model(const std::string& name, const TriangleMesh& mesh, const 
     for (int a = 0; a < views.azimuths; ++a) {
       const double elevation = elevation_deg * M_PI / 180.0;
       const double azimuth = 2 * M_PI * a / views.azimuths;
-      const Vector3 eye = centre + views.distance_m * Vector3(std::cos(elevation) * std::cos(azimuth),
-                                                              std::cos(elevation) * std::sin(azimuth),
-                                                              std::sin(elevation));
+      const Vector3 eye =
+          centre + views.distance_m * Vector3(std::cos(elevation) * std::cos(azimuth),
+                                              std::cos(elevation) * std::sin(azimuth), std::sin(elevation));
       const Points view = render_visible_points(mesh, look_at(eye, centre), views.camera);
       append(compute_features(view, eye.cast<float>(), spacing, params.features), &model);
       seen.insert(seen.end(), view.begin(), view.end());
@@ -181,7 +181,8 @@ ModelLibrary build_library(const pb::ModelLibrarySpec& spec, const std::string& 
   library.dense_spacing = spec.dense_spacing_m();
   ViewOptions views;
   views.azimuths = static_cast<int>(spec.view_azimuths());
-  if (spec.view_elevations_deg_size() > 0) views.elevations_deg.assign(spec.view_elevations_deg().begin(), spec.view_elevations_deg().end());
+  if (spec.view_elevations_deg_size() > 0)
+    views.elevations_deg.assign(spec.view_elevations_deg().begin(), spec.view_elevations_deg().end());
   views.distance_m = spec.view_distance_m();
   views.camera.width = static_cast<int>(spec.camera().width());
   views.camera.height = static_cast<int>(spec.camera().height());
@@ -284,7 +285,9 @@ ModelLibrary load_library(const std::string& path) {
   }
   std::set<std::string> names;
   for (const pb::LibraryModel& in : file.model()) {
-    const auto bad = [&](const std::string& why) { throw LibraryError("'" + path + "', model '" + in.name() + "': " + why); };
+    const auto bad = [&](const std::string& why) {
+      throw LibraryError("'" + path + "', model '" + in.name() + "': " + why);
+    };
     if (in.name().empty() || !names.insert(in.name()).second) bad("missing or repeated name");
     if (in.dense_xyz_size() % 3 || in.keypoint_xyz_size() % 3) bad("coordinates are not triples");
     const size_t keypoints = static_cast<size_t>(in.keypoint_xyz_size() / 3);

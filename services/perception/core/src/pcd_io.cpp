@@ -25,7 +25,8 @@ Cloud load_pcd(const std::string& path, Eigen::Vector3f* sensor_origin) {
   Eigen::Quaternionf orientation;
   pcl::PCDReader reader;
   int version = 0;
-  if (reader.read(path, blob, origin, orientation, version) < 0) throw std::runtime_error("cannot read PCD file '" + path + "'");
+  if (reader.read(path, blob, origin, orientation, version) < 0)
+    throw std::runtime_error("cannot read PCD file '" + path + "'");
   const int x = find_field(blob, "x", pcl::PCLPointField::FLOAT32);
   const int y = find_field(blob, "y", pcl::PCLPointField::FLOAT32);
   const int z = find_field(blob, "z", pcl::PCLPointField::FLOAT32);

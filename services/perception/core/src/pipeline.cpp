@@ -13,7 +13,8 @@ double ms_since(std::chrono::steady_clock::time_point start) {
 
 Pipeline::Pipeline(const PipelineParams& params, std::shared_ptr<const ModelLibrary> library)
     : params_(params), library_(std::move(library)), tracker_(params.tracking) {
-  if (params_.recognition_enabled && library_) recognizer_ = std::make_unique<Recognizer>(library_, params_.recognition);
+  if (params_.recognition_enabled && library_)
+    recognizer_ = std::make_unique<Recognizer>(library_, params_.recognition);
 }
 
 Pipeline::~Pipeline() = default;
@@ -60,8 +61,8 @@ FrameResult Pipeline::process(const Cloud& cloud, StampNs stamp, const Isometry3
   // Which objects get recognition this frame (the budget, see PipelineParams).
   struct Candidate {
     size_t index;
-    int priority;    // 0: no track yet, 1: track
-    StampNs since;   // stamp of the last try
+    int priority;   // 0: no track yet, 1: track
+    StampNs since;  // stamp of the last try
   };
   std::vector<Candidate> due;
   for (size_t i = 0; i < result.segmentation.clusters.size(); ++i) {
@@ -90,7 +91,8 @@ FrameResult Pipeline::process(const Cloud& cloud, StampNs stamp, const Isometry3
     Observation& observation = observations[candidate.index];
     observation.attempted = true;
     ++result.timings.recognitions;
-    const std::vector<Instance> instances = recognizer_->recognize_object(object_points[candidate.index], Eigen::Vector3f::Zero());
+    const std::vector<Instance> instances =
+        recognizer_->recognize_object(object_points[candidate.index], Eigen::Vector3f::Zero());
     if (!instances.empty()) {
       object.instance = instances.front();
       observation.recognized = true;
@@ -148,7 +150,10 @@ FrameResult Pipeline::process(const Cloud& cloud, StampNs stamp, const Isometry3
       for (size_t j : fragments) {
         size_t in_ring = 0;
         for (const Eigen::Vector3f& p : object_points[j]) {
-          in_ring += in_handle_ring(p.cast<double>(), object.handle.axis_point, table.plane.normal, radius, params_.handle) ? 1 : 0;
+          in_ring +=
+              in_handle_ring(p.cast<double>(), object.handle.axis_point, table.plane.normal, radius, params_.handle)
+                  ? 1
+                  : 0;
         }
         if (2 * in_ring < object_points[j].size()) continue;
         merged[j] = true;

@@ -6,7 +6,6 @@
 // the recogniser, so the rest of the service compiles without PCL headers.
 #include "proxfusion/perception/recognition.h"
 
-#include <flann/flann.hpp>
 #include <pcl/console/print.h>
 #include <pcl/correspondence.h>
 #include <pcl/features/normal_3d.h>
@@ -15,6 +14,7 @@
 #include <pcl/point_types.h>
 #include <pcl/recognition/cg/geometric_consistency.h>
 #include <pcl/search/kdtree.h>
+#include <flann/flann.hpp>
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -55,8 +55,8 @@ class PointIndex {
     }
     index_.reset();
     if (points.empty()) return;
-    index_ = std::make_unique<flann::Index<flann::L2_Simple<float>>>(flann::Matrix<float>(data_.data(), points.size(), 3),
-                                                                     flann::KDTreeSingleIndexParams(12));
+    index_ = std::make_unique<flann::Index<flann::L2_Simple<float>>>(
+        flann::Matrix<float>(data_.data(), points.size(), 3), flann::KDTreeSingleIndexParams(12));
     index_->buildIndex();
   }
   size_t size() const { return points_.size(); }
@@ -107,7 +107,9 @@ Points every_nth(const Points& points, size_t limit) {
 class Stopwatch {
  public:
   explicit Stopwatch(double* total) : total_(total), start_(std::chrono::steady_clock::now()) {}
-  ~Stopwatch() { *total_ += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_).count(); }
+  ~Stopwatch() {
+    *total_ += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_).count();
+  }
 
  private:
   double* total_;
@@ -167,7 +169,8 @@ Features compute_features(const Points& surface, const Eigen::Vector3f& viewpoin
     const auto key = [](int64_t x, int64_t y, int64_t z) { return (x * 73856093) ^ (y * 19349663) ^ (z * 83492791); };
     for (const PointT& candidate : *sampled) {
       const Eigen::Vector3f p = candidate.getVector3fMap();
-      const int64_t cx = static_cast<int64_t>(std::floor(p.x() * inv)), cy = static_cast<int64_t>(std::floor(p.y() * inv)),
+      const int64_t cx = static_cast<int64_t>(std::floor(p.x() * inv)),
+                    cy = static_cast<int64_t>(std::floor(p.y() * inv)),
                     cz = static_cast<int64_t>(std::floor(p.z() * inv));
       bool free = true;
       for (int64_t dx = -1; dx <= 1 && free; ++dx) {
@@ -215,15 +218,15 @@ Features compute_features(const Points& surface, const Eigen::Vector3f& viewpoin
 struct Recognizer::Impl {
   struct ModelIndex {
     CloudT::Ptr keypoints;
-    PointIndex surface;     // dense surface, model frame
-    Points verify_points;   // at most kVerifyPoints of the dense surface
+    PointIndex surface;         // dense surface, model frame
+    Points verify_points;       // at most kVerifyPoints of the dense surface
     double verify_spacing = 0;  // their typical spacing (m)
   };
   static constexpr size_t kVerifyPoints = 2500;
   std::vector<ModelIndex> models;
   // Every model's descriptors in one randomized kd-forest: one search per scene keypoint, whose
   // k nearest give each model its best match.
-  std::vector<float> descriptors;  // owned: FLANN keeps pointers into it
+  std::vector<float> descriptors;                     // owned: FLANN keeps pointers into it
   std::vector<std::pair<int, int>> descriptor_owner;  // row -> (model, keypoint)
   std::unique_ptr<flann::Index<flann::L2<float>>> descriptor_index;
   static constexpr size_t kNeighbours = 16;
@@ -268,8 +271,8 @@ struct Recognizer::Impl {
   }
 
   // Geometric-consistency groups of correspondences, largest first, each with its pose X_SM.
-  std::vector<Hypothesis> group(int model, const CloudT::Ptr& scene_keypoints, const pcl::CorrespondencesPtr& correspondences,
-                                const RecognitionParams& params) const {
+  std::vector<Hypothesis> group(int model, const CloudT::Ptr& scene_keypoints,
+                                const pcl::CorrespondencesPtr& correspondences, const RecognitionParams& params) const {
     std::vector<Hypothesis> groups;
     if (correspondences->size() < static_cast<size_t>(params.min_correspondences)) return groups;
     pcl::GeometricConsistencyGrouping<PointT, PointT> grouping;
@@ -311,7 +314,8 @@ struct Recognizer::Impl {
       const Points source = transformed(scene_points, X_MS);
       std::vector<int> nearest;
       const std::vector<float> distance = m.surface.nearest(source, &nearest);
-      Eigen::Matrix3Xf from(3, static_cast<Eigen::Index>(source.size())), to(3, static_cast<Eigen::Index>(source.size()));
+      Eigen::Matrix3Xf from(3, static_cast<Eigen::Index>(source.size())),
+          to(3, static_cast<Eigen::Index>(source.size()));
       Eigen::Index n = 0;
       for (size_t i = 0; i < source.size(); ++i) {
         if (distance[i] > limit || nearest[i] < 0) continue;
@@ -332,8 +336,8 @@ struct Recognizer::Impl {
   }
 
   // Seen fraction and mean distance of the posed model's visible points against `scene`.
-  static void verify_seen(const ModelIndex& m, const Isometry3& X_SM, const PointIndex& scene, const Eigen::Vector3f& viewpoint,
-                          const RecognitionParams& params, Instance* instance) {
+  static void verify_seen(const ModelIndex& m, const Isometry3& X_SM, const PointIndex& scene,
+                          const Eigen::Vector3f& viewpoint, const RecognitionParams& params, Instance* instance) {
     const Points posed = transformed(m.verify_points, X_SM.cast<float>());
     if (posed.empty()) return;
     // Visible: nearest to the sensor within its bin of viewing direction (a coarse z-buffer).
@@ -365,7 +369,8 @@ struct Recognizer::Impl {
     }
     Points visible;
     for (size_t i = 0; i < posed.size(); ++i) {
-      if (keys[i] != std::numeric_limits<int64_t>::min() && depth[i] <= nearest[keys[i]] + tolerance) visible.push_back(posed[i]);
+      if (keys[i] != std::numeric_limits<int64_t>::min() && depth[i] <= nearest[keys[i]] + tolerance)
+        visible.push_back(posed[i]);
     }
     const std::vector<float> distance = scene.nearest(visible);
     double sum = 0;
@@ -394,8 +399,8 @@ Recognizer::Recognizer(std::shared_ptr<const ModelLibrary> library, const Recogn
   }
   if (!impl_->descriptor_owner.empty()) {
     flann::Matrix<float> data(impl_->descriptors.data(), impl_->descriptor_owner.size(), kDescriptorSize);
-    impl_->descriptor_index = std::make_unique<flann::Index<flann::L2<float>>>(
-        data, flann::KDTreeSingleIndexParams(10));
+    impl_->descriptor_index =
+        std::make_unique<flann::Index<flann::L2<float>>>(data, flann::KDTreeSingleIndexParams(10));
     impl_->descriptor_index->buildIndex();
   }
 }
@@ -410,7 +415,8 @@ std::vector<Instance> Recognizer::recognize_object(const Points& object, const E
   const double object_diameter = point_stats(object).extent().norm();
   {
     Stopwatch watch(&local.features_ms);
-    const double spacing = std::max(params_.scene_keypoint_spacing_m, object_diameter / std::max(1, params_.scene_keypoint_divisions));
+    const double spacing =
+        std::max(params_.scene_keypoint_spacing_m, object_diameter / std::max(1, params_.scene_keypoint_divisions));
     features = compute_features(object, viewpoint, spacing, library_->features);
   }
   local.scene_keypoints = static_cast<int>(features.size());
@@ -487,7 +493,8 @@ std::vector<Instance> Recognizer::find_instances(const Points& scene, const Eige
     local.correspondences += static_cast<int>(correspondences[mi]->size());
     const Eigen::Vector3f model_centre = ((model.min_corner + model.max_corner) / 2).cast<float>();
     const float reach = static_cast<float>(model.diameter() / 2 + params_.icp_max_distance_m);
-    for (const Impl::Hypothesis& h : impl_->group(static_cast<int>(mi), scene_keypoints, correspondences[mi], params_)) {
+    for (const Impl::Hypothesis& h :
+         impl_->group(static_cast<int>(mi), scene_keypoints, correspondences[mi], params_)) {
       ++local.hypotheses;
       // ICP may use the scene around the hypothesis only.
       const Eigen::Vector3f centre = h.X_SceneModel.cast<float>() * model_centre;

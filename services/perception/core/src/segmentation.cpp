@@ -85,9 +85,9 @@ SegmentationResult segment(const Cloud& cloud, const SegmentationParams& params)
     inlier_points.reserve(inliers.indices.size());
     for (int i : inliers.indices) inlier_points.push_back(subset->points[static_cast<size_t>(i)].getVector3fMap());
     std::vector<std::vector<int>> parts = euclidean_clusters(inlier_points, params.table_connect_m);
-    const auto largest = std::max_element(parts.begin(), parts.end(), [](const std::vector<int>& a, const std::vector<int>& b) {
-      return a.size() < b.size();
-    });
+    const auto largest =
+        std::max_element(parts.begin(), parts.end(),
+                         [](const std::vector<int>& a, const std::vector<int>& b) { return a.size() < b.size(); });
     std::vector<int> table_indices;
     table_indices.reserve(largest->size());
     for (int k : *largest) table_indices.push_back(inliers.indices[static_cast<size_t>(k)]);
@@ -105,7 +105,8 @@ SegmentationResult segment(const Cloud& cloud, const SegmentationParams& params)
   for (int i : inliers.indices) {
     const Vector3 q = subset->points[static_cast<size_t>(i)].getVector3fMap().cast<double>() - table.origin;
     const Eigen::Vector2d p(q.dot(table.u), q.dot(table.v));
-    const int bin = std::min(kDirections - 1, static_cast<int>((std::atan2(p.y(), p.x()) + M_PI) / (2 * M_PI) * kDirections));
+    const int bin =
+        std::min(kDirections - 1, static_cast<int>((std::atan2(p.y(), p.x()) + M_PI) / (2 * M_PI) * kDirections));
     if (p.squaredNorm() > farthest_r2[static_cast<size_t>(bin)]) {
       farthest_r2[static_cast<size_t>(bin)] = p.squaredNorm();
       farthest[static_cast<size_t>(bin)] = p;

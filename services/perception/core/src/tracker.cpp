@@ -31,9 +31,9 @@ std::vector<TrackedObservation> Tracker::update(StampNs stamp, const std::vector
   }
   started_ = true;
   last_stamp_ = std::max(last_stamp_, stamp);
-  tracks_.erase(std::remove_if(tracks_.begin(), tracks_.end(),
-                               [&](const Track& t) { return stamp - t.last_seen > timeout; }),
-                tracks_.end());
+  tracks_.erase(
+      std::remove_if(tracks_.begin(), tracks_.end(), [&](const Track& t) { return stamp - t.last_seen > timeout; }),
+      tracks_.end());
 
   // Nearest pairs first, each track and observation used once.
   std::vector<std::tuple<double, size_t, size_t>> pairs;

@@ -77,8 +77,9 @@ class Bvh {
     int axis = 0;
     box.sizes().maxCoeff(&axis);
     const int mid = first + count / 2;
-    std::nth_element(order_.begin() + first, order_.begin() + mid, order_.begin() + first + count,
-                     [&](int a, int b) { return centroids_[static_cast<size_t>(a)][axis] < centroids_[static_cast<size_t>(b)][axis]; });
+    std::nth_element(order_.begin() + first, order_.begin() + mid, order_.begin() + first + count, [&](int a, int b) {
+      return centroids_[static_cast<size_t>(a)][axis] < centroids_[static_cast<size_t>(b)][axis];
+    });
     const int left = build(first, mid - first);
     const int right = build(mid, first + count - mid);
     nodes_[static_cast<size_t>(index)].left = left;
@@ -264,14 +265,16 @@ RenderedScene render(const SyntheticScene& scene) {
       const size_t index = static_cast<size_t>(v) * static_cast<size_t>(cam.width) + static_cast<size_t>(u);
       if (hit_object >= 0) {
         out.object_of_pixel[index] = hit_object;
-        out.hit_in_object[index] = (prepared[static_cast<size_t>(hit_object)].X_ObjectWorld * (eye + best * d)).cast<float>();
+        out.hit_in_object[index] =
+            (prepared[static_cast<size_t>(hit_object)].X_ObjectWorld * (eye + best * d)).cast<float>();
       }
       double z = best;  // depth along the optical axis
       const double sigma = 0.0012 + 0.0019 * (z - 0.4) * (z - 0.4);
       z += scene.noise_scale * sigma * gauss(rng);
       if (scene.quantize_mm) z = std::round(z * 1000.0) / 1000.0;
       const Vector3 p = ray_camera * z;
-      out.cloud.points[index] = CloudPoint{static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()), rgb};
+      out.cloud.points[index] =
+          CloudPoint{static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()), rgb};
     }
   }
   return out;

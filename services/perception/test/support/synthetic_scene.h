@@ -28,7 +28,7 @@ struct SceneObject {
 struct SyntheticScene {
   PinholeIntrinsics camera;
   Isometry3 X_WorldCamera = Isometry3::Identity();  ///< optical frame (z forward, x right, y down)
-  double table_height = 0.0;                         ///< table top at world z
+  double table_height = 0.0;                        ///< table top at world z
   Eigen::Vector2d table_center = Eigen::Vector2d::Zero();
   Eigen::Vector2d table_size = Eigen::Vector2d(1.6, 1.2);  ///< x, y (m)
   bool floor = true;
@@ -41,8 +41,8 @@ struct SyntheticScene {
 };
 
 struct RenderedScene {
-  Cloud cloud;                          ///< organized, camera optical frame, NaN = no return
-  std::vector<int> object_of_pixel;     ///< -1: table, floor or nothing; else the object's index
+  Cloud cloud;                                 ///< organized, camera optical frame, NaN = no return
+  std::vector<int> object_of_pixel;            ///< -1: table, floor or nothing; else the object's index
   std::vector<Eigen::Vector3f> hit_in_object;  ///< where the pixel's ray hit, in the object's frame
 };
 
@@ -59,14 +59,17 @@ SyntheticScene tabletop_scene(uint32_t seed = 1);
 
 /// Adds `count` cubes of side `size` (m) at seeded random places within +-`spread` of the target,
 /// at least 7 cm apart, with random yaw; returns their centres (world frame).
-std::vector<Vector3> add_cubes(SyntheticScene* scene, int count, uint32_t seed, double size = 0.025, double spread = 0.15);
+std::vector<Vector3> add_cubes(SyntheticScene* scene, int count, uint32_t seed, double size = 0.025,
+                               double spread = 0.15);
 
 /// Pixels of object `index` whose hit point satisfies `predicate` (in the object's frame).
 template <class Predicate>
 int count_pixels(const RenderedScene& rendered, int index, Predicate predicate) {
   int n = 0;
   for (size_t i = 0; i < rendered.object_of_pixel.size(); ++i) {
-    if (rendered.object_of_pixel[i] == index && is_finite(rendered.cloud.points[i]) && predicate(rendered.hit_in_object[i])) ++n;
+    if (rendered.object_of_pixel[i] == index && is_finite(rendered.cloud.points[i]) &&
+        predicate(rendered.hit_in_object[i]))
+      ++n;
   }
   return n;
 }

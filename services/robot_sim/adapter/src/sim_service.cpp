@@ -1,8 +1,8 @@
 #include "proxfusion/robot_sim/sim_service.h"
 
 #include <chrono>
-#include <optional>
 #include <cstring>
+#include <optional>
 
 #include "proxfusion/common/log.h"
 #include "proxfusion/msgs/convert.h"
@@ -16,31 +16,44 @@ namespace {
 
 uint8_t to_msg(ArmStatus status) {
   switch (status) {
-    case ArmStatus::kIdle: return ids::ArmState_Constants::STATUS_IDLE;
-    case ArmStatus::kMoving: return ids::ArmState_Constants::STATUS_MOVING;
-    case ArmStatus::kFault: return ids::ArmState_Constants::STATUS_FAULT;
+    case ArmStatus::kIdle:
+      return ids::ArmState_Constants::STATUS_IDLE;
+    case ArmStatus::kMoving:
+      return ids::ArmState_Constants::STATUS_MOVING;
+    case ArmStatus::kFault:
+      return ids::ArmState_Constants::STATUS_FAULT;
   }
   return ids::ArmState_Constants::STATUS_FAULT;
 }
 
 uint8_t to_msg(ArmResult result) {
   switch (result) {
-    case ArmResult::kNone: return ids::ArmState_Constants::RESULT_NONE;
-    case ArmResult::kSucceeded: return ids::ArmState_Constants::RESULT_SUCCEEDED;
-    case ArmResult::kPreempted: return ids::ArmState_Constants::RESULT_PREEMPTED;
-    case ArmResult::kRejected: return ids::ArmState_Constants::RESULT_REJECTED;
-    case ArmResult::kCollision: return ids::ArmState_Constants::RESULT_COLLISION;
+    case ArmResult::kNone:
+      return ids::ArmState_Constants::RESULT_NONE;
+    case ArmResult::kSucceeded:
+      return ids::ArmState_Constants::RESULT_SUCCEEDED;
+    case ArmResult::kPreempted:
+      return ids::ArmState_Constants::RESULT_PREEMPTED;
+    case ArmResult::kRejected:
+      return ids::ArmState_Constants::RESULT_REJECTED;
+    case ArmResult::kCollision:
+      return ids::ArmState_Constants::RESULT_COLLISION;
   }
   return ids::ArmState_Constants::RESULT_NONE;
 }
 
 uint8_t to_msg(GripperResult result) {
   switch (result) {
-    case GripperResult::kNone: return ids::GripperState_Constants::RESULT_NONE;
-    case GripperResult::kReached: return ids::GripperState_Constants::RESULT_REACHED;
-    case GripperResult::kContact: return ids::GripperState_Constants::RESULT_CONTACT;
-    case GripperResult::kPreempted: return ids::GripperState_Constants::RESULT_PREEMPTED;
-    case GripperResult::kRejected: return ids::GripperState_Constants::RESULT_REJECTED;
+    case GripperResult::kNone:
+      return ids::GripperState_Constants::RESULT_NONE;
+    case GripperResult::kReached:
+      return ids::GripperState_Constants::RESULT_REACHED;
+    case GripperResult::kContact:
+      return ids::GripperState_Constants::RESULT_CONTACT;
+    case GripperResult::kPreempted:
+      return ids::GripperState_Constants::RESULT_PREEMPTED;
+    case GripperResult::kRejected:
+      return ids::GripperState_Constants::RESULT_REJECTED;
   }
   return ids::GripperState_Constants::RESULT_NONE;
 }
@@ -111,8 +124,8 @@ struct SimService::Impl {
     ++trial;
     next_frame_sim = sim->now();
     truth_dirty = true;
-    PF_LOG(Info) << "scene '" << sim->world().scene_name << "' seed " << seed << " (trial " << trial << "): "
-                 << sim->world().objects.size() << " objects";
+    PF_LOG(Info) << "scene '" << sim->world().scene_name << "' seed " << seed << " (trial " << trial
+                 << "): " << sim->world().objects.size() << " objects";
   }
 
   // ---------------------------------------------------------------------------- commands
@@ -131,8 +144,7 @@ struct SimService::Impl {
     input.angular_speed = command.max_angular_speed();
     sim->command_arm(input);
     context.diagnostics.count("commands/arm");
-    if (sim->arm_state().last_command == command.command_id() &&
-        sim->arm_state().last_result == ArmResult::kRejected) {
+    if (sim->arm_state().last_command == command.command_id() && sim->arm_state().last_result == ArmResult::kRejected) {
       context.diagnostics.count("commands/arm_rejected");
       publish_states();  // the caller learns at once
     }

@@ -73,7 +73,8 @@ void DepthNoiseModel::apply(const RenderOutput& ideal, uint64_t frame_seed, std:
     stream ^= stream >> 7;
     stream ^= stream << 17;
     for (int c = 0; c < 3; ++c) {
-      const float noisy = static_cast<float>(ideal.rgb[3 * pixel + c]) + color_sigma * normal_table_[(stream >> (12 * c)) & 4095];
+      const float noisy =
+          static_cast<float>(ideal.rgb[3 * pixel + c]) + color_sigma * normal_table_[(stream >> (12 * c)) & 4095];
       (*rgb)[3 * pixel + c] = static_cast<uint8_t>(noisy < 0.f ? 0.f : (noisy > 255.f ? 255.f : noisy + 0.5f));
     }
   }

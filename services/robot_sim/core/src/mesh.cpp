@@ -46,7 +46,8 @@ bool is_closed_outward(const TriangleMesh& mesh) {
   }
   double volume = 0.0;
   for (const auto& t : mesh.triangles) {
-    volume += mesh.vertices[t[0]].cast<double>().dot(mesh.vertices[t[1]].cast<double>().cross(mesh.vertices[t[2]].cast<double>()));
+    volume += mesh.vertices[t[0]].cast<double>().dot(
+        mesh.vertices[t[1]].cast<double>().cross(mesh.vertices[t[2]].cast<double>()));
   }
   return volume > 0.0;
 }
@@ -80,8 +81,10 @@ TriangleMesh load_obj(const std::string& path, double scale) {
         }
         corners.push_back(resolved);
       }
-      if (corners.size() < 3) throw std::runtime_error(path + ":" + std::to_string(line_number) + ": face with fewer than 3 corners");
-      for (size_t k = 1; k + 1 < corners.size(); ++k) mesh.triangles.emplace_back(corners[0], corners[k], corners[k + 1]);
+      if (corners.size() < 3)
+        throw std::runtime_error(path + ":" + std::to_string(line_number) + ": face with fewer than 3 corners");
+      for (size_t k = 1; k + 1 < corners.size(); ++k)
+        mesh.triangles.emplace_back(corners[0], corners[k], corners[k + 1]);
     }
   }
   if (mesh.triangles.empty()) throw std::runtime_error(path + ": mesh has no faces");
@@ -200,9 +203,8 @@ int MeshBvh::build(int first, int count, int depth) {
   int axis;
   node.box.sizes().maxCoeff(&axis);
   const int middle = first + count / 2;
-  std::nth_element(order_.begin() + first, order_.begin() + middle, order_.begin() + first + count, [&](int a, int b) {
-    return triangle_boxes_[a].center()[axis] < triangle_boxes_[b].center()[axis];
-  });
+  std::nth_element(order_.begin() + first, order_.begin() + middle, order_.begin() + first + count,
+                   [&](int a, int b) { return triangle_boxes_[a].center()[axis] < triangle_boxes_[b].center()[axis]; });
   const int left = build(first, middle - first, depth + 1);
   const int right = build(middle, first + count - middle, depth + 1);
   nodes_[index].left = left;

@@ -61,7 +61,8 @@ void write_render_files(Simulation& sim, const std::string& folder, const Render
   cv::cvtColor(color, bgr, cv::COLOR_RGB2BGR);
   if (!cv::imwrite(folder + "/color.png", bgr)) throw std::runtime_error("cannot write " + folder + "/color.png");
   cv::Mat depth_image(k.height, k.width, CV_16UC1, depth.data());
-  if (!cv::imwrite(folder + "/depth.png", depth_image)) throw std::runtime_error("cannot write " + folder + "/depth.png");
+  if (!cv::imwrite(folder + "/depth.png", depth_image))
+    throw std::runtime_error("cannot write " + folder + "/depth.png");
 
   pb::CameraIntrinsics intrinsics;
   intrinsics.set_width(static_cast<uint32_t>(k.width));

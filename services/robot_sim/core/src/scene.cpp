@@ -72,7 +72,8 @@ struct Builder {
       case pb::SceneObject::kCylinder: {
         const auto& c = spec.cylinder();
         object.type = "cylinder";
-        object.mesh = std::make_shared<TriangleMesh>(make_cylinder(c.radius(), c.height(), static_cast<int>(c.segments())));
+        object.mesh =
+            std::make_shared<TriangleMesh>(make_cylinder(c.radius(), c.height(), static_cast<int>(c.segments())));
         object.contact.kind = ContactVolume::Kind::kCylinder;
         object.contact.radius = c.radius();
         object.contact.height = c.height();
@@ -94,7 +95,8 @@ struct Builder {
         double radius = spec.mesh().contact_radius();
         if (radius <= 0) {
           radius = 0;
-          for (const auto& v : object.mesh->vertices) radius = std::max(radius, std::hypot(double(v.x()), double(v.y())));
+          for (const auto& v : object.mesh->vertices)
+            radius = std::max(radius, std::hypot(double(v.x()), double(v.y())));
         }
         object.contact.kind = ContactVolume::Kind::kCylinder;
         object.contact.radius = radius;
@@ -299,8 +301,10 @@ World build_world(const SceneFile& file, uint32_t seed, MeshCache& meshes) {
 
   // Robot.
   const auto& r = scene.robot();
-  if (r.has_gripper()) world.robot.gripper = robot::from_proto(r.gripper().geometry());
-  else world.robot.gripper = robot::from_proto(pb::GripperGeometry());
+  if (r.has_gripper())
+    world.robot.gripper = robot::from_proto(r.gripper().geometry());
+  else
+    world.robot.gripper = robot::from_proto(pb::GripperGeometry());
   if (r.has_home_position()) world.robot.home_position = to_vec(r.home_position());
   world.robot.home_yaw = r.home_yaw();
   world.robot.home_width = std::clamp(r.home_width(), world.robot.gripper.min_width, world.robot.gripper.max_width);

@@ -70,9 +70,9 @@ std::vector<SamplePoint> finger_samples(const Vector3& half, int pad_sign) {
   grid(0, pad_sign, 4, 14, true);    // pad (inner face), dense: this is what touches
   grid(0, -pad_sign, 3, 10, false);  // outer face
   const size_t tip_first = points.size();
-  grid(2, 1.0, 4, 3, false);         // fingertip
+  grid(2, 1.0, 4, 3, false);  // fingertip
   for (size_t i = tip_first; i < points.size(); ++i) points[i].tip = true;
-  grid(1, 1.0, 10, 2, false);        // sides
+  grid(1, 1.0, 10, 2, false);  // sides
   grid(1, -1.0, 10, 2, false);
   // The elastomer is kElastomer thick over the pad face and kTipCompression over the tip:
   // other faces' points start behind them.
@@ -344,7 +344,8 @@ StepEvents Simulation::step(double dt) {
     resolve_contacts(X_BaseTool_, proposed, false, &probe_fault, &l, &r, &probe_moved);
     const double stop = world_.robot.grasp_stop_compression;
     const bool closing = step < 0;
-    const bool stop_here = closing && ((gripper_stop_on_contact_ && std::max(l, r) >= stop) || (l >= stop && r >= stop));
+    const bool stop_here =
+        closing && ((gripper_stop_on_contact_ && std::max(l, r) >= stop) || (l >= stop && r >= stop));
     if (stop_here) {
       gripper_moving_ = false;
       gripper_in_contact_ = true;

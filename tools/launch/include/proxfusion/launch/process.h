@@ -13,12 +13,12 @@
 namespace proxfusion::launch {
 
 struct ProcessSpec {
-  std::string name;                  ///< for messages
-  std::string executable;            ///< absolute path, or a name looked up in PATH
-  std::vector<std::string> args;     ///< without argv[0]
-  std::vector<std::string> env;      ///< KEY=VALUE added to (or replacing in) this process's environment
-  std::string log_path;              ///< stdout and stderr are appended here; empty: inherit both
-  bool console = false;              ///< stdout stays on this process's stdout (stderr still logged)
+  std::string name;               ///< for messages
+  std::string executable;         ///< absolute path, or a name looked up in PATH
+  std::vector<std::string> args;  ///< without argv[0]
+  std::vector<std::string> env;   ///< KEY=VALUE added to (or replacing in) this process's environment
+  std::string log_path;           ///< stdout and stderr are appended here; empty: inherit both
+  bool console = false;           ///< stdout stays on this process's stdout (stderr still logged)
 };
 
 class SpawnError : public std::runtime_error {

@@ -14,11 +14,11 @@
 namespace proxfusion::launch {
 
 struct SupervisorOptions {
-  std::string system_dir;                ///< folder of the system file (configs are relative to it)
-  std::vector<std::string> bin_dirs;     ///< where bare executable names are looked up first
-  std::string log_dir;                   ///< overrides the system file's log_dir when set
-  int domain_id = -1;                    ///< overrides the system file's domain_id when >= 0
-  std::vector<std::string> extra_env;    ///< KEY=VALUE for every service
+  std::string system_dir;                          ///< folder of the system file (configs are relative to it)
+  std::vector<std::string> bin_dirs;               ///< where bare executable names are looked up first
+  std::string log_dir;                             ///< overrides the system file's log_dir when set
+  int domain_id = -1;                              ///< overrides the system file's domain_id when >= 0
+  std::vector<std::string> extra_env;              ///< KEY=VALUE for every service
   std::function<void(const std::string&)> report;  ///< status lines ("started perception (pid 12)")
 };
 

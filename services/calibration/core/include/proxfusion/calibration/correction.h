@@ -24,7 +24,7 @@ enum class UpdateType { kNone = 0, kTranslation = 1, kAveragedTranslation = 2, k
 const char* to_string(UpdateType type);
 
 struct CorrectionOptions {
-  double min_spread = 0.02;           ///< m; below it the pairs are coincident
+  double min_spread = 0.02;            ///< m; below it the pairs are coincident
   double collinear_tolerance = 0.004;  ///< m RMS from the best line; below it they are collinear
 };
 
@@ -32,9 +32,9 @@ struct Correction {
   UpdateType type = UpdateType::kNone;
   Isometry3 T = Isometry3::Identity();  ///< base-frame correction: corrected = T * raw
   bool degenerate = false;
-  std::string message;                 ///< why, when degenerate
-  std::vector<double> residuals;       ///< |T X_raw p_C - p_B| per pair (m)
-  double rms_residual = 0.0;           ///< m
+  std::string message;            ///< why, when degenerate
+  std::vector<double> residuals;  ///< |T X_raw p_C - p_B| per pair (m)
+  double rms_residual = 0.0;      ///< m
 };
 
 /// Computes the correction of `X_BaseCamera_raw` from the pairs.

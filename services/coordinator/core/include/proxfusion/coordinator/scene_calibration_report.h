@@ -34,7 +34,8 @@ struct Offsets {
   double max = 0.0;
   size_t count = 0;
 };
-Offsets offsets(const std::vector<VisionCube>& vision, const std::vector<TruthCube>& truth, const Isometry3& X_BaseCamera);
+Offsets offsets(const std::vector<VisionCube>& vision, const std::vector<TruthCube>& truth,
+                const Isometry3& X_BaseCamera);
 
 /// Rows over seeds: for each k, mean and sd of the seeds' mean offsets (cm). The paper's figures
 /// are attached for comparison.

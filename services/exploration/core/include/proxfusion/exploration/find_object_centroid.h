@@ -27,33 +27,33 @@
 namespace proxfusion::exploration {
 
 struct CentroidParameters {
-  double open_width = 0.10;        ///< m; wide enough for cube + 2 x search radius
-  double search_radius = 0.03;     ///< m (the paper's 3 cm)
-  double eps_table = 0.006;        ///< m; the tips hover this far above the table (sensor 6 then faces the cube's middle)
-  double eps_cube = 0.015;         ///< m; an inner reading beyond this is "clear of the cube"
-  double approach_height = 0.05;   ///< m of fingertip clearance above the estimate to start from
-  double fast_speed = 0.10;        ///< m/s away from surfaces
-  double slow_speed = 0.01;        ///< m/s within sensor range of a surface
-  double coarse_step = 0.005;      ///< m per guarded step with nothing in range
-  double fine_step = 0.0003;       ///< m per guarded step just before contact
-  double edge_gap = 0.004;         ///< m between each pad and the cube while finding the Y edges
-  double edge_step = 0.0005;       ///< m per step near a Y edge
+  double open_width = 0.10;     ///< m; wide enough for cube + 2 x search radius
+  double search_radius = 0.03;  ///< m (the paper's 3 cm)
+  double eps_table = 0.006;     ///< m; the tips hover this far above the table (sensor 6 then faces the cube's middle)
+  double eps_cube = 0.015;      ///< m; an inner reading beyond this is "clear of the cube"
+  double approach_height = 0.05;     ///< m of fingertip clearance above the estimate to start from
+  double fast_speed = 0.10;          ///< m/s away from surfaces
+  double slow_speed = 0.01;          ///< m/s within sensor range of a surface
+  double coarse_step = 0.005;        ///< m per guarded step with nothing in range
+  double fine_step = 0.0003;         ///< m per guarded step just before contact
+  double edge_gap = 0.004;           ///< m between each pad and the cube while finding the Y edges
+  double edge_step = 0.0005;         ///< m per step near a Y edge
   double centre_tolerance = 0.0005;  ///< m of |x6 - x14| accepted as centred
-  int max_attempts = 5;            ///< attempts (the first and shifted estimates) before giving up
-  double yaw = 0.0;                ///< rad, the cube's faces relative to base x
-  double sweep_margin = 0.015;     ///< m beyond the search radius that the Y sweep covers
-  int max_steps = 3000;            ///< guarded motions before the behaviour gives up
-  robot::GripperGeometry gripper;  ///< finger length etc. (tool z from fingertip heights)
+  int max_attempts = 5;              ///< attempts (the first and shifted estimates) before giving up
+  double yaw = 0.0;                  ///< rad, the cube's faces relative to base x
+  double sweep_margin = 0.015;       ///< m beyond the search radius that the Y sweep covers
+  int max_steps = 3000;              ///< guarded motions before the behaviour gives up
+  robot::GripperGeometry gripper;    ///< finger length etc. (tool z from fingertip heights)
 };
 
 struct CentroidResult {
   bool found = false;
   std::string message;
-  Vector3 centroid = Vector3::Zero();      ///< base frame
-  std::vector<Vector3> contact_points;     ///< P0..P3, base frame
-  double table_height = 0.0;               ///< m (base z)
+  Vector3 centroid = Vector3::Zero();   ///< base frame
+  std::vector<Vector3> contact_points;  ///< P0..P3, base frame
+  double table_height = 0.0;            ///< m (base z)
   int attempts = 0;
-  int guarded_steps = 0;                   ///< motions commanded
+  int guarded_steps = 0;  ///< motions commanded
 };
 
 /// Runs the behaviour. `estimate` is the vision centroid in base; `size` the cube's edge (m).

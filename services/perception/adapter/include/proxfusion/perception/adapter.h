@@ -30,7 +30,8 @@ std::string from_point_cloud2(const sensor_msgs::msg::PointCloud2& msg, Cloud* c
 /// Points of the given objects in the output frame: x y z rgb (FLOAT32, rgb packed as PCL does)
 /// and track_id (UINT32), point_step 20, unorganized.
 sensor_msgs::msg::PointCloud2 clusters_to_point_cloud2(const Cloud& cloud, const FrameResult& frame,
-                                                       const Isometry3& X_OutCamera, const std_msgs::msg::Header& header);
+                                                       const Isometry3& X_OutCamera,
+                                                       const std_msgs::msg::Header& header);
 
 class PerceptionAdapter {
  public:

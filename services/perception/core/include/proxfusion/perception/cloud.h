@@ -19,8 +19,8 @@ struct CloudPoint {
 static_assert(sizeof(CloudPoint) == 16, "CloudPoint mirrors the 16-byte XYZRGB point of the wire");
 
 struct Cloud {
-  uint32_t width = 0;   ///< points per row
-  uint32_t height = 0;  ///< rows; 1 = unorganized
+  uint32_t width = 0;              ///< points per row
+  uint32_t height = 0;             ///< rows; 1 = unorganized
   std::vector<CloudPoint> points;  ///< row-major, width * height
   bool organized() const { return height > 1; }
   size_t size() const { return points.size(); }

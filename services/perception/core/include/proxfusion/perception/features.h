@@ -11,8 +11,8 @@ namespace proxfusion::perception {
 constexpr int kDescriptorSize = 352;
 
 struct FeatureParams {
-  double normal_radius_m = 0.008;      ///< surface normals from neighbours within this radius
-  double descriptor_radius_m = 0.02;   ///< SHOT support (and local reference frame) radius
+  double normal_radius_m = 0.008;     ///< surface normals from neighbours within this radius
+  double descriptor_radius_m = 0.02;  ///< SHOT support (and local reference frame) radius
 };
 
 struct Features {

@@ -15,7 +15,7 @@ struct HandleParams {
   double margin_m = 0.006;
   int min_points = 12;
   double body_band_m = 0.003;
-  double rim_margin_m = 0.01;  ///< the top this deep is rim, not handle (a lip sticks out)
+  double rim_margin_m = 0.01;    ///< the top this deep is rim, not handle (a lip sticks out)
   double min_body_arc_deg = 90;  ///< the body's points must cover this much of its circle
   int ransac_iterations = 200;
 };

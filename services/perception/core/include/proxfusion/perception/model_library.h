@@ -28,8 +28,8 @@ struct Model {
   int views = 0;
   Vector3 min_corner = Vector3::Zero(), max_corner = Vector3::Zero();
   bool has_handle = false;
-  double body_radius = 0.0;                      ///< has_handle: body radius about the axis (m)
-  Vector3 body_axis_point = Vector3::Zero();     ///< has_handle: a point of the vertical body axis
+  double body_radius = 0.0;                   ///< has_handle: body radius about the axis (m)
+  Vector3 body_axis_point = Vector3::Zero();  ///< has_handle: a point of the vertical body axis
   double diameter() const { return (max_corner - min_corner).norm(); }
 };
 

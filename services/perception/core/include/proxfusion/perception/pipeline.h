@@ -33,7 +33,7 @@ struct ObjectResult {
   std::string label = "unknown";
   double confidence = 0.0;
   bool recognized_this_frame = false;
-  int model = -1;  ///< library index of the label, -1 for unknown
+  int model = -1;            ///< library index of the label, -1 for unknown
   std::vector<int> indices;  ///< into the cloud
   // cloud (camera) frame
   Vector3 centroid_camera = Vector3::Zero();
@@ -43,11 +43,11 @@ struct ObjectResult {
   Vector3 extent = Vector3::Zero();  ///< axis-aligned in the output frame
   Isometry3 pose = Isometry3::Identity();
   size_t point_count = 0;
-  bool handle_checked = false;        ///< the label's model has a handle
-  HandleResult handle;                ///< cloud frame
+  bool handle_checked = false;                ///< the label's model has a handle
+  HandleResult handle;                        ///< cloud frame
   Vector3 handle_position = Vector3::Zero();  ///< output frame
-  double handle_angle = 0.0;          ///< output frame, about the table normal from +x
-  Instance instance;                  ///< the accepted recognition this frame (if any)
+  double handle_angle = 0.0;                  ///< output frame, about the table normal from +x
+  Instance instance;                          ///< the accepted recognition this frame (if any)
 };
 
 struct FrameTimings {
@@ -57,10 +57,10 @@ struct FrameTimings {
 
 struct FrameResult {
   bool ok = false;
-  std::string failure;                ///< the cloud was unusable or had no table
-  bool malformed = false;             ///< failure is the cloud's fault (counted as malformed)
-  SegmentationResult segmentation;    ///< cloud frame
-  Plane table_out;                    ///< table plane in the output frame, normal up
+  std::string failure;              ///< the cloud was unusable or had no table
+  bool malformed = false;           ///< failure is the cloud's fault (counted as malformed)
+  SegmentationResult segmentation;  ///< cloud frame
+  Plane table_out;                  ///< table plane in the output frame, normal up
   Vector3 table_centroid_out = Vector3::Zero();
   std::vector<ObjectResult> objects;
   FrameTimings timings;

@@ -15,8 +15,8 @@ namespace proxfusion::perception {
 struct RecognitionParams {
   double scene_keypoint_spacing_m = 0.004;  ///< least keypoint spacing on an object (m)
   int scene_keypoint_divisions = 12;        ///< spacing = max(least, object diameter / this)
-  double max_descriptor_distance = 0.25;  ///< squared SHOT distance
-  int matches_per_model = 3;              ///< correspondences per scene keypoint and model
+  double max_descriptor_distance = 0.25;    ///< squared SHOT distance
+  int matches_per_model = 3;                ///< correspondences per scene keypoint and model
   double consensus_size_m = 0.008;
   int min_correspondences = 4;
   int max_hypotheses_per_model = 4;
@@ -27,7 +27,7 @@ struct RecognitionParams {
   double min_confidence = 0.3;        ///< recognize_object: explained x seen
   double accept_confidence = 0.8;     ///< a hypothesis this good ends the search
   double min_scene_confidence = 0.5;  ///< find_instances: seen x (1 - mean distance / inlier distance)
-  double descriptor_eps = 4.0;  ///< approximate kd search: branches pruned (1 + eps) early
+  double descriptor_eps = 4.0;        ///< approximate kd search: branches pruned (1 + eps) early
 };
 
 struct Instance {

@@ -23,15 +23,15 @@ struct Observation {
   Vector3 centroid = Vector3::Zero();  ///< camera frame
   bool attempted = false;              ///< recognition was tried this frame
   bool recognized = false;
-  std::string label;                   ///< when recognized
+  std::string label;  ///< when recognized
   double confidence = 0.0;
   Isometry3 pose = Isometry3::Identity();  ///< X_CameraModel when recognized
 };
 
 struct TrackedObservation {
   uint32_t track_id = 0;
-  std::string label;                       ///< "unknown" when none is held
-  double confidence = 0.0;                 ///< of the recognition the label came from
+  std::string label;        ///< "unknown" when none is held
+  double confidence = 0.0;  ///< of the recognition the label came from
   bool recognized_this_frame = false;
   Isometry3 pose = Isometry3::Identity();  ///< recognised pose, moved with the centroid since
   bool has_pose = false;

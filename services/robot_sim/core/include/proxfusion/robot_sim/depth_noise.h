@@ -32,8 +32,8 @@ class DepthNoiseModel {
  private:
   pb::DepthNoise config_;
   Intrinsics intrinsics_;
-  std::vector<float> normal_table_;     // N(0, 1) samples, 4096
-  std::vector<int8_t> lateral_table_;   // round(N(0, lateral_px)), 4096
+  std::vector<float> normal_table_;    // N(0, 1) samples, 4096
+  std::vector<int8_t> lateral_table_;  // round(N(0, lateral_px)), 4096
 };
 
 }  // namespace proxfusion::sim

@@ -24,7 +24,7 @@ struct SensorParameters {
 
 /// What one ray of a sensor's cone finds.
 struct RayReturn {
-  double distance = 0.0;      ///< m from the pad surface along the ray; negative: pressed in
+  double distance = 0.0;  ///< m from the pad surface along the ray; negative: pressed in
   double reflectivity = 1.0;
   double cos_incidence = 1.0;
 };

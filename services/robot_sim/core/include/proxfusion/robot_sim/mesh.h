@@ -41,8 +41,8 @@ TriangleMesh make_basket(const Vector3& size, double wall);
 TriangleMesh make_quad(double size_x, double size_y);
 
 struct RayHit {
-  double distance = 0.0;     ///< along the (unit) ray direction, m
-  Eigen::Vector3d normal;    ///< unit, facing the ray origin's side
+  double distance = 0.0;   ///< along the (unit) ray direction, m
+  Eigen::Vector3d normal;  ///< unit, facing the ray origin's side
   int triangle = -1;
 };
 

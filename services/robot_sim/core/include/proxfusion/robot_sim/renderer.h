@@ -32,15 +32,15 @@ struct RenderItem {
   /// When set, the item is the tag quad (make_quad of the bitmap's full size, in the tag frame)
   /// and its colour comes from the bitmap.
   const TagBitmap* tag = nullptr;
-  double tag_size = 0.0;     ///< black square edge (m), with `tag`
+  double tag_size = 0.0;  ///< black square edge (m), with `tag`
 };
 
 struct RenderOutput {
   int width = 0, height = 0;
-  std::vector<float> depth;      ///< m along the optical axis; 0 where nothing was hit
-  std::vector<int16_t> id;       ///< RenderItem::id, or kNoItem
-  std::vector<float> cos_view;   ///< |cos| of the angle between view ray and surface normal
-  std::vector<uint8_t> rgb;      ///< 3 bytes a pixel
+  std::vector<float> depth;     ///< m along the optical axis; 0 where nothing was hit
+  std::vector<int16_t> id;      ///< RenderItem::id, or kNoItem
+  std::vector<float> cos_view;  ///< |cos| of the angle between view ray and surface normal
+  std::vector<uint8_t> rgb;     ///< 3 bytes a pixel
 };
 
 constexpr int16_t kNoItem = -32768;
@@ -63,15 +63,14 @@ class Renderer {
                        RenderOutput* out);
 
   Intrinsics intrinsics_;
-  std::vector<float> shade_;            // per pixel, for the colour pass
-  std::vector<float> inv_depth_;        // per pixel, the z-buffer (1/z)
-  std::vector<int16_t> item_index_;     // per pixel, index into items
+  std::vector<float> shade_;         // per pixel, for the colour pass
+  std::vector<float> inv_depth_;     // per pixel, the z-buffer (1/z)
+  std::vector<int16_t> item_index_;  // per pixel, index into items
   std::vector<Eigen::Vector3f> vertex_cache_;
 };
 
 /// The colour a camera at X_BaseCamera would see of the tag quad's pixel (u, v), sampled 3x3.
 /// Exposed for tests.
-float sample_tag(const TagBitmap& bitmap, double tag_size, const Eigen::Matrix3d& H_image_to_tag, double u,
-                 double v);
+float sample_tag(const TagBitmap& bitmap, double tag_size, const Eigen::Matrix3d& H_image_to_tag, double u, double v);
 
 }  // namespace proxfusion::sim

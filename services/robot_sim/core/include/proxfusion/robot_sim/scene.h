@@ -33,15 +33,15 @@ struct ContactVolume {
 
 struct SimObject {
   std::string id;
-  std::string type;   ///< "box", "cylinder", "mesh:<file stem>", "basket"
-  std::string label;  ///< what perception should call it ("cube", "mug", ...)
+  std::string type;                          ///< "box", "cylinder", "mesh:<file stem>", "basket"
+  std::string label;                         ///< what perception should call it ("cube", "mug", ...)
   std::shared_ptr<const TriangleMesh> mesh;  ///< in the object frame (bottom centre at origin)
   std::shared_ptr<const MeshBvh> bvh;
   Isometry3 X_BaseObject = Isometry3::Identity();
   Isometry3 X_BaseObject_initial = Isometry3::Identity();
   Eigen::Vector3f color = Eigen::Vector3f::Constant(0.5f);
   double reflectivity = 0.8;
-  double mass = 0.01;    ///< kg
+  double mass = 0.01;  ///< kg
   double friction = 0.5;
   bool fixed = false;
   ContactVolume contact;
@@ -64,7 +64,7 @@ struct TableGeometry {
 struct TagMounting {
   std::string family = "tag36h11";
   int id = 0;
-  double size = 0.06;                          ///< black square edge (m)
+  double size = 0.06;  ///< black square edge (m)
   Isometry3 X_WristTag_nominal = Isometry3::Identity();
   Isometry3 X_WristTag_true = Isometry3::Identity();
 };

@@ -71,7 +71,7 @@ struct GripperStateSnapshot {
 };
 
 struct StepEvents {
-  bool arm_finished = false;      ///< the arm command ended (any result) during this step
+  bool arm_finished = false;  ///< the arm command ended (any result) during this step
   bool gripper_finished = false;
   bool objects_moved = false;
 };
