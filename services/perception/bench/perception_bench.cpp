@@ -1,7 +1,8 @@
 // Benchmarks of perception on 640x480 clouds (Google Benchmark; quote the medians):
 //   BM_Segment/synthetic     plane + clusters, synthetic table scene (5 cubes + mug, 1 m, 40 deg)
 //   BM_Segment/real          plane + clusters, PCL's real tabletop capture
-//   BM_RecognizeObject/...   recognition of one segmented object against the whole library
+//   BM_RecognizeObject/...   recognition of one segmented object against the whole library (a synthetic
+//                            cube and mug, the real scene's milk carton)
 //   BM_Frame                 one whole frame (segmentation + recognition of every object + tracking + handle)
 //   BM_Stream30Hz/F/B        the adapter fed F clouds at 30 Hz (wall clock) from another thread on the
 //                            in-process transport, recognising at most B objects per frame (0: all):
@@ -109,8 +110,18 @@ Points synthetic_object(int which) {
   return {};
 }
 
+// The milk carton of PCL's real scene (13 600 points), as segmentation cuts it out.
+Points real_carton() {
+  const SegmentationResult result = segment(real_scene(), PipelineParams{}.segmentation);
+  for (const auto& cluster : result.clusters) {
+    const Points points = gather(real_scene(), cluster);
+    if ((point_stats(points).centroid - Vector3(-0.056, -0.137, 0.774)).norm() < 0.03) return points;
+  }
+  return {};
+}
+
 void BM_RecognizeObject(benchmark::State& state, int which) {
-  const Points object = synthetic_object(which);
+  const Points object = which >= 0 ? synthetic_object(which) : real_carton();
   Recognizer recognizer(library(), PipelineParams{}.recognition);
   std::string label = "none";
   RecognitionStats total;
@@ -140,6 +151,7 @@ void BM_RecognizeObject(benchmark::State& state, int which) {
 }
 BENCHMARK_CAPTURE(BM_RecognizeObject, cube, 0)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_RecognizeObject, mug, 5)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_RecognizeObject, real_carton, -1)->Unit(benchmark::kMillisecond);
 
 void BM_Frame(benchmark::State& state) {
   const SyntheticFrame& f = synthetic_frame();

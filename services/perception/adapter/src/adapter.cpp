@@ -170,7 +170,13 @@ void PerceptionAdapter::on_cloud(const sensor_msgs::msg::PointCloud2& msg) {
 
   FrameResult frame;
   if (problem.empty()) {
-    frame = pipeline_.process(cloud_, stamp, X_OutCamera);
+    try {
+      frame = pipeline_.process(cloud_, stamp, X_OutCamera);
+    } catch (const std::exception& error) {  // a library failing on odd data: this frame only
+      diagnostics_.count("errors/processing");
+      PF_LOG_THROTTLED(Error, 5.0) << "processing a cloud of " << topic << " failed: " << error.what();
+      return;
+    }
     if (frame.malformed) problem = frame.failure;
   }
   if (!problem.empty()) {

@@ -411,7 +411,20 @@ std::vector<Instance> Recognizer::recognize_object(const Points& object, const E
   {
     Stopwatch watch(&local.features_ms);
     const double spacing = std::max(params_.scene_keypoint_spacing_m, object_diameter / std::max(1, params_.scene_keypoint_divisions));
-    features = compute_features(object, viewpoint, spacing, library_->features);
+    // Normals and descriptors cost in proportion to the points: a large object close to the
+    // camera is thinned to at most max_feature_points first (ICP and verification still use every
+    // point). Descriptors do depend on the density: at 4000 the tests label as before, at 2000
+    // the real carton and two mug views were lost.
+    if (object.size() > static_cast<size_t>(params_.max_feature_points)) {
+      Points surface;
+      for (double cell = library_->dense_spacing;; cell *= 1.25) {
+        surface = thin_to_grid(object, cell);
+        if (surface.size() <= static_cast<size_t>(params_.max_feature_points)) break;
+      }
+      features = compute_features(surface, viewpoint, spacing, library_->features);
+    } else {
+      features = compute_features(object, viewpoint, spacing, library_->features);
+    }
   }
   local.scene_keypoints = static_cast<int>(features.size());
   if (features.size() >= static_cast<size_t>(params_.min_correspondences)) {

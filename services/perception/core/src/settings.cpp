@@ -23,6 +23,7 @@ PipelineParams pipeline_params(const pb::PerceptionConfig& config) {
   p.recheck_period_s = r.recheck_period_s();
   p.recognition.scene_keypoint_spacing_m = r.scene_keypoint_spacing_m();
   p.recognition.scene_keypoint_divisions = static_cast<int>(r.scene_keypoint_divisions());
+  p.recognition.max_feature_points = static_cast<int>(r.max_feature_points());
   p.recognition.max_descriptor_distance = r.max_descriptor_distance();
   p.recognition.matches_per_model = static_cast<int>(r.matches_per_model());
   p.recognition.consensus_size_m = r.consensus_size_m();

@@ -15,6 +15,7 @@ namespace proxfusion::perception {
 struct RecognitionParams {
   double scene_keypoint_spacing_m = 0.004;  ///< least keypoint spacing on an object (m)
   int scene_keypoint_divisions = 12;        ///< spacing = max(least, object diameter / this)
+  int max_feature_points = 4000;            ///< larger objects are thinned before normals and SHOT
   double max_descriptor_distance = 0.25;  ///< squared SHOT distance
   int matches_per_model = 3;              ///< correspondences per scene keypoint and model
   double consensus_size_m = 0.008;
