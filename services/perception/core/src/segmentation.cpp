@@ -10,7 +10,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <limits>
+#include <unordered_map>
 
 #include "proxfusion/perception/features.h"
 
@@ -81,16 +83,34 @@ SegmentationResult segment(const Cloud& cloud, const SegmentationParams& params)
   // table). Only the farthest inlier from their centre in each of 720 directions can be a hull
   // vertex worth having (one missed between two moves the outline well under 1 mm at 1 m).
   {
-    Points inlier_points;
-    inlier_points.reserve(inliers.indices.size());
-    for (int i : inliers.indices) inlier_points.push_back(subset->points[static_cast<size_t>(i)].getVector3fMap());
-    std::vector<std::vector<int>> parts = euclidean_clusters(inlier_points, params.table_connect_m);
-    const auto largest = std::max_element(parts.begin(), parts.end(), [](const std::vector<int>& a, const std::vector<int>& b) {
-      return a.size() < b.size();
-    });
+    // Connectivity is a coarse question: one representative inlier per cube of a quarter of the
+    // distance, clustered at the distance plus the cube's diagonal.
+    const double cell = params.table_connect_m / 4;
+    std::unordered_map<int64_t, int> representative_of_cell;
+    Points representatives;
+    std::vector<int> cell_of_inlier(inliers.indices.size());
+    for (size_t k = 0; k < inliers.indices.size(); ++k) {
+      const Eigen::Vector3f p = subset->points[static_cast<size_t>(inliers.indices[k])].getVector3fMap();
+      const int64_t key = ((static_cast<int64_t>(std::floor(p.x() / cell)) + (1 << 20)) << 42) |
+                          ((static_cast<int64_t>(std::floor(p.y() / cell)) + (1 << 20)) << 21) |
+                          (static_cast<int64_t>(std::floor(p.z() / cell)) + (1 << 20));
+      const auto [it, inserted] = representative_of_cell.emplace(key, static_cast<int>(representatives.size()));
+      if (inserted) representatives.push_back(p);
+      cell_of_inlier[k] = it->second;
+    }
+    const std::vector<std::vector<int>> parts = euclidean_clusters(representatives, params.table_connect_m + cell * std::sqrt(3.0));
+    std::vector<int> part_of(representatives.size());
+    for (size_t c = 0; c < parts.size(); ++c) {
+      for (int r : parts[c]) part_of[static_cast<size_t>(r)] = static_cast<int>(c);
+    }
+    std::vector<size_t> size_of(parts.size(), 0);
+    for (int r : cell_of_inlier) ++size_of[static_cast<size_t>(part_of[static_cast<size_t>(r)])];
+    const int largest = static_cast<int>(std::max_element(size_of.begin(), size_of.end()) - size_of.begin());
     std::vector<int> table_indices;
-    table_indices.reserve(largest->size());
-    for (int k : *largest) table_indices.push_back(inliers.indices[static_cast<size_t>(k)]);
+    table_indices.reserve(size_of[static_cast<size_t>(largest)]);
+    for (size_t k = 0; k < inliers.indices.size(); ++k) {
+      if (part_of[static_cast<size_t>(cell_of_inlier[k])] == largest) table_indices.push_back(inliers.indices[k]);
+    }
     inliers.indices = std::move(table_indices);
   }
   Vector3 mean = Vector3::Zero();
