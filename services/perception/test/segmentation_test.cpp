@@ -57,9 +57,10 @@ TEST(Segmentation, RealTabletopSceneHasATableAndTheMilkCartonIsAClusterOfItsOwn)
                                                           [](const std::vector<int>& c) { return c.size() > 5000; }));
   EXPECT_GE(large, 3u);
   std::printf("real scene: %zu finite points, table %zu inliers, %zu object points, %zu clusters (%zu over 5000 points); "
-              "carton cluster %zu points, %.1f%% of them from milk.pcd\n",
+              "carton cluster %zu points, %.1f%% of them from milk.pcd, holding %.1f%% of milk.pcd's points above the table\n",
               result.finite_points, result.table.inlier_count, result.object_points, result.clusters.size(), large,
-              carton->size(), 100.0 * static_cast<double>(carton_milk) / static_cast<double>(carton->size()));
+              carton->size(), 100.0 * static_cast<double>(carton_milk) / static_cast<double>(carton->size()),
+              100.0 * static_cast<double>(carton_milk) / static_cast<double>(milk_in_objects));
 }
 
 TEST(Segmentation, AnUnorganizedShuffledCloudWithNaNsGivesTheSameObjects) {
