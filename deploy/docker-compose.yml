@@ -5,7 +5,9 @@
 # samples through shared memory. For networks without multicast see
 # docker-compose.discovery.yml. Scale a camera chain by adding services with their own config
 # (camera id and topic names); restart one service with `docker compose restart calibration`:
-# state persists in the `proxfusion-state` volume.
+# state persists in the `proxfusion-state` volume. The shared data folder (YCB meshes, PCL clouds)
+# is taken from ../shared/data beside the repository (PROXFUSION_SHARED_DATA overrides it) and
+# built into the images. Needs Docker Compose 2.17+ (build contexts).
 x-service: &service
   network_mode: host
   ipc: host
@@ -15,40 +17,39 @@ x-service: &service
     PROXFUSION_DDS_PARTICIPANT_PROFILE: "lan"
   volumes:
     - proxfusion-state:/var/lib/proxfusion
-    - ${PROXFUSION_SHARED_DATA:-../../shared/data}:/opt/proxfusion/shared-data:ro
 
 services:
   robot_sim:
     <<: *service
-    build: { context: .., dockerfile: docker/Dockerfile, target: robot_sim }
+    build: { context: .., dockerfile: docker/Dockerfile, additional_contexts: { shared: "${PROXFUSION_SHARED_DATA:-../../shared/data}" }, target: robot_sim }
     image: proxfusion/robot_sim
   camera_capture:
     <<: *service
-    build: { context: .., dockerfile: docker/Dockerfile, target: camera_capture }
+    build: { context: .., dockerfile: docker/Dockerfile, additional_contexts: { shared: "${PROXFUSION_SHARED_DATA:-../../shared/data}" }, target: camera_capture }
     image: proxfusion/camera_capture
   artag_extrinsics:
     <<: *service
-    build: { context: .., dockerfile: docker/Dockerfile, target: artag_extrinsics }
+    build: { context: .., dockerfile: docker/Dockerfile, additional_contexts: { shared: "${PROXFUSION_SHARED_DATA:-../../shared/data}" }, target: artag_extrinsics }
     image: proxfusion/artag_extrinsics
   perception:
     <<: *service
-    build: { context: .., dockerfile: docker/Dockerfile, target: perception }
+    build: { context: .., dockerfile: docker/Dockerfile, additional_contexts: { shared: "${PROXFUSION_SHARED_DATA:-../../shared/data}" }, target: perception }
     image: proxfusion/perception
   finger_sensing:
     <<: *service
-    build: { context: .., dockerfile: docker/Dockerfile, target: finger_sensing }
+    build: { context: .., dockerfile: docker/Dockerfile, additional_contexts: { shared: "${PROXFUSION_SHARED_DATA:-../../shared/data}" }, target: finger_sensing }
     image: proxfusion/finger_sensing
   calibration:
     <<: *service
-    build: { context: .., dockerfile: docker/Dockerfile, target: calibration }
+    build: { context: .., dockerfile: docker/Dockerfile, additional_contexts: { shared: "${PROXFUSION_SHARED_DATA:-../../shared/data}" }, target: calibration }
     image: proxfusion/calibration
   exploration:
     <<: *service
-    build: { context: .., dockerfile: docker/Dockerfile, target: exploration }
+    build: { context: .., dockerfile: docker/Dockerfile, additional_contexts: { shared: "${PROXFUSION_SHARED_DATA:-../../shared/data}" }, target: exploration }
     image: proxfusion/exploration
   coordinator:
     <<: *service
-    build: { context: .., dockerfile: docker/Dockerfile, target: coordinator }
+    build: { context: .., dockerfile: docker/Dockerfile, additional_contexts: { shared: "${PROXFUSION_SHARED_DATA:-../../shared/data}" }, target: coordinator }
     image: proxfusion/coordinator
     # The experiment ends; do not run it again in a loop.
     restart: on-failure

@@ -9,9 +9,12 @@ WORKDIR /src/proxfusion
 COPY tools/setup.sh tools/setup.sh
 RUN ./tools/setup.sh
 COPY . .
+# The shared data (YCB meshes, PCL clouds) sits beside the repository, as in a checkout; the
+# compose file passes it as the build context named "shared".
+COPY --from=shared . /src/shared/data
 RUN cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release \
       -DPROXFUSION_BUILD_TESTS=OFF -DPROXFUSION_BUILD_BENCHMARKS=OFF \
-      -DPROXFUSION_SHARED_DATA_DIR=/opt/proxfusion/shared-data \
+      -DPROXFUSION_SHARED_DATA_DIR=/src/shared/data \
  && cmake --build /build --parallel
 
 FROM debian:12 AS runtime
@@ -25,6 +28,7 @@ RUN apt-get update \
  && rm -rf /var/lib/apt/lists/*
 COPY --from=build /src/proxfusion/deploy /opt/proxfusion/deploy
 COPY --from=build /src/proxfusion/idl /opt/proxfusion/idl
+COPY --from=build /src/shared/data /opt/proxfusion/shared-data
 COPY --from=build /build/bin/proxfusion /usr/local/bin/proxfusion
 # Persisted state (calibration, experiment progress) lives in a volume mounted here; the YCB
 # meshes and other shared data in /opt/proxfusion/shared-data (see deploy/docker-compose.yml).
@@ -53,7 +57,8 @@ ENTRYPOINT ["artag_extrinsics", "--config", "/opt/proxfusion/deploy/config/artag
 
 FROM runtime AS perception
 COPY --from=build /build/bin/perception /usr/local/bin/
-COPY --from=build /build/models /opt/proxfusion/models
+# Where deploy/config/perception.textproto looks for the model library (../../build/share/...).
+COPY --from=build /build/share/proxfusion /opt/proxfusion/build/share/proxfusion
 HEALTHCHECK --interval=10s --timeout=8s --start-period=20s CMD ["proxfusion", "health", "perception"]
 ENTRYPOINT ["perception", "--config", "/opt/proxfusion/deploy/config/perception.textproto"]
 
