@@ -32,3 +32,6 @@ proxfusion_add_test(scene_calibration_test SOURCES integration/scene_calibration
 
 proxfusion_add_test(finger_sim_integration_test SOURCES integration/finger_sim_integration_test.cpp
   LINK proxfusion_test_harness proxfusion_robot_model LABELS integration DEPENDS robot_sim finger_sensing TIMEOUT 300)
+
+proxfusion_add_test(restart_rediscovery_test SOURCES integration/restart_rediscovery_test.cpp
+  LINK proxfusion_test_harness LABELS integration DEPENDS calibration TIMEOUT 200)

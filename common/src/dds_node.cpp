@@ -18,6 +18,7 @@
 #include <map>
 #include <mutex>
 #include <set>
+#include <sstream>
 #include <stdexcept>
 
 #include "proxfusion/common/log.h"
@@ -95,6 +96,30 @@ struct DdsNode::Impl : public dds::DomainParticipantListener {
       participant->delete_contained_entities();
       dds::DomainParticipantFactory::get_instance()->delete_participant(participant);
     }
+  }
+
+  // Peers coming and going, in the service's log: the first place to look when a restarted
+  // service is not heard from (a peer that crashed is only dropped when its lease expires).
+  void on_participant_discovery(dds::DomainParticipant*,
+                                eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
+    const char* what = nullptr;
+    switch (info.status) {
+      case Status::DISCOVERED_PARTICIPANT:
+        what = "discovered";
+        break;
+      case Status::REMOVED_PARTICIPANT:
+        what = "left";
+        break;
+      case Status::DROPPED_PARTICIPANT:
+        what = "dropped (its lease expired: crashed or unreachable)";
+        break;
+      default:
+        return;
+    }
+    std::ostringstream guid;
+    guid << info.info.m_guid.guidPrefix;
+    PF_LOG(Info) << "DDS peer '" << info.info.m_participantName.to_string() << "' (" << guid.str() << ") " << what;
   }
 
   void on_publisher_discovery(dds::DomainParticipant*, eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {

@@ -76,6 +76,11 @@ state_dir: ")" + dir + R"(/state"
     std::ifstream in(system.log_dir() + "/reports/table1.json");
     std::ostringstream json;
     json << in.rdbuf();
+    // The report's documented keys, as a consumer's script would read them.
+    for (const char* key : {"\"experiment\": \"scene_calibration\"", "\"cubes_verified\"", "\"mean_offset_cm\"",
+                            "\"sd_offset_cm\"", "\"objects_disturbed\""}) {
+      EXPECT_NE(json.str().find(key), std::string::npos) << key << " missing from table1.json";
+    }
     pb::SceneCalibrationReport report;
     EXPECT_TRUE(google::protobuf::util::JsonStringToMessage(json.str(), &report).ok()) << json.str();
     return report;

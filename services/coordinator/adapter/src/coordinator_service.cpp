@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "proxfusion/common/log.h"
+#include "proxfusion/coordinator/cube_selection.h"
 #include "proxfusion/coordinator/scene_calibration_report.h"
 #include "proxfusion/msgs/convert.h"
 #include "proxfusion/robot/gripper_model.h"
@@ -350,10 +351,16 @@ struct CoordinatorService::Impl {
     add_row(0, "none", X_raw);
     if (vision.empty()) throw std::runtime_error("vision found no cubes");
 
-    // The order cubes are verified in: drawn from the seed, like picking cubes at random.
-    std::vector<size_t> order(vision.size());
-    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-    std::shuffle(order.begin(), order.end(), std::mt19937(seed));
+    // A random order drawn from the seed (the paper's), which the spread order starts from.
+    std::vector<size_t> random_order(vision.size());
+    for (size_t i = 0; i < random_order.size(); ++i) random_order[i] = i;
+    std::shuffle(random_order.begin(), random_order.end(), std::mt19937(seed));
+    const VerifyOrder verify_order =
+        e.verify_order() == pb::SceneCalibrationExperiment::RANDOM ? VerifyOrder::kRandom : VerifyOrder::kSpread;
+    std::vector<Vector3> estimates_raw;  // base frame through the raw extrinsics: good enough to spread
+    for (const auto& v : vision) estimates_raw.push_back(X_raw * v.p_camera);
+    std::vector<size_t> verified_cubes;
+    std::vector<bool> search_failed(vision.size(), false);
     Isometry3 X_current = X_raw;
     uint32_t verified = 0;
     uint32_t status_revision = 0;
@@ -364,8 +371,10 @@ struct CoordinatorService::Impl {
     double touch_error_sum = 0;
     int touch_errors = 0;
     std::vector<bool> touched(vision.size(), false);
-    for (size_t candidate : order) {
-      if (verified >= e.cubes_to_verify()) break;
+    while (verified < e.cubes_to_verify()) {
+      const auto next = next_cube_to_verify(estimates_raw, verified_cubes, search_failed, random_order, verify_order);
+      if (!next) break;  // every cube verified or failed
+      const size_t candidate = *next;
       const VisionCube& v = vision[candidate];
       const Vector3 estimate = X_current * v.p_camera;
       progress("touch", seed, index, count, verified,
@@ -373,6 +382,7 @@ struct CoordinatorService::Impl {
       const auto found = find_centroid(estimate, e.cube_size());
       if (!found) {
         run.set_searches_failed(run.searches_failed() + 1);
+        search_failed[candidate] = true;
         continue;
       }
       const Vector3 touched_centroid = msgs::to_eigen(found->centroid());
@@ -393,6 +403,7 @@ struct CoordinatorService::Impl {
       }
       ++verified;
       touched[candidate] = true;
+      verified_cubes.push_back(candidate);
       // The corrected extrinsics as the calibration service publishes them (its correction applied
       // to the raw extrinsics it holds, which the AR-tag service may have refined meanwhile).
       wait(20.0, "the calibration status with " + std::to_string(verified) + " pairs", [&] {

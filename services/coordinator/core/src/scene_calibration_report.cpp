@@ -124,6 +124,7 @@ void write_json(const google::protobuf::Message& message, const std::string& pat
   google::protobuf::util::JsonPrintOptions options;
   options.add_whitespace = true;
   options.always_print_primitive_fields = true;
+  options.preserve_proto_field_names = true;  // the report's contract is snake_case (cubes_verified, ...)
   if (!google::protobuf::util::MessageToJsonString(message, &json, options).ok()) {
     throw std::runtime_error("cannot encode " + path);
   }
@@ -165,8 +166,8 @@ void draw_offsets(const pb::SeedRun& run, bool corrected, const std::string& pat
         << std::fixed << std::setprecision(2) << (n ? 100.0 * sum / n : 0.0) << " cm";
   cv::putText(image, title.str(), cv::Point(10, 22), cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(30, 30, 30), 1,
               cv::LINE_AA);
-  cv::putText(image, "squares: true cubes (green: touched)  dots: vision centroids", cv::Point(10, size - 12),
-              cv::FONT_HERSHEY_SIMPLEX, 0.42, cv::Scalar(60, 60, 60), 1, cv::LINE_AA);
+  cv::putText(image, "squares: true cubes (green: touched), dots: vision centroids; grid 10 cm, base x up, y left",
+              cv::Point(10, size - 12), cv::FONT_HERSHEY_SIMPLEX, 0.38, cv::Scalar(60, 60, 60), 1, cv::LINE_AA);
   if (!cv::imwrite(path, image)) throw std::runtime_error("cannot write " + path);
 }
 

@@ -1,0 +1,55 @@
+#include "proxfusion/coordinator/cube_selection.h"
+
+#include <Eigen/SVD>
+
+namespace proxfusion::coordinator {
+
+Spread spread_of(const std::vector<Vector3>& points) {
+  if (points.size() < 2) return {};
+  Vector3 mean = Vector3::Zero();
+  for (const auto& p : points) mean += p;
+  mean /= static_cast<double>(points.size());
+  Eigen::MatrixXd centred(points.size(), 3);
+  for (size_t i = 0; i < points.size(); ++i) centred.row(static_cast<Eigen::Index>(i)) = (points[i] - mean).transpose();
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(centred);
+  const Vector3 s = svd.singularValues();  // descending
+  return {s(1), s(0)};
+}
+
+std::optional<size_t> next_cube_to_verify(const std::vector<Vector3>& positions, const std::vector<size_t>& verified,
+                                          const std::vector<bool>& unavailable, const std::vector<size_t>& random_order,
+                                          VerifyOrder order) {
+  const auto available = [&](size_t i) {
+    if (i >= positions.size() || (i < unavailable.size() && unavailable[i])) return false;
+    for (size_t v : verified) {
+      if (v == i) return false;
+    }
+    return true;
+  };
+  if (order == VerifyOrder::kRandom || verified.empty()) {
+    for (size_t i : random_order) {
+      if (available(i)) return i;
+    }
+    return std::nullopt;
+  }
+  std::vector<Vector3> set;
+  for (size_t v : verified) set.push_back(positions[v]);
+  set.push_back(Vector3::Zero());
+  std::optional<size_t> best;
+  double best_width = -1.0, best_length = -1.0;
+  // Widths within 1 mm count as equal (noise of the estimates), so that the length decides then.
+  constexpr double kTie = 0.001;
+  for (size_t i : random_order) {
+    if (!available(i)) continue;
+    set.back() = positions[i];
+    const Spread s = spread_of(set);
+    if (!best || s.width > best_width + kTie || (s.width > best_width - kTie && s.length > best_length)) {
+      best = i;
+      best_width = s.width;
+      best_length = s.length;
+    }
+  }
+  return best;
+}
+
+}  // namespace proxfusion::coordinator
