@@ -3,7 +3,7 @@
 proxfusion_add_service(proxfusion
   SOURCES main.cpp cli_common.cpp cmd_topics.cpp cmd_echo.cpp cmd_sim_render.cpp cmd_health.cpp cmd_arm.cpp
           cmd_detect_tags.cpp cmd_finger_calibrate.cpp cmd_sim_finger_samples.cpp
-          cmd_build_models.cpp cmd_segment.cpp cmd_recognize.cpp
+          cmd_build_models.cpp cmd_segment.cpp cmd_recognize.cpp cmd_shm_clean.cpp
   LINK proxfusion_dds proxfusion_idlcodec robot_sim_core proxfusion_robot_model artag_extrinsics_core camera_capture_core
        finger_sensing_core perception_core proxfusion_proto opencv_imgcodecs)
 target_compile_definitions(proxfusion PRIVATE

@@ -30,5 +30,6 @@ int run_finger_calibrate(Args args);
 int run_build_models(Args args);
 int run_segment(Args args);
 int run_recognize(Args args);
+int run_shm_clean(Args args);
 
 }  // namespace proxfusion::cli

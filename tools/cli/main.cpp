@@ -29,6 +29,7 @@ const Command kCommands[] = {
     {"build-models", "build perception's model library from its recipe", proxfusion::cli::run_build_models},
     {"segment", "table plane and objects of a PCD cloud (perception's pipeline)", proxfusion::cli::run_segment},
     {"recognize", "instances of a PCD model in a PCD scene, with their poses", proxfusion::cli::run_recognize},
+    {"shm-clean", "free the shared memory crashed DDS participants left in /dev/shm", proxfusion::cli::run_shm_clean},
 };
 
 int help() {

@@ -15,6 +15,7 @@
 #include "launch.pb.h"
 #include "proxfusion/common/config.h"
 #include "proxfusion/common/log.h"
+#include "proxfusion/common/shm_cleanup.h"
 #include "proxfusion/common/stop_signal.h"
 #include "proxfusion/launch/supervisor.h"
 
@@ -73,6 +74,14 @@ int main(int argc, char** argv) {
   }
   options.system_dir = proxfusion::directory_of(system_path);
   options.report = [](const std::string& line) { PF_LOG(Info) << line; };
+  // Shared memory of participants that died hard before (a crash, SIGKILL, a reboot-less power
+  // cut of the system's previous run): a stale port with a lock its dead owner held can keep a
+  // service that reuses the port number from being heard. Nothing of this system runs yet.
+  const proxfusion::ShmCleanup freed = proxfusion::clean_dead_fastdds_shm(true);
+  if (freed.segments_removed + freed.ports_removed > 0) {
+    PF_LOG(Info) << "freed the shared memory of dead DDS participants: " << freed.segments_removed << " segments, "
+                 << freed.ports_removed << " ports, " << freed.bytes_freed / (1024 * 1024) << " MiB";
+  }
   try {
     proxfusion::launch::Supervisor supervisor(system, options);
     stop_signal.on_stop([&supervisor] { supervisor.stop(); });

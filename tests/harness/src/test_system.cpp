@@ -1,5 +1,7 @@
 #include "proxfusion/testing/test_system.h"
 
+#include "proxfusion/common/shm_cleanup.h"
+
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/file.h>
@@ -63,6 +65,9 @@ TestSystem::~TestSystem() {
   }
   processes_.clear();
   node_.reset();
+  // Processes the test killed hard left their shared memory behind; the test's processes all
+  // gone, their ports are nobody's any more (port numbers are per domain, and the domain is ours).
+  clean_dead_fastdds_shm(true);
   if (lock_fd_ >= 0) close(lock_fd_);
 }
 

@@ -1,5 +1,7 @@
 #include "proxfusion/launch/supervisor.h"
 
+#include "proxfusion/common/shm_cleanup.h"
+
 #include <signal.h>
 #include <sys/stat.h>
 
@@ -125,6 +127,15 @@ int Supervisor::run() {
       options_.report(entry.spec.name() + " exited with code " + std::to_string(code));
       entry.process.reset();
       const bool failed = code != 0;
+      if (failed) {
+        // A crashed participant leaves its shared-memory segment in /dev/shm (up to 64 MiB):
+        // free it now rather than at the next boot. Only segments: the others hold its ports.
+        const ShmCleanup freed = clean_dead_fastdds_shm(false);
+        if (freed.segments_removed > 0) {
+          options_.report("freed " + std::to_string(freed.bytes_freed / (1024 * 1024)) + " MiB of shared memory " +
+                          entry.spec.name() + " left");
+        }
+      }
       const bool restart = entry.spec.restart() == pb::LaunchService::ALWAYS ||
                            (entry.spec.restart() == pb::LaunchService::ON_FAILURE && failed);
       const bool may_restart = restart && entry.restarts < static_cast<int>(entry.spec.max_restarts());

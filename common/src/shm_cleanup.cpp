@@ -1,0 +1,78 @@
+#include "proxfusion/common/shm_cleanup.h"
+
+#include <dirent.h>
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <regex>
+#include <vector>
+
+namespace proxfusion {
+namespace {
+
+std::vector<std::string> list(const std::string& dir) {
+  std::vector<std::string> names;
+  DIR* d = opendir(dir.c_str());
+  if (!d) return names;  // no /dev/shm (not Linux): nothing to clean
+  while (const dirent* entry = readdir(d)) names.emplace_back(entry->d_name);
+  closedir(d);
+  return names;
+}
+
+// True when the lock file's owner is gone: its exclusive lock can be taken. The lock is released
+// again when the descriptor closes, after the files are removed.
+bool owner_is_dead(const std::string& lock_path, int& fd) {
+  fd = ::open(lock_path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return false;  // vanished or not ours: leave it
+  if (::flock(fd, LOCK_EX | LOCK_NB) == 0) return true;
+  ::close(fd);
+  fd = -1;
+  return false;
+}
+
+size_t allocated_bytes(const std::string& path) {
+  struct stat st {};
+  return ::stat(path.c_str(), &st) == 0 ? static_cast<size_t>(st.st_blocks) * 512u : 0u;
+}
+
+bool remove(const std::string& path, size_t& bytes) {
+  const size_t size = allocated_bytes(path);
+  if (::unlink(path.c_str()) != 0) return false;
+  bytes += size;
+  return true;
+}
+
+}  // namespace
+
+ShmCleanup clean_dead_fastdds_shm(bool ports, const std::string& dir) {
+  ShmCleanup result;
+  // Fast DDS 2.x names: segments "fastrtps_<16 hex>", ports "fastrtps_port<number>", each with a
+  // lock file "_el" (exclusive) or "_sl" (shared), and a port mutex "sem.fastrtps_port<n>_mutex".
+  static const std::regex segment_lock("^fastrtps_[0-9a-z]{16}_(el|sl)$");
+  static const std::regex port_lock("^fastrtps_port[0-9]{1,5}_(el|sl)$");
+  for (const std::string& name : list(dir)) {
+    const bool is_segment = std::regex_match(name, segment_lock);
+    const bool is_port = !is_segment && std::regex_match(name, port_lock);
+    if (!is_segment && !is_port) continue;
+    if (is_port && !ports) continue;
+    const std::string lock_path = dir + "/" + name;
+    const std::string base = name.substr(0, name.size() - 3);
+    int fd = -1;
+    if (!owner_is_dead(lock_path, fd)) {
+      (is_segment ? result.segments_in_use : result.ports_in_use) += 1;
+      continue;
+    }
+    size_t bytes = 0;
+    remove(dir + "/" + base, bytes);
+    if (is_port) remove(dir + "/sem." + base + "_mutex", bytes);
+    remove(lock_path, bytes);
+    ::close(fd);
+    (is_segment ? result.segments_removed : result.ports_removed) += 1;
+    result.bytes_freed += bytes;
+  }
+  return result;
+}
+
+}  // namespace proxfusion

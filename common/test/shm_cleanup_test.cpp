@@ -1,0 +1,68 @@
+#include "proxfusion/common/shm_cleanup.h"
+
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+namespace proxfusion {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct ShmDir {
+  fs::path path = fs::temp_directory_path() / ("proxfusion_shm_test_" + std::to_string(getpid()));
+  ShmDir() { fs::create_directories(path); }
+  ~ShmDir() { fs::remove_all(path); }
+  void touch(const std::string& name, size_t bytes = 0) const { std::ofstream(path / name) << std::string(bytes, 'x'); }
+  bool has(const std::string& name) const { return fs::exists(path / name); }
+};
+
+TEST(ShmCleanup, RemovesTheSegmentsWhoseOwnerIsGoneAndKeepsTheLockedOnes) {
+  ShmDir dir;
+  dir.touch("fastrtps_0123456789abcdef", 8192);  // dead owner: nobody holds its lock
+  dir.touch("fastrtps_0123456789abcdef_el");
+  dir.touch("fastrtps_fedcba9876543210", 4096);  // alive: this process holds its lock
+  dir.touch("fastrtps_fedcba9876543210_el");
+  const int held = ::open((dir.path / "fastrtps_fedcba9876543210_el").c_str(), O_RDONLY);
+  ASSERT_GE(held, 0);
+  ASSERT_EQ(::flock(held, LOCK_EX | LOCK_NB), 0);
+  dir.touch("fastrtps_port7411");  // ports stay unless asked for
+  dir.touch("fastrtps_port7411_el");
+  dir.touch("sem.fastrtps_port7411_mutex");
+  dir.touch("unrelated_file");
+
+  // A second descriptor (as another process would see it) cannot take the held lock.
+  const ShmCleanup segments_only = clean_dead_fastdds_shm(false, dir.path.string());
+  EXPECT_EQ(segments_only.segments_removed, 1u);
+  EXPECT_EQ(segments_only.segments_in_use, 1u);
+  EXPECT_GE(segments_only.bytes_freed, 8192u);
+  EXPECT_FALSE(dir.has("fastrtps_0123456789abcdef"));
+  EXPECT_FALSE(dir.has("fastrtps_0123456789abcdef_el"));
+  EXPECT_TRUE(dir.has("fastrtps_fedcba9876543210"));
+  EXPECT_TRUE(dir.has("fastrtps_port7411"));
+
+  const ShmCleanup with_ports = clean_dead_fastdds_shm(true, dir.path.string());
+  EXPECT_EQ(with_ports.ports_removed, 1u);
+  EXPECT_FALSE(dir.has("fastrtps_port7411"));
+  EXPECT_FALSE(dir.has("fastrtps_port7411_el"));
+  EXPECT_FALSE(dir.has("sem.fastrtps_port7411_mutex"));
+  EXPECT_TRUE(dir.has("fastrtps_fedcba9876543210"));
+  EXPECT_TRUE(dir.has("unrelated_file"));
+  ::close(held);
+
+  // Its owner gone, the last segment goes too.
+  EXPECT_EQ(clean_dead_fastdds_shm(false, dir.path.string()).segments_removed, 1u);
+  EXPECT_FALSE(dir.has("fastrtps_fedcba9876543210"));
+}
+
+TEST(ShmCleanup, AMissingDirectoryIsNothingToClean) {
+  const ShmCleanup none = clean_dead_fastdds_shm(true, "/nonexistent/proxfusion");
+  EXPECT_EQ(none.segments_removed + none.ports_removed + none.segments_in_use + none.ports_in_use, 0u);
+}
+
+}  // namespace
+}  // namespace proxfusion
