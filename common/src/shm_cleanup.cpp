@@ -37,7 +37,7 @@ size_t allocated_bytes(const std::string& path) {
   return ::stat(path.c_str(), &st) == 0 ? static_cast<size_t>(st.st_blocks) * 512u : 0u;
 }
 
-bool remove(const std::string& path, size_t& bytes) {
+bool unlink_counting(const std::string& path, size_t& bytes) {
   const size_t size = allocated_bytes(path);
   if (::unlink(path.c_str()) != 0) return false;
   bytes += size;
@@ -65,9 +65,9 @@ ShmCleanup clean_dead_fastdds_shm(bool ports, const std::string& dir) {
       continue;
     }
     size_t bytes = 0;
-    remove(dir + "/" + base, bytes);
-    if (is_port) remove(dir + "/sem." + base + "_mutex", bytes);
-    remove(lock_path, bytes);
+    unlink_counting(dir + "/" + base, bytes);
+    if (is_port) unlink_counting(dir + "/sem." + base + "_mutex", bytes);
+    unlink_counting(lock_path, bytes);
     ::close(fd);
     (is_segment ? result.segments_removed : result.ports_removed) += 1;
     result.bytes_freed += bytes;

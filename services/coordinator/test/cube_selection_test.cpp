@@ -21,14 +21,14 @@ TEST(CubeSelection, TheFirstCubeIsTheFirstOfTheRandomOrder) {
 TEST(CubeSelection, SpreadTakesTheFarthestCubeAndThenTheOneOffTheirLine) {
   const auto cubes = row_and_one_off();
   const std::vector<size_t> random = {0, 1, 4, 2, 3};
-  const auto second = next_cube_to_verify(cubes, {0}, {}, random, VerifyOrder::kSpread);
+  const auto second = next_cube_to_verify(cubes, {true, false, false, false, false}, {}, random, VerifyOrder::kSpread);
   ASSERT_TRUE(second);
   EXPECT_EQ(*second, 2u);  // 0.40 m away, the farthest from cube 0
-  const auto third = next_cube_to_verify(cubes, {0, 2}, {}, random, VerifyOrder::kSpread);
+  const auto third = next_cube_to_verify(cubes, {true, false, true, false, false}, {}, random, VerifyOrder::kSpread);
   ASSERT_TRUE(third);
   EXPECT_EQ(*third, 3u);  // 15 cm off the row; cubes 1 and 4 are within 1 cm of it
   // The random order would have taken the nearly collinear cube 1.
-  EXPECT_EQ(next_cube_to_verify(cubes, {0, 2}, {}, random, VerifyOrder::kRandom), 1u);
+  EXPECT_EQ(next_cube_to_verify(cubes, {true, false, true, false, false}, {}, random, VerifyOrder::kRandom), 1u);
 }
 
 TEST(CubeSelection, UnavailableCubesAreSkippedAndNothingIsLeftAtTheEnd) {
@@ -36,10 +36,11 @@ TEST(CubeSelection, UnavailableCubesAreSkippedAndNothingIsLeftAtTheEnd) {
   const std::vector<size_t> random = {0, 1, 2, 3, 4};
   std::vector<bool> failed(cubes.size(), false);
   failed[3] = true;  // its search failed: the next best is the cube off the row the most
-  const auto third = next_cube_to_verify(cubes, {0, 2}, failed, random, VerifyOrder::kSpread);
+  const auto third =
+      next_cube_to_verify(cubes, {true, false, true, false, false}, failed, random, VerifyOrder::kSpread);
   ASSERT_TRUE(third);
   EXPECT_TRUE(*third == 1u || *third == 4u);
-  EXPECT_FALSE(next_cube_to_verify(cubes, {0, 1, 2, 4}, failed, random, VerifyOrder::kSpread));
+  EXPECT_FALSE(next_cube_to_verify(cubes, {true, true, true, false, true}, failed, random, VerifyOrder::kSpread));
   EXPECT_FALSE(next_cube_to_verify({}, {}, {}, {}, VerifyOrder::kSpread));
 }
 

@@ -359,7 +359,6 @@ struct CoordinatorService::Impl {
         e.verify_order() == pb::SceneCalibrationExperiment::RANDOM ? VerifyOrder::kRandom : VerifyOrder::kSpread;
     std::vector<Vector3> estimates_raw;  // base frame through the raw extrinsics: good enough to spread
     for (const auto& v : vision) estimates_raw.push_back(X_raw * v.p_camera);
-    std::vector<size_t> verified_cubes;
     std::vector<bool> search_failed(vision.size(), false);
     Isometry3 X_current = X_raw;
     uint32_t verified = 0;
@@ -372,7 +371,7 @@ struct CoordinatorService::Impl {
     int touch_errors = 0;
     std::vector<bool> touched(vision.size(), false);
     while (verified < e.cubes_to_verify()) {
-      const auto next = next_cube_to_verify(estimates_raw, verified_cubes, search_failed, random_order, verify_order);
+      const auto next = next_cube_to_verify(estimates_raw, touched, search_failed, random_order, verify_order);
       if (!next) break;  // every cube verified or failed
       const size_t candidate = *next;
       const VisionCube& v = vision[candidate];
@@ -403,7 +402,6 @@ struct CoordinatorService::Impl {
       }
       ++verified;
       touched[candidate] = true;
-      verified_cubes.push_back(candidate);
       // The corrected extrinsics as the calibration service publishes them (its correction applied
       // to the raw extrinsics it holds, which the AR-tag service may have refined meanwhile).
       wait(20.0, "the calibration status with " + std::to_string(verified) + " pairs", [&] {

@@ -16,25 +16,22 @@ Spread spread_of(const std::vector<Vector3>& points) {
   return {s(1), s(0)};
 }
 
-std::optional<size_t> next_cube_to_verify(const std::vector<Vector3>& positions, const std::vector<size_t>& verified,
-                                          const std::vector<bool>& unavailable, const std::vector<size_t>& random_order,
+std::optional<size_t> next_cube_to_verify(const std::vector<Vector3>& positions, const std::vector<bool>& verified,
+                                          const std::vector<bool>& failed, const std::vector<size_t>& random_order,
                                           VerifyOrder order) {
-  const auto available = [&](size_t i) {
-    if (i >= positions.size() || (i < unavailable.size() && unavailable[i])) return false;
-    for (size_t v : verified) {
-      if (v == i) return false;
-    }
-    return true;
-  };
-  if (order == VerifyOrder::kRandom || verified.empty()) {
+  const auto marked = [](const std::vector<bool>& mask, size_t i) { return i < mask.size() && mask[i]; };
+  const auto available = [&](size_t i) { return i < positions.size() && !marked(verified, i) && !marked(failed, i); };
+  std::vector<Vector3> set;
+  for (size_t i = 0; i < positions.size(); ++i) {
+    if (marked(verified, i)) set.push_back(positions[i]);
+  }
+  if (order == VerifyOrder::kRandom || set.empty()) {
     for (size_t i : random_order) {
       if (available(i)) return i;
     }
     return std::nullopt;
   }
-  std::vector<Vector3> set;
-  for (size_t v : verified) set.push_back(positions[v]);
-  set.push_back(Vector3::Zero());
+  set.push_back(Vector3::Zero());  // the candidate's place
   std::optional<size_t> best;
   double best_width = -1.0, best_length = -1.0;
   // Widths within 1 mm count as equal (noise of the estimates), so that the length decides then.

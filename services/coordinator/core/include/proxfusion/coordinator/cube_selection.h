@@ -17,13 +17,13 @@ enum class VerifyOrder {
 };
 
 /// The index (into `positions`, base frame, m) of the next cube to verify, or nothing when every
-/// cube is either in `verified` or marked in `unavailable` (touched, or its search failed).
-/// kSpread scores a candidate by the second-largest singular value of the centred set
+/// cube is marked in `verified` or in `failed` (masks over `positions`; shorter masks count as
+/// false). kSpread scores a candidate by the second-largest singular value of the centred set
 /// verified + candidate (its in-plane width: 0 for collinear sets), the largest one (its length)
 /// breaking ties, so the second cube is the farthest from the first, and the third the farthest
 /// from their line. `random_order` is a permutation of the indices (drawn from the seed).
-std::optional<size_t> next_cube_to_verify(const std::vector<Vector3>& positions, const std::vector<size_t>& verified,
-                                          const std::vector<bool>& unavailable, const std::vector<size_t>& random_order,
+std::optional<size_t> next_cube_to_verify(const std::vector<Vector3>& positions, const std::vector<bool>& verified,
+                                          const std::vector<bool>& failed, const std::vector<size_t>& random_order,
                                           VerifyOrder order);
 
 /// Second-largest and largest singular values of the centred points (m): the spread that
