@@ -46,6 +46,35 @@ TEST(FindObjectCentroid, FindsEveryCubeFromAnEstimateOffByUpToTheSearchRadius) {
   }
 }
 
+// A goal cut short leaves the fingers down beside a cube (an exploration that crashed mid-search).
+// The next goal, for any other cube, lifts straight up before it moves over: nothing is swept.
+TEST(FindObjectCentroid, StartsWithTheFingersDownBesideACubeWithoutSweepingIt) {
+  const size_t cube_count = cubes_world(1).objects.size();
+  for (size_t other = 1; other < cube_count; ++other) {
+    sim::Simulation sim(cubes_world(1), 0);
+    testing::SimHand hand(sim);
+    const CentroidParameters p = parameters(sim.world());
+    // Fingertips 8 mm above the table, cube 0 between the pads, 3 mm from each.
+    const Vector3 first = sim.world().objects[0].centroid_in_base();
+    const Vector3 low(first.x(), first.y(), 0.008 + p.gripper.finger_length);
+    ASSERT_EQ(hand.move_to(robot::tool_pose_pointing_down(low + Vector3(0, 0, 0.1), p.yaw), 0.1),
+              MotionOutcome::kReached);
+    ASSERT_EQ(hand.set_gripper(0.025 + 2 * 0.003, false, 0.05), MotionOutcome::kReached);  // pads 3 mm off
+    ASSERT_EQ(hand.move_to(robot::tool_pose_pointing_down(low, p.yaw), 0.02), MotionOutcome::kReached);
+    ASSERT_FALSE(sim.disturbed(0));
+
+    const Vector3 truth = sim.world().objects[other].centroid_in_base();
+    const CentroidResult result = find_object_centroid(hand, truth, 0.025, p);
+    ASSERT_TRUE(result.found) << "cube " << other << ": " << result.message;
+    EXPECT_LT((result.centroid - truth).head<2>().norm(), 0.002) << "cube " << other;
+    for (size_t i = 0; i < sim.world().objects.size(); ++i) {
+      EXPECT_FALSE(sim.disturbed(i)) << "going for cube " << other << ", cube " << i << " moved "
+                                     << sim.world().objects[i].displacement();
+    }
+    EXPECT_EQ(sim.collisions(), 0u) << "going for cube " << other;
+  }
+}
+
 TEST(FindObjectCentroid, ReportsNotFoundWhenNothingIsThere) {
   sim::Simulation sim(cubes_world(1), 0);
   testing::SimHand hand(sim);

@@ -241,6 +241,22 @@ CentroidResult find_object_centroid(Hand& hand, const Vector3& estimate, double 
       0.5 * p.open_width + 0.5 * p.gripper.finger_thickness;  // tip sensor from the hand centre
   const double hazard = 0.5 * size;  // a surface this far above the table is something standing on it
   std::string last_failure = "not attempted";
+  {
+    // The hand may be anywhere: a goal cut short (a crashed exploration, a cancel) can leave the
+    // fingers down beside a cube. Straight up first, so that the move over the estimate does not
+    // sweep through what stands on the table.
+    Isometry3 up = hand.tool_pose();
+    const double clear_tool_z = estimate.z() + 0.5 * size + p.approach_height + 0.03 + p.gripper.finger_length;
+    if (up.translation().z() < clear_tool_z - 0.001) {
+      hand.report("lift", 0);
+      up.translation().z() = clear_tool_z;
+      const MotionOutcome outcome = hand.move_to(up, p.slow_speed * 2);
+      if (outcome != MotionOutcome::kReached) {
+        result.message = "could not lift the hand clear of the table first";
+        return result;
+      }
+    }
+  }
   for (int attempt = 0; attempt < p.max_attempts; ++attempt) {
     result.attempts = attempt + 1;
     Mover m(hand, estimate + rotation_z(p.yaw) * Vector3(start.first, start.second, 0.0), p, &result);
