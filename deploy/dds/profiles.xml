@@ -7,9 +7,18 @@
   Participant profiles
     lan        default: shared memory between processes on one host, UDPv4 (multicast discovery)
                to everything else on the LAN, so ROS 2 machines on the same domain see the topics.
-    loopback   one machine, nothing leaves it: shared memory plus UDPv4 on 127.0.0.1 only
-               (integration tests, the demo); peers configured like ROS 2 with
-               ROS_LOCALHOST_ONLY=1 see the topics.
+    loopback   one machine, nothing leaves it: UDPv4 on 127.0.0.1 only (integration tests, the
+               demo); peers configured like ROS 2 with ROS_LOCALHOST_ONLY=1 see the topics.
+               No shared memory, on purpose: in Fast DDS 2.9 (Debian 12) a participant killed
+               hard leaves its shared-memory port behind, a restarted one takes the same port
+               number, finds it dead and recreates it, and peers that had the old one open keep
+               writing into it: the restarted service silently hears nothing from them (about
+               one restart in three in scene_calibration_test; fixed upstream by Fast DDS PR
+               3639, not in 2.9.1). Large samples need socket buffers of 4 MiB
+               (net.core.rmem_max; tools/setup.sh raises it).
+    Shared memory (lan, local) is faster for clouds but has that restart hazard: after a
+    service crashes, restart the services that publish to it too, or use loopback-style
+    transports.
     local      one machine, shared memory only, whole clouds in one message (no 64 KB
                fragments): the lowest latency for large samples, invisible to UDP-only peers.
     Discovery server: for networks without multicast, keep "lan" and set
@@ -82,7 +91,6 @@
       <rtps>
         <useBuiltinTransports>false</useBuiltinTransports>
         <userTransports>
-          <transport_id>proxfusion_shm</transport_id>
           <transport_id>proxfusion_udp_loopback</transport_id>
         </userTransports>
         <builtin>

@@ -1,8 +1,9 @@
 // Table I across every service over loopback DDS: robot_sim, camera_capture, artag_extrinsics,
 // perception, finger_sensing, calibration, exploration and the coordinator, each its real
 // executable. One seed, three cubes verified: the corrected extrinsics must bring the vision
-// centroids much closer to the truth than the AR tag alone, without moving a cube. A second run
-// restarts the calibration service in the middle of the experiment.
+// centroids much closer to the truth than the AR tag alone, without moving a cube. Two more runs
+// kill the calibration service, and the exploration service in the middle of a goal, and restart
+// them.
 #include <google/protobuf/util/json_util.h>
 #include <gtest/gtest.h>
 
@@ -23,7 +24,8 @@ namespace ids = proxfusion_msgs::msg;
 struct Experiment {
   testing::TestSystem system;
   std::vector<ids::ExperimentProgress> progress;
-  Subscription progress_sub;
+  std::vector<ids::ExplorationFeedback> exploration_feedback;
+  Subscription progress_sub, feedback_sub;
 
   explicit Experiment(const std::string& name) : system(name) {
     const std::string dir = system.log_dir();
@@ -37,6 +39,9 @@ struct Experiment {
     progress_sub = system.node().subscribe<ids::ExperimentProgress>(
         "rt/experiment/progress", qos::kLatched, [this](const ids::ExperimentProgress& p) { progress.push_back(p); },
         SubscribeOptions{1024});
+    feedback_sub = system.node().subscribe<ids::ExplorationFeedback>(
+        "rt/exploration/feedback", qos::kCommand,
+        [this](const ids::ExplorationFeedback& f) { exploration_feedback.push_back(f); }, SubscribeOptions{1024});
     // A config of its own (repeated fields such as seeds append in an --override).
     const std::string config = system.write_file("coordinator.textproto", R"(
 service { instance: "test" }
@@ -116,6 +121,31 @@ TEST(SceneCalibration, RestartingTheCalibrationServiceMidwayLeavesTheResultWithi
   experiment.system.process("calibration").wait_for_exit(5s);
   experiment.start_calibration();
   expect_calibration_helped(experiment.finish());
+}
+
+TEST(SceneCalibration, KillingTheExplorationServiceMidGoalLeavesTheResultWithinBounds) {
+  Experiment experiment("scene_calibration_exploration_restart");
+  // After the first cube is in, wait for the second goal to be lowering the fingers to the table,
+  // then kill the exploration service: the goal dies with it, the arm stops where it is.
+  ASSERT_TRUE(experiment.system.wait_for([&] { return experiment.saw("measured", 1); }, 240s))
+      << experiment.system.logs();
+  const size_t before = experiment.exploration_feedback.size();
+  ASSERT_TRUE(experiment.system.wait_for(
+      [&] {
+        for (size_t i = before; i < experiment.exploration_feedback.size(); ++i) {
+          if (experiment.exploration_feedback[i].phase() == "descend") return true;
+        }
+        return false;
+      },
+      120s))
+      << experiment.system.logs();
+  experiment.system.process("exploration").send_signal(SIGKILL);
+  ASSERT_TRUE(experiment.system.process("exploration").wait_for_exit(5s));
+  experiment.system.start_service("exploration", "exploration", "exploration.textproto");
+  const pb::SceneCalibrationReport report = experiment.finish();
+  expect_calibration_helped(report);
+  ASSERT_EQ(report.runs_size(), 1);
+  EXPECT_EQ(report.runs(0).searches_failed(), 0u);  // the killed goal was sent again, not given up
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include <map>
 #include <mutex>
 #include <random>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -66,6 +67,13 @@ struct Board {
   std::vector<ids::DetectedObjectArray> objects;                      // recent
   std::map<std::string, ids::CalibrationResult> calibration_results;
   std::map<std::string, ids::ExplorationResult> exploration_results;
+  // The last heartbeat of each service instance: who is alive, and since when.
+  struct Incarnation {
+    int32_t pid = 0;
+    double uptime = 0.0;  // s
+  };
+  std::map<std::string, Incarnation> peers;
+  std::set<std::string> exploration_heard;  // goal ids the exploration service gave feedback on
   bool stopping = false;
 };
 
@@ -186,6 +194,11 @@ struct CoordinatorService::Impl {
     throw std::runtime_error("the calibration service does not answer (is it running?)");
   }
 
+  bool board_has_result(const std::string& id) {
+    std::lock_guard<std::mutex> lock(board.mutex);
+    return board.exploration_results.count(id) > 0;
+  }
+
   std::optional<ids::ExplorationResult> find_centroid(const Vector3& estimate, double size) {
     const auto& e = config.scene_calibration();
     for (uint32_t attempt = 0; attempt <= e.goal_retries(); ++attempt) {
@@ -197,7 +210,44 @@ struct CoordinatorService::Impl {
       goal.timeout(e.goal_timeout_s());
       const std::string id = goal.goal_id();
       publish_to(exploration_pub, goal, "the exploration service");
-      if (!wait_quietly(e.goal_timeout_s() + 10.0, [&] { return board.exploration_results.count(id) > 0; })) {
+      const std::string& peer = e.exploration_instance();
+      std::optional<Board::Incarnation> at_send;
+      {
+        std::lock_guard<std::mutex> lock(board.mutex);
+        if (auto it = board.peers.find(peer); it != board.peers.end()) at_send = it->second;
+      }
+      // A new pid, or an uptime below the one at send time: the instance that had the goal is gone.
+      // (Called under the board's lock. With no heartbeat before the send, the first one after it
+      // is the instance that has the goal.)
+      const auto restarted = [&] {
+        auto it = board.peers.find(peer);
+        if (it == board.peers.end()) return false;
+        if (!at_send) at_send = it->second;
+        return it->second.pid != at_send->pid || it->second.uptime + 1.0 < at_send->uptime;
+      };
+      // Sent again every 2 s until the service gives word of it: a goal written while the
+      // service's reader is not matched yet (just restarted) or is about to be dropped (died, its
+      // lease not expired) is lost. The service ignores a repeat of the goal it runs.
+      bool lost = false;
+      const auto heard = [&] {
+        return board.exploration_heard.count(id) > 0 || board.exploration_results.count(id) > 0;
+      };
+      for (int resend = 0; resend < 15 && !wait_quietly(2.0, [&] { return heard() || (lost = restarted()); });
+           ++resend) {
+        exploration_pub.publish(goal);
+      }
+      if (!lost) {
+        wait_quietly(e.goal_timeout_s() + 10.0, [&] {
+          lost = restarted();
+          return lost || board.exploration_results.count(id) > 0;
+        });
+      }
+      if (lost) {
+        context.diagnostics.count("exploration/restarted_during_goal");
+        PF_LOG(Warn) << peer << " restarted while it had goal " << id << "; sending it again";
+        continue;
+      }
+      if (!board_has_result(id)) {
         // A silent peer (crashed, restarted): cancel in case it is still at it, and retry.
         ids::ExplorationCancel cancel;
         cancel.goal_id(id);
@@ -601,6 +651,16 @@ CoordinatorService::CoordinatorService(ServiceContext& context, const pb::Coordi
   s.subs.push_back(context.node.subscribe<ids::CalibrationResult>(
       t.calibration_result(), qos::kCommand,
       [store, &b](const ids::CalibrationResult& m) { store([&] { b.calibration_results[m.goal_id()] = m; }); }));
+  s.subs.push_back(context.node.subscribe<ids::ServiceDiagnostics>(
+      t.diagnostics(), qos::kLatched,
+      [store, &b](const ids::ServiceDiagnostics& m) { store([&] {
+                                                        b.peers[m.instance()] = {m.pid(), m.uptime()};
+                                                      }); },
+      SubscribeOptions{256}));
+  s.subs.push_back(context.node.subscribe<ids::ExplorationFeedback>(
+      t.exploration_feedback(), qos::kCommand,
+      [store, &b](const ids::ExplorationFeedback& m) { store([&] { b.exploration_heard.insert(m.goal_id()); }); },
+      SubscribeOptions{256}));
   s.subs.push_back(context.node.subscribe<ids::ExplorationResult>(
       t.exploration_result(), qos::kCommand,
       [store, &b](const ids::ExplorationResult& m) { store([&] { b.exploration_results[m.goal_id()] = m; }); }));

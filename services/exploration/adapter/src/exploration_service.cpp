@@ -167,7 +167,9 @@ class DdsHand : public Hand {
   }
 
   Isometry3 tool_pose() override {
-    std::lock_guard<std::mutex> lock(mutex_);
+    // A service that has just started may get a goal before the arm's first state.
+    std::unique_lock<std::mutex> lock(mutex_);
+    wait(lock, config_.motion_timeout_s(), "the arm's state", [&] { return have_arm_; });
     return msgs::to_eigen(arm_.tool_pose());
   }
 
@@ -319,6 +321,16 @@ struct ExplorationService::Impl {
       result_pub.publish(result);  // not remembered: the same id may be retried later
     };
     if (goal.goal_id().empty()) return reject("goal without an id");
+    if (busy.load() && goal.goal_id() == active_goal) {
+      // The client sends a goal again until it hears of it (a goal written to a reader that was
+      // not matched yet is lost): acknowledge again, keep running it.
+      context.diagnostics.count("goals/repeated");
+      ids::ExplorationFeedback again;
+      again.goal_id(goal.goal_id());
+      again.status(ids::GoalStatus_Constants::ACCEPTED);
+      feedback_pub.publish(again);
+      return;
+    }
     if (busy.load()) return reject("busy with goal " + active_goal);
     if (goal.behavior() != ids::ExplorationGoal_Constants::FIND_OBJECT_CENTROID) {
       return reject("unknown behaviour " + std::to_string(goal.behavior()));
