@@ -103,6 +103,7 @@ struct DdsNode::Impl : public dds::DomainParticipantListener {
   void on_participant_discovery(dds::DomainParticipant*,
                                 eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
     using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
+    if (!options.log_peers) return;
     const char* what = nullptr;
     switch (info.status) {
       case Status::DISCOVERED_PARTICIPANT:

@@ -123,6 +123,7 @@ int main(int argc, char** argv) {
   };
   const std::string role = take("--role", "send");
   pf::DdsOptions options;
+  options.log_peers = false;
   options.profiles_file = take("--profiles", std::string(PROXFUSION_SOURCE_DIR) + "/deploy/dds/profiles.xml");
   options.participant_profile = take("--profile", "loopback");
   options.domain_id = static_cast<uint32_t>(std::stoul(take("--domain", std::to_string(100 + getpid() % 100))));

@@ -120,6 +120,7 @@ DdsNode& TestSystem::node() {
     options.profiles_file = profiles_file();
     options.participant_profile = "loopback";
     options.participant_name = "test/" + name_;
+    options.log_peers = false;  // the services log theirs
     node_ = std::make_unique<DdsNode>(options, executor_, diagnostics_);
   }
   return *node_;

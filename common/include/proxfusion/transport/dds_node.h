@@ -16,6 +16,7 @@ struct DdsOptions {
   std::string profiles_file;        ///< Fast DDS XML; empty: Fast DDS defaults only
   std::string participant_profile;  ///< e.g. "lan", "loopback"
   std::string participant_name;     ///< shown to other participants, e.g. "perception/cam0"
+  bool log_peers = true;            ///< log peers discovered and dropped (services); off for tools
 };
 
 /// Applies the environment overrides PROXFUSION_DOMAIN_ID, PROXFUSION_DDS_PROFILES and
