@@ -8,7 +8,7 @@
 # state persists in the `proxfusion-state` volume. The shared data folder (YCB meshes, PCL clouds)
 # is taken from ../shared/data beside the repository (PROXFUSION_SHARED_DATA overrides it) and
 # built into the images. Needs Docker Compose 2.17+ (build contexts).
-# A clean restart (docker compose restart/stop) is safe. After a crash, Fast DDS 2.9's shared
+# Restarts: after a crash (measured; a clean restart was not tested), Fast DDS 2.9's shared
 # memory can keep the restarted service from hearing the services that publish to it (see the
 # README, "Bad input and faults"): restart those too, or run without shared memory with
 # PROXFUSION_DDS_PROFILE=loopback (one host, UDP only; nothing reaches other machines).
