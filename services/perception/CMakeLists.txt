@@ -30,6 +30,7 @@ add_custom_command(
   OUTPUT "${PERCEPTION_MODELS_FILE}"
   COMMAND "${CMAKE_COMMAND}" -E make_directory "${CMAKE_BINARY_DIR}/share/proxfusion"
   COMMAND $<TARGET_FILE:proxfusion> build-models --spec "${PERCEPTION_MODEL_SPEC}" --out "${PERCEPTION_MODELS_FILE}"
+          --data-dir "${PROXFUSION_SHARED_DATA_DIR}"
   DEPENDS proxfusion "${PERCEPTION_MODEL_SPEC}"
           "${PROXFUSION_SHARED_DATA_DIR}/ycb/025_mug/mug_visual.obj"
           "${PROXFUSION_SHARED_DATA_DIR}/ycb/024_bowl/bowl_visual.obj"

@@ -1,8 +1,11 @@
-// proxfusion build-models [--spec FILE] [--out FILE]
+// proxfusion build-models [--spec FILE] [--out FILE] [--data-dir DIR]
 // Builds perception's model library from its recipe (a ModelLibrarySpec text file; default the
 // shipped deploy/config/perception_models.textproto) into one binary file (default the build
 // tree's share/proxfusion/perception_models.pb, where the shipped perception config finds it).
+// "${PROXFUSION_SHARED_DATA}" in the recipe's paths is --data-dir, else $PROXFUSION_SHARED_DATA,
+// else the build's shared data folder (-DPROXFUSION_SHARED_DATA_DIR).
 #include <chrono>
+#include <cstdlib>
 #include <iostream>
 
 #include "cli.h"
@@ -15,14 +18,17 @@ namespace proxfusion::cli {
 int run_build_models(Args args) {
   const std::string spec_path = take_option(args, "--spec", PROXFUSION_DEFAULT_MODEL_SPEC);
   const std::string out_path = take_option(args, "--out", PROXFUSION_DEFAULT_MODEL_LIBRARY);
+  const char* env_data = std::getenv("PROXFUSION_SHARED_DATA");
+  const std::string data_dir =
+      take_option(args, "--data-dir", env_data && *env_data ? env_data : PROXFUSION_DEFAULT_SHARED_DATA_DIR);
   if (!args.empty()) {
-    std::cerr << "usage: proxfusion build-models [--spec MODELS.textproto] [--out LIBRARY.pb]\n";
+    std::cerr << "usage: proxfusion build-models [--spec MODELS.textproto] [--out LIBRARY.pb] [--data-dir DIR]\n";
     return 2;
   }
   pb::ModelLibrarySpec spec;
   ConfigFile::load(spec_path, &spec);  // throws naming file, line and field
   const auto start = std::chrono::steady_clock::now();
-  const perception::ModelLibrary library = perception::build_library(spec, directory_of(spec_path));
+  const perception::ModelLibrary library = perception::build_library(spec, directory_of(spec_path), data_dir);
   perception::save_library(library, out_path);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   for (const perception::Model& model : library.models) {

@@ -173,7 +173,13 @@ void measure_body(Model* model) {
   model->body_axis_point = Vector3(centre.x(), centre.y(), z0);
 }
 
-ModelLibrary build_library(const pb::ModelLibrarySpec& spec, const std::string& spec_dir) {
+ModelLibrary build_library(const pb::ModelLibrarySpec& spec, const std::string& spec_dir,
+                           const std::string& shared_data_dir) {
+  const auto locate = [&](const std::string& raw) {
+    static const std::string token = "${PROXFUSION_SHARED_DATA}";
+    if (raw.rfind(token, 0) == 0) return shared_data_dir + raw.substr(token.size());
+    return resolve_path(spec_dir, raw);
+  };
   ModelLibrary library;
   library.features.normal_radius_m = spec.normal_radius_m();
   library.features.descriptor_radius_m = spec.descriptor_radius_m();
@@ -197,7 +203,7 @@ ModelLibrary build_library(const pb::ModelLibrarySpec& spec, const std::string& 
     try {
       switch (source.shape_case()) {
         case pb::ModelSource::kMeshFile: {
-          const std::string path = resolve_path(spec_dir, source.mesh_file());
+          const std::string path = locate(source.mesh_file());
           model = build_mesh_model(source.name(), load_obj(path, source.scale()), views, library, source.has_handle(),
                                    source.keypoint_spacing_m());
           model.source = path;
@@ -212,7 +218,7 @@ ModelLibrary build_library(const pb::ModelLibrarySpec& spec, const std::string& 
           break;
         }
         case pb::ModelSource::kPcdFile: {
-          const std::string path = resolve_path(spec_dir, source.pcd_file());
+          const std::string path = locate(source.pcd_file());
           Eigen::Vector3f origin = Eigen::Vector3f::Zero();
           const Cloud cloud = load_pcd(path, &origin);
           Points view;

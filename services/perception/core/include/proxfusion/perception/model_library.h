@@ -65,8 +65,11 @@ class LibraryError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// Builds every model of `spec`; files are relative to `spec_dir`. Throws LibraryError.
-ModelLibrary build_library(const pb::ModelLibrarySpec& spec, const std::string& spec_dir);
+/// Builds every model of `spec`. A file path that starts with "${PROXFUSION_SHARED_DATA}" is in
+/// `shared_data_dir` (the scene files' convention); other relative paths are relative to
+/// `spec_dir`. Throws LibraryError.
+ModelLibrary build_library(const pb::ModelLibrarySpec& spec, const std::string& spec_dir,
+                           const std::string& shared_data_dir);
 void save_library(const ModelLibrary& library, const std::string& path);
 /// Throws LibraryError naming the file when it is missing, unreadable or inconsistent.
 ModelLibrary load_library(const std::string& path);
