@@ -486,56 +486,31 @@ std::array<uint32_t, robot::kSensorCount> Simulation::sample_fingers() {
 
 std::vector<RenderItem> Simulation::robot_items() const {
   std::vector<RenderItem> items;
+  // Robot parts are closed, outward-wound meshes: single-sided, all with the robot's id.
+  const auto add = [&items](const TriangleMesh& mesh, const Isometry3& X_BaseItem, const Eigen::Vector3f& color,
+                            int id = kIdRobot) -> RenderItem& {
+    RenderItem item;
+    item.mesh = &mesh;
+    item.X_BaseItem = X_BaseItem;
+    item.color = color;
+    item.id = id;
+    item.double_sided = false;
+    items.push_back(item);
+    return items.back();
+  };
   const Eigen::Vector3f dark(0.15f, 0.15f, 0.17f), red(0.65f, 0.1f, 0.1f), pad(0.25f, 0.25f, 0.25f);
-  RenderItem palm;
-  palm.mesh = &palm_mesh_;
-  palm.X_BaseItem = X_BaseTool_;
-  palm.color = dark;
-  palm.id = kIdRobot;
-  palm.double_sided = false;
-  items.push_back(palm);
-  for (const auto& box : finger_boxes(X_BaseTool_, width_)) {
-    RenderItem finger;
-    finger.mesh = &finger_mesh_;
-    finger.X_BaseItem = box.X_BaseFinger;
-    finger.color = pad;
-    finger.id = kIdRobot;
-    finger.double_sided = false;
-    items.push_back(finger);
-  }
+  add(palm_mesh_, X_BaseTool_, dark);
+  for (const auto& box : finger_boxes(X_BaseTool_, width_)) add(finger_mesh_, box.X_BaseFinger, pad);
   const Isometry3 X_BaseWrist = X_BaseTool_ * world_.robot.gripper.X_WristTool.inverse();
-  RenderItem wrist;
-  wrist.mesh = &wrist_mesh_;
-  wrist.X_BaseItem = X_BaseWrist;
-  wrist.color = red;
-  wrist.id = kIdRobot;
-  wrist.double_sided = false;
-  items.push_back(wrist);
+  add(wrist_mesh_, X_BaseWrist, red);
   // The forearm leaves the wrist upwards and back towards the robot's base.
   const Vector3 wrist_origin = X_BaseWrist.translation();
-  RenderItem forearm;
-  forearm.mesh = &forearm_mesh_;
-  forearm.X_BaseItem = frame_along(wrist_origin + Vector3(0, 0, 0.035), wrist_origin + kForearmOffset);
-  forearm.color = red;
-  forearm.id = kIdRobot;
-  forearm.double_sided = false;
-  items.push_back(forearm);
+  add(forearm_mesh_, frame_along(wrist_origin + Vector3(0, 0, 0.035), wrist_origin + kForearmOffset), red);
   const Isometry3 X_BaseTag = X_BaseWrist * world_.tag.X_WristTag_true;
-  RenderItem plate;
-  plate.mesh = &tag_plate_;
-  plate.X_BaseItem = X_BaseTag;
-  plate.color = Eigen::Vector3f(0.85f, 0.85f, 0.85f);
-  plate.id = kIdRobot;
-  plate.double_sided = false;
-  items.push_back(plate);
-  RenderItem tag;
-  tag.mesh = &tag_quad_;
-  tag.X_BaseItem = X_BaseTag;
-  tag.id = kIdTag;
+  add(tag_plate_, X_BaseTag, Eigen::Vector3f(0.85f, 0.85f, 0.85f));
+  RenderItem& tag = add(tag_quad_, X_BaseTag, RenderItem().color, kIdTag);  // colour from the bitmap
   tag.tag = &tag_bitmap_;
   tag.tag_size = world_.tag.size;
-  tag.double_sided = false;
-  items.push_back(tag);
   return items;
 }
 
