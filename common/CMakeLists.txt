@@ -8,7 +8,7 @@
 
 proxfusion_add_library(proxfusion_common
   SOURCES src/log.cpp src/config.cpp src/geometry.cpp src/executor.cpp src/diagnostics.cpp src/stop_signal.cpp
-          src/shm_cleanup.cpp
+          src/shm_cleanup.cpp src/filesystem.cpp src/durable_store.cpp
   PUBLIC_LINK Eigen3::Eigen Threads::Threads
   PRIVATE_LINK proxfusion_proto)
 
@@ -19,7 +19,7 @@ proxfusion_add_library(proxfusion_robot_model
   PRIVATE_LINK proxfusion_proto)
 
 proxfusion_add_library(proxfusion_transport
-  SOURCES src/node.cpp src/fake_node.cpp src/convert.cpp src/validate.cpp
+  SOURCES src/node.cpp src/fake_node.cpp src/convert.cpp src/validate.cpp src/goal_protocol.cpp
   PUBLIC_LINK proxfusion_common proxfusion_idl)
 
 proxfusion_add_library(proxfusion_dds
@@ -35,12 +35,12 @@ target_compile_definitions(proxfusion_idlcodec PRIVATE PROXFUSION_IDL_DIRS="${id
 if(PROXFUSION_BUILD_TESTS)
   proxfusion_add_test(common_core_test
     SOURCES test/config_test.cpp test/executor_test.cpp test/geometry_test.cpp test/time_series_test.cpp
-            test/diagnostics_test.cpp test/shm_cleanup_test.cpp
+            test/diagnostics_test.cpp test/shm_cleanup_test.cpp test/durable_store_test.cpp
     LINK proxfusion_common proxfusion_proto
     LABELS unit)
   proxfusion_add_test(robot_model_test SOURCES test/gripper_model_test.cpp LINK proxfusion_robot_model LABELS unit)
   proxfusion_add_test(transport_test
-    SOURCES test/fake_node_test.cpp test/validate_test.cpp test/convert_test.cpp
+    SOURCES test/fake_node_test.cpp test/validate_test.cpp test/convert_test.cpp test/goal_protocol_test.cpp
     LINK proxfusion_transport
     LABELS unit)
   proxfusion_add_test(idlcodec_test

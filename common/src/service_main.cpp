@@ -151,7 +151,7 @@ int run_service(int argc, char** argv, const std::string& service, gp::Message* 
   Heartbeat heartbeat(*node, service, settings.instance(), settings.heartbeat_period_s());
   std::shared_ptr<void> instance;
   // Services keep a reference to the context: it lives until they are destroyed, below.
-  ServiceContext context{service, settings.instance(), config_path, executor, diagnostics, *node, *config_file};
+  ServiceContext context{service, settings.instance(), config_path, executor, diagnostics, *node, *config_file, 0};
   try {
     instance = make_service(context);
   } catch (const ConfigError& error) {
@@ -172,7 +172,7 @@ int run_service(int argc, char** argv, const std::string& service, gp::Message* 
   // The executor is stopped; publish the last heartbeat directly.
   heartbeat.publish_now();
   instance.reset();
-  return 0;
+  return context.exit_code;
 }
 
 }  // namespace proxfusion

@@ -1,6 +1,6 @@
 # calibration: the camera-to-robot correction from vision/touch centroid pairs, persisted.
 proxfusion_add_library(calibration_core
-  SOURCES core/src/correction.cpp core/src/state_store.cpp
+  SOURCES core/src/correction.cpp
   PUBLIC_INCLUDE "${CMAKE_CURRENT_SOURCE_DIR}/core/include"
   PUBLIC_LINK proxfusion_common proxfusion_proto)
 
@@ -11,7 +11,7 @@ proxfusion_add_library(calibration_adapter
 proxfusion_add_service(calibration SOURCES main.cpp LINK calibration_adapter)
 
 if(PROXFUSION_BUILD_TESTS)
-  proxfusion_add_test(calibration_core_test SOURCES test/correction_test.cpp test/state_store_test.cpp
+  proxfusion_add_test(calibration_core_test SOURCES test/correction_test.cpp
     LINK calibration_core LABELS unit)
   proxfusion_add_test(calibration_service_test SOURCES test/calibration_service_test.cpp
     LINK calibration_adapter LABELS unit)

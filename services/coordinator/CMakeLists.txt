@@ -1,6 +1,6 @@
 # coordinator: sequences the experiments across the services and writes the reports.
 proxfusion_add_library(coordinator_core
-  SOURCES core/src/scene_calibration_report.cpp core/src/cube_selection.cpp
+  SOURCES core/src/scene_calibration_report.cpp core/src/cube_selection.cpp core/src/scene_calibration.cpp
   PUBLIC_INCLUDE "${CMAKE_CURRENT_SOURCE_DIR}/core/include"
   PUBLIC_LINK proxfusion_common proxfusion_proto
   PRIVATE_LINK opencv_core opencv_imgproc opencv_imgcodecs)
@@ -13,5 +13,6 @@ proxfusion_add_service(coordinator SOURCES main.cpp LINK coordinator_adapter)
 
 if(PROXFUSION_BUILD_TESTS)
   proxfusion_add_test(coordinator_core_test SOURCES test/scene_calibration_report_test.cpp test/cube_selection_test.cpp
-    LINK coordinator_core LABELS unit)
+    test/scene_calibration_test.cpp
+    LINK coordinator_core calibration_core LABELS unit)
 endif()

@@ -50,7 +50,7 @@ struct Chain {
   void send(const std::string& id, const Vector3& estimate) {
     ids::ExplorationGoal goal;
     goal.goal_id(id);
-    goal.behavior(ids::ExplorationGoal_Constants::FIND_OBJECT_CENTROID);
+    goal.behavior("find_object_centroid");
     goal.estimate(msgs::to_point(estimate));
     goal.object_size(0.025);
     goals.publish(goal);
@@ -69,7 +69,9 @@ TEST(ExplorationIntegration, FindsCubeCentroidsFromOffsetEstimatesWithoutPushing
     ASSERT_TRUE(chain.system.wait_for([&] { return chain.results.count(id) > 0; }, 120s)) << chain.system.logs();
     const auto& result = chain.results[id];
     ASSERT_EQ(result.status(), ids::GoalStatus_Constants::SUCCEEDED) << result.message() << "\n" << chain.system.logs();
-    const Vector3 found = msgs::to_eigen(result.centroid());
+    ASSERT_EQ(result.points().size(), 1u);
+    ASSERT_EQ(result.points()[0].name(), "centroid");
+    const Vector3 found = msgs::to_eigen(result.points()[0].point());
     std::cout << cube.id() << ": touched centroid error " << 1000 * (found - truth).norm() << " mm ("
               << (found - truth).transpose() * 1000 << ") after " << result.attempts() << " attempt(s), "
               << result.duration() << " s of robot time\n";
@@ -105,6 +107,20 @@ TEST(ExplorationIntegration, ACancelledGoalEndsCanceledAndTheNextGoalRuns) {
   chain.send("after", truth);
   ASSERT_TRUE(chain.system.wait_for([&] { return chain.results.count("after") > 0; }, 120s)) << chain.system.logs();
   EXPECT_EQ(chain.results["after"].status(), ids::GoalStatus_Constants::SUCCEEDED) << chain.results["after"].message();
+}
+
+TEST(ExplorationIntegration, AnUnknownBehaviourIsRejectedNamingTheKnownOnes) {
+  Chain chain("exploration_unknown");
+  ASSERT_TRUE(chain.ready()) << chain.system.logs();
+  ids::ExplorationGoal goal;
+  goal.goal_id("unknown-1");
+  goal.behavior("juggle");
+  chain.goals.publish(goal);
+  ASSERT_TRUE(chain.system.wait_for([&] { return chain.results.count("unknown-1") > 0; }, 20s)) << chain.system.logs();
+  const auto& result = chain.results["unknown-1"];
+  EXPECT_EQ(result.status(), ids::GoalStatus_Constants::REJECTED);
+  EXPECT_NE(result.message().find("unknown behaviour 'juggle'"), std::string::npos) << result.message();
+  EXPECT_NE(result.message().find("find_object_centroid"), std::string::npos) << result.message();
 }
 
 }  // namespace

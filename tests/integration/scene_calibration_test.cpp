@@ -27,7 +27,9 @@ struct Experiment {
   std::vector<ids::ExplorationFeedback> exploration_feedback;
   Subscription progress_sub, feedback_sub;
 
-  explicit Experiment(const std::string& name) : system(name) {
+  std::string coordinator_config;
+
+  explicit Experiment(const std::string& name, const std::string& seeds = "seeds: 7") : system(name) {
     const std::string dir = system.log_dir();
     system.start_service("robot_sim", "robot_sim", "robot_sim.textproto");
     system.start_service("camera_capture", "camera_capture", "camera_capture.textproto");
@@ -43,10 +45,10 @@ struct Experiment {
         "rt/exploration/feedback", qos::kCommand,
         [this](const ids::ExplorationFeedback& f) { exploration_feedback.push_back(f); }, SubscribeOptions{1024});
     // A config of its own (repeated fields such as seeds append in an --override).
-    const std::string config = system.write_file("coordinator.textproto", R"(
+    coordinator_config = system.write_file("coordinator.textproto", R"(
 service { instance: "test" }
 scene_calibration {
-  seeds: 7
+  )" + seeds + R"(
   cubes_to_verify: 3
   cube_size: 0.025
   tag_pose_position { x: 0.55 y: 0.0 z: 0.25 }
@@ -58,17 +60,19 @@ exit_when_done: true
 report_dir: ")" + dir + R"(/reports"
 state_dir: ")" + dir + R"(/state"
 )");
-    system.start("coordinator", "coordinator", {"--config", config});
+    start_coordinator();
   }
+
+  void start_coordinator() { system.start("coordinator", "coordinator", {"--config", coordinator_config}); }
 
   void start_calibration() {
     system.start_service("calibration", "calibration", "calibration.textproto",
                          "state_dir: \"" + system.log_dir() + "/state\"\n");
   }
 
-  bool saw(const std::string& phase, uint32_t step) const {
+  bool saw(const std::string& phase, uint32_t step, uint32_t seed_index = 0) const {
     for (const auto& p : progress) {
-      if (p.phase() == phase && p.step() >= step) return true;
+      if (p.phase() == phase && p.step() >= step && p.seed_index() == seed_index) return true;
     }
     return false;
   }
@@ -94,6 +98,8 @@ state_dir: ")" + dir + R"(/state"
 
 void expect_calibration_helped(const pb::SceneCalibrationReport& report) {
   ASSERT_GE(report.rows_size(), 4) << report.DebugString();
+  EXPECT_EQ(report.failed_seeds_size(), 0) << report.DebugString();
+  EXPECT_EQ(report.seeds_completed(), static_cast<uint32_t>(report.seeds_size()));
   const double before = report.rows(0).mean_offset_cm();
   const double after = report.rows(3).mean_offset_cm();
   std::cout << "one seed: offset " << before << " cm before, " << report.rows(1).mean_offset_cm()
@@ -146,6 +152,26 @@ TEST(SceneCalibration, KillingTheExplorationServiceMidGoalLeavesTheResultWithinB
   expect_calibration_helped(report);
   ASSERT_EQ(report.runs_size(), 1);
   EXPECT_EQ(report.runs(0).searches_failed(), 0u);  // the killed goal was sent again, not given up
+}
+
+TEST(SceneCalibration, KillingTheCoordinatorMidSeedStillReportsEverySeed) {
+  Experiment experiment("scene_calibration_coordinator_restart", "seeds: [7, 8]");
+  // During the second seed, after its first cube is in, kill the coordinator and start it again:
+  // it must skip seed 7 (persisted), run seed 8 again from its start with goal ids its
+  // predecessor never used, and report both seeds.
+  ASSERT_TRUE(experiment.system.wait_for([&] { return experiment.saw("measured", 1, 1); }, 300s))
+      << experiment.system.logs();
+  experiment.system.process("coordinator").send_signal(SIGKILL);
+  ASSERT_TRUE(experiment.system.process("coordinator").wait_for_exit(5s));
+  experiment.progress.clear();
+  experiment.start_coordinator();
+  const pb::SceneCalibrationReport report = experiment.finish();
+  expect_calibration_helped(report);
+  ASSERT_EQ(report.runs_size(), 2) << report.DebugString();
+  EXPECT_EQ(report.runs(0).seed(), 7u);
+  EXPECT_EQ(report.runs(1).seed(), 8u);
+  EXPECT_EQ(report.runs(1).attempts(), 2u) << "the try the first coordinator died in counts";
+  EXPECT_TRUE(experiment.saw("skipped", 0, 0)) << "seed 7 was not run again";
 }
 
 }  // namespace

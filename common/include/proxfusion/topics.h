@@ -56,6 +56,9 @@ inline constexpr const char* kExplorationFeedback = "rt/exploration/feedback";
 inline constexpr const char* kExplorationResult = "rt/exploration/result";
 inline constexpr const char* kExplorationCancel = "rt/exploration/cancel";
 
+// every service's heartbeat
+inline constexpr const char* kDiagnostics = "rt/proxfusion/diagnostics";  // ServiceDiagnostics, keyed by instance
+
 // coordinator
 inline constexpr const char* kExperimentProgress = "rt/experiment/progress";  // ExperimentProgress
 

@@ -4,6 +4,7 @@
 
 #include <random>
 
+#include "exploration.pb.h"
 #include "sim_hand.h"
 
 namespace proxfusion::exploration {
@@ -85,6 +86,67 @@ TEST(FindObjectCentroid, ReportsNotFoundWhenNothingIsThere) {
   EXPECT_FALSE(result.found);
   EXPECT_NE(result.message.find("never saw"), std::string::npos) << result.message;
   EXPECT_EQ(sim.collisions(), 0u);
+}
+
+}  // namespace
+}  // namespace proxfusion::exploration
+
+namespace proxfusion::exploration {
+namespace {
+
+TEST(FindObjectCentroidBehaviour, TheStructsDefaultsAreTheSchemas) {
+  const CentroidParameters schema = centroid_parameters(pb::ExplorationConfig());
+  const CentroidParameters code;
+  EXPECT_EQ(schema.open_width, code.open_width);
+  EXPECT_EQ(schema.search_radius, code.search_radius);
+  EXPECT_EQ(schema.eps_table, code.eps_table);
+  EXPECT_EQ(schema.eps_cube, code.eps_cube);
+  EXPECT_EQ(schema.approach_height, code.approach_height);
+  EXPECT_EQ(schema.fast_speed, code.fast_speed);
+  EXPECT_EQ(schema.slow_speed, code.slow_speed);
+  EXPECT_EQ(schema.coarse_step, code.coarse_step);
+  EXPECT_EQ(schema.fine_step, code.fine_step);
+  EXPECT_EQ(schema.edge_gap, code.edge_gap);
+  EXPECT_EQ(schema.edge_step, code.edge_step);
+  EXPECT_EQ(schema.centre_tolerance, code.centre_tolerance);
+  EXPECT_EQ(schema.max_attempts, code.max_attempts);
+  EXPECT_EQ(schema.sweep_margin, code.sweep_margin);
+  EXPECT_EQ(schema.max_steps, code.max_steps);
+}
+
+TEST(BehaviourRegistry, FindsBehavioursByIdAndRejectsUnknownOnesAndBadRequests) {
+  BehaviourRegistry registry;
+  registry.add(std::make_unique<FindObjectCentroidBehaviour>(CentroidParameters{}));
+  EXPECT_THROW(registry.add(std::make_unique<FindObjectCentroidBehaviour>(CentroidParameters{})), std::logic_error);
+  BehaviourRequest request;
+  request.behaviour = "find_object_centroid";
+  request.object_size = 0.025;
+  EXPECT_EQ(check_request(registry, request), "");
+  request.object_size = 0.5;
+  EXPECT_EQ(check_request(registry, request), "object size must be in (0, 0.2) m");
+  request.object_size = 0.025;
+  request.parameters["yaw"] = std::nan("");
+  EXPECT_EQ(check_request(registry, request), "parameter 'yaw' is not finite");
+  request.behaviour = "juggle";
+  EXPECT_EQ(check_request(registry, request), "unknown behaviour 'juggle' (known: find_object_centroid)");
+}
+
+TEST(FindObjectCentroidBehaviour, RunsThroughTheRegistryAndNamesItsResults) {
+  sim::Simulation sim(cubes_world(1), 0);
+  testing::SimHand hand(sim);
+  BehaviourRegistry registry;
+  registry.add(std::make_unique<FindObjectCentroidBehaviour>(parameters(sim.world())));
+  BehaviourRequest request;
+  request.behaviour = "find_object_centroid";
+  request.object_size = 0.025;
+  const Vector3 truth = sim.world().objects[0].centroid_in_base();
+  request.estimate = truth + Vector3(0.01, -0.01, 0.0);
+  const BehaviourOutcome outcome = registry.find(request.behaviour)->run(hand, request);
+  ASSERT_TRUE(outcome.succeeded) << outcome.message;
+  ASSERT_EQ(outcome.points.count("centroid"), 1u);
+  EXPECT_LT((outcome.points.at("centroid") - truth).norm(), 0.003);
+  EXPECT_EQ(outcome.contact_points.size(), 4u);
+  EXPECT_EQ(outcome.values.count("table_height"), 1u);
 }
 
 }  // namespace

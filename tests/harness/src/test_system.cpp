@@ -1,5 +1,6 @@
 #include "proxfusion/testing/test_system.h"
 
+#include "proxfusion/common/filesystem.h"
 #include "proxfusion/common/shm_cleanup.h"
 
 #include <fcntl.h>
@@ -23,13 +24,6 @@ namespace {
 
 std::string profiles_file() { return source_dir() + "/deploy/dds/profiles.xml"; }
 
-void make_dirs(const std::string& path) {
-  std::string partial;
-  for (size_t i = 0; i <= path.size(); ++i) {
-    if ((i == path.size() || path[i] == '/') && !partial.empty()) mkdir(partial.c_str(), 0755);
-    if (i < path.size()) partial.push_back(path[i]);
-  }
-}
 
 }  // namespace
 

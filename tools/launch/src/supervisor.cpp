@@ -1,10 +1,12 @@
 #include "proxfusion/launch/supervisor.h"
 
+#include "proxfusion/common/filesystem.h"
 #include "proxfusion/common/shm_cleanup.h"
 
 #include <signal.h>
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <chrono>
 #include <ctime>
 #include <fstream>
@@ -35,15 +37,6 @@ std::string join_path(const std::string& dir, const std::string& path) {
   return dir + "/" + path;
 }
 
-void make_dirs(const std::string& path) {
-  std::string partial;
-  for (size_t i = 0; i <= path.size(); ++i) {
-    if (i == path.size() || path[i] == '/') {
-      if (!partial.empty()) mkdir(partial.c_str(), 0755);
-    }
-    if (i < path.size()) partial.push_back(path[i]);
-  }
-}
 
 std::string now_text() {
   const std::time_t t = std::time(nullptr);
@@ -136,8 +129,10 @@ int Supervisor::run() {
                           entry.spec.name() + " left");
         }
       }
-      const bool restart = entry.spec.restart() == pb::LaunchService::ALWAYS ||
-                           (entry.spec.restart() == pb::LaunchService::ON_FAILURE && failed);
+      const bool final_word = std::find(entry.spec.final_exit_codes().begin(), entry.spec.final_exit_codes().end(),
+                                        code) != entry.spec.final_exit_codes().end();
+      const bool restart = !final_word && (entry.spec.restart() == pb::LaunchService::ALWAYS ||
+                                           (entry.spec.restart() == pb::LaunchService::ON_FAILURE && failed));
       const bool may_restart = restart && entry.restarts < static_cast<int>(entry.spec.max_restarts());
       // A service that ends the system does so when it finishes, or fails for good.
       if (entry.spec.exit_ends_system() && (!failed || !may_restart)) {

@@ -24,6 +24,7 @@
 #include "proxfusion/common/config.h"
 #include "proxfusion/common/diagnostics.h"
 #include "proxfusion/common/executor.h"
+#include "proxfusion/topics.h"
 #include "proxfusion/transport/node.h"
 
 namespace google::protobuf {
@@ -40,6 +41,8 @@ struct ServiceContext {
   Diagnostics& diagnostics;
   Node& node;
   const ConfigFile& config_file;  ///< for service-specific checks: config_file.fail("field", "why")
+  /// What run_service returns once the executor stops (0 unless the service says otherwise).
+  int exit_code = 0;
 };
 
 using ServiceFactory = std::function<std::shared_ptr<void>(ServiceContext& context)>;
@@ -60,6 +63,6 @@ class Heartbeat {
 };
 
 /// Topic of the heartbeats.
-inline constexpr const char* kDiagnosticsTopic = "rt/proxfusion/diagnostics";
+inline constexpr const char* kDiagnosticsTopic = topics::kDiagnostics;
 
 }  // namespace proxfusion

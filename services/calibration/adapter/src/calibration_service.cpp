@@ -2,18 +2,18 @@
 
 #include <cmath>
 #include <cstdlib>
-#include <deque>
-#include <map>
 
 #include "proxfusion/calibration/correction.h"
-#include "proxfusion/calibration/state_store.h"
+#include "proxfusion/common/durable_store.h"
 #include "proxfusion/common/log.h"
 #include "proxfusion/msgs/convert.h"
+#include "proxfusion/transport/goal_protocol.h"
 #include "proxfusion/transport/qos.h"
 
 namespace proxfusion::calibration {
 
 namespace ids = proxfusion_msgs::msg;
+using Server = GoalServer<ids::CalibrationGoal, ids::CalibrationFeedback, ids::CalibrationResult, ids::CalibrationCancel>;
 
 namespace {
 
@@ -40,7 +40,7 @@ std::string state_folder(const pb::CalibrationConfig& config) {
 struct CalibrationService::Impl {
   ServiceContext& context;
   pb::CalibrationConfig config;
-  StateStore store;
+  DurableStore store;
   std::vector<CentroidPair> pairs;
   uint32_t revision = 0;
   bool have_raw = false;
@@ -48,14 +48,11 @@ struct CalibrationService::Impl {
   StampNs raw_stamp = 0;
   std::string camera_frame = "camera_color_optical_frame";
   Correction correction;
-  std::map<std::string, ids::CalibrationResult> results_by_goal;
-  std::deque<std::string> goal_order;  // bounded memory of answered goals
 
   Publisher<geometry_msgs::msg::TransformStamped> corrected_pub;
   Publisher<ids::CalibrationStatus> status_pub;
-  Publisher<ids::CalibrationFeedback> feedback_pub;
-  Publisher<ids::CalibrationResult> result_pub;
-  Subscription raw_sub, goal_sub, cancel_sub;
+  Subscription raw_sub;
+  std::unique_ptr<Server> server;
 
   Impl(ServiceContext& ctx, const pb::CalibrationConfig& cfg)
       : context(ctx), config(cfg), store(state_folder(cfg) + "/calibration.state.textproto") {}
@@ -71,14 +68,14 @@ struct CalibrationService::Impl {
     pb::CalibrationState state;
     std::string why;
     switch (store.load(&state, &why)) {
-      case StateStore::LoadStatus::kMissing:
+      case DurableStore::LoadStatus::kMissing:
         PF_LOG(Info) << "no calibration state at " << store.path() << ": starting without a correction";
         return;
-      case StateStore::LoadStatus::kCorruptMovedAside:
+      case DurableStore::LoadStatus::kCorruptMovedAside:
         context.diagnostics.count("state/corrupt");
         PF_LOG(Error) << why << "; starting without a correction";
         return;
-      case StateStore::LoadStatus::kLoaded:
+      case DurableStore::LoadStatus::kLoaded:
         break;
     }
     for (const auto& p : state.pair()) {
@@ -170,73 +167,48 @@ struct CalibrationService::Impl {
     recompute_and_publish();
   }
 
-  void answer(const ids::CalibrationResult& result) {
-    results_by_goal[result.goal_id()] = result;
-    goal_order.push_back(result.goal_id());
-    while (goal_order.size() > 256) {
-      results_by_goal.erase(goal_order.front());
-      goal_order.pop_front();
-    }
-    result_pub.publish(result);
-  }
-
-  void on_goal(const ids::CalibrationGoal& goal) {
-    const auto seen = results_by_goal.find(goal.goal_id());
-    if (seen != results_by_goal.end()) {
-      context.diagnostics.count("goals/repeated");
-      result_pub.publish(seen->second);
-      return;
-    }
-    ids::CalibrationFeedback feedback;
-    feedback.goal_id(goal.goal_id());
-    feedback.status(ids::GoalStatus_Constants::ACCEPTED);
-    ids::CalibrationResult result;
-    result.header(msgs::make_header(raw_stamp, "base"));
-    result.goal_id(goal.goal_id());
-    const auto reject = [&](const std::string& why) {
-      context.diagnostics.count("goals/rejected");
-      PF_LOG_THROTTLED(Warn, 2.0) << "calibration goal " << goal.goal_id() << " rejected: " << why;
-      result.status(ids::GoalStatus_Constants::REJECTED);
-      result.message(why);
-      answer(result);
-    };
-    if (goal.goal_id().empty()) return reject("goal without an id");
+  // Why a goal cannot be applied (it is rejected and nothing changes), or empty.
+  static std::string check(const ids::CalibrationGoal& goal) {
     switch (goal.command()) {
-      case ids::CalibrationGoal_Constants::ADD_PAIRS: {
-        if (goal.pairs().empty()) return reject("ADD_PAIRS without pairs");
+      case ids::CalibrationGoal_Constants::ADD_PAIRS:
+        if (goal.pairs().empty()) return "ADD_PAIRS without pairs";
         for (const auto& p : goal.pairs()) {
           if (!finite(p.vision_centroid_camera()) || !finite(p.touch_centroid_base())) {
-            return reject("pair '" + p.object_id() + "' is not finite");
+            return "pair '" + p.object_id() + "' is not finite";
           }
         }
-        feedback_pub.publish(feedback);
-        for (const auto& p : goal.pairs()) {
-          CentroidPair pair{p.object_id(), msgs::to_eigen(p.vision_centroid_camera()),
-                            msgs::to_eigen(p.touch_centroid_base())};
-          bool replaced = false;
-          for (auto& held : pairs) {
-            if (!pair.object_id.empty() && held.object_id == pair.object_id) {
-              held = pair;
-              replaced = true;
-            }
-          }
-          if (!replaced) pairs.push_back(pair);
-        }
-        break;
-      }
+        return "";
       case ids::CalibrationGoal_Constants::CLEAR:
-        feedback_pub.publish(feedback);
-        pairs.clear();
-        break;
       case ids::CalibrationGoal_Constants::RECOMPUTE:
-        feedback_pub.publish(feedback);
-        break;
+        return "";
       default:
-        return reject("unknown command " + std::to_string(goal.command()));
+        return "unknown command " + std::to_string(goal.command());
+    }
+  }
+
+  // Applies a checked goal (on the executor thread, like every other change of the state).
+  ids::CalibrationResult apply(const ids::CalibrationGoal& goal) {
+    if (goal.command() == ids::CalibrationGoal_Constants::ADD_PAIRS) {
+      for (const auto& p : goal.pairs()) {
+        CentroidPair pair{p.object_id(), msgs::to_eigen(p.vision_centroid_camera()),
+                          msgs::to_eigen(p.touch_centroid_base())};
+        bool replaced = false;
+        for (auto& held : pairs) {
+          if (!pair.object_id.empty() && held.object_id == pair.object_id) {
+            held = pair;
+            replaced = true;
+          }
+        }
+        if (!replaced) pairs.push_back(pair);
+      }
+    } else if (goal.command() == ids::CalibrationGoal_Constants::CLEAR) {
+      pairs.clear();
     }
     ++revision;
     persist();
     recompute_and_publish();
+    ids::CalibrationResult result;
+    result.header(msgs::make_header(raw_stamp, "base"));
     result.status(ids::GoalStatus_Constants::SUCCEEDED);
     result.update(to_msg(correction.type));
     result.pair_count(static_cast<uint32_t>(pairs.size()));
@@ -245,8 +217,7 @@ struct CalibrationService::Impl {
     result.correction(msgs::to_transform(correction.T));
     result.message(!have_raw ? "pairs held; no raw extrinsics yet, so no correction is published"
                              : (correction.degenerate ? correction.message : std::string(to_string(correction.type))));
-    context.diagnostics.count("goals/succeeded");
-    answer(result);
+    return result;
   }
 };
 
@@ -257,20 +228,19 @@ CalibrationService::CalibrationService(ServiceContext& context, const pb::Calibr
   s.corrected_pub =
       context.node.advertise<geometry_msgs::msg::TransformStamped>(t.corrected_extrinsics(), qos::kLatched);
   s.status_pub = context.node.advertise<ids::CalibrationStatus>(t.status(), qos::kLatched);
-  s.feedback_pub = context.node.advertise<ids::CalibrationFeedback>(t.feedback(), qos::kCommand);
-  s.result_pub = context.node.advertise<ids::CalibrationResult>(t.result(), qos::kCommand);
   s.restore();
   s.recompute_and_publish();
   s.raw_sub = context.node.subscribe<geometry_msgs::msg::TransformStamped>(
       t.raw_extrinsics(), qos::kLatched, [&s](const geometry_msgs::msg::TransformStamped& m) { s.on_raw(m); });
-  s.goal_sub = context.node.subscribe<ids::CalibrationGoal>(
-      t.goal(), qos::kCommand, [&s](const ids::CalibrationGoal& g) { s.on_goal(g); }, SubscribeOptions{64});
-  s.cancel_sub = context.node.subscribe<ids::CalibrationCancel>(t.cancel(), qos::kCommand,
-                                                                [&context](const ids::CalibrationCancel&) {
-                                                                  // Calibration goals finish as soon as they arrive:
-                                                                  // there is never one to cancel.
-                                                                  context.diagnostics.count("goals/cancel_ignored");
-                                                                });
+  // Calibration goals finish as soon as they arrive (inline, on the executor thread): there is
+  // never one running to cancel, and a cancel is counted and ignored.
+  Server::Handlers handlers;
+  handlers.check = &Impl::check;
+  handlers.execute = [&s](const ids::CalibrationGoal& goal, Server::Context&) { return s.apply(goal); };
+  Server::Options options;
+  options.on_worker_thread = false;
+  s.server = std::make_unique<Server>(context.node, GoalTopics{t.goal(), t.feedback(), t.result(), t.cancel()},
+                                      std::move(handlers), options);
 }
 
 CalibrationService::~CalibrationService() = default;

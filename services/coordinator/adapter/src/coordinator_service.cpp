@@ -1,676 +1,440 @@
 #include "proxfusion/coordinator/coordinator_service.h"
 
-#include <google/protobuf/text_format.h>
-#include <sys/stat.h>
-
-#include <algorithm>
-#include <atomic>
-#include <condition_variable>
-#include <cstdlib>
-#include <fstream>
+#include <deque>
 #include <iostream>
-#include <map>
-#include <mutex>
-#include <random>
-#include <set>
-#include <sstream>
 #include <thread>
 
+#include "proxfusion/common/condition.h"
+#include "proxfusion/common/durable_store.h"
+#include "proxfusion/common/filesystem.h"
 #include "proxfusion/common/log.h"
-#include "proxfusion/coordinator/cube_selection.h"
+#include "proxfusion/coordinator/lab.h"
+#include "proxfusion/coordinator/scene_calibration.h"
 #include "proxfusion/coordinator/scene_calibration_report.h"
 #include "proxfusion/msgs/convert.h"
 #include "proxfusion/robot/gripper_model.h"
+#include "proxfusion/transport/goal_protocol.h"
 #include "proxfusion/transport/qos.h"
 
 namespace proxfusion::coordinator {
 
 namespace ids = proxfusion_msgs::msg;
-using Clock = std::chrono::steady_clock;
 
 namespace {
 
-struct Stop {};  // the service is shutting down
+using CalibrationClient =
+    GoalClient<ids::CalibrationGoal, ids::CalibrationFeedback, ids::CalibrationResult, ids::CalibrationCancel>;
+using ExplorationClient =
+    GoalClient<ids::ExplorationGoal, ids::ExplorationFeedback, ids::ExplorationResult, ids::ExplorationCancel>;
 
-Vector3 to_vec(const pb::Vec3& v) { return {v.x(), v.y(), v.z()}; }
+/// Exit code of a coordinator whose experiment finished with failed seeds (the launcher and
+/// compose take it as final, not as a crash to restart from).
+constexpr int kExitSeedsFailed = 5;
 
-void make_dirs(const std::string& path) {
-  std::string partial;
-  for (size_t i = 0; i <= path.size(); ++i) {
-    if ((i == path.size() || path[i] == '/') && !partial.empty()) mkdir(partial.c_str(), 0755);
-    if (i < path.size()) partial.push_back(path[i]);
+GroundTruth to_truth(const ids::SimGroundTruth& m) {
+  GroundTruth t;
+  t.scene = m.scene();
+  t.seed = m.seed();
+  t.trial = m.trial();
+  t.collisions = m.collisions();
+  t.stamp = msgs::to_stamp(m.header().stamp());
+  for (const auto& o : m.objects()) t.objects.push_back({o.id(), o.type(), msgs::to_eigen(o.centroid()), o.disturbed()});
+  return t;
+}
+
+VisionFrame to_frame(const ids::DetectedObjectArray& m) {
+  VisionFrame f;
+  f.stamp = msgs::to_stamp(m.header().stamp());
+  f.extrinsics_stamp = msgs::to_stamp(m.extrinsics_stamp());
+  for (const auto& o : m.objects()) {
+    f.objects.push_back({o.track_id(), o.label(), msgs::to_eigen(o.centroid()), msgs::to_eigen(o.centroid_camera())});
   }
+  return f;
 }
 
-std::string env_or(const char* name, const std::string& fallback) {
-  const char* value = std::getenv(name);
-  return value && *value ? value : fallback;
-}
-
-bool is_cube_label(const std::string& label, const pb::SceneCalibrationExperiment& e) {
-  if (e.cube_labels().empty()) return label == "cube";
-  return std::find(e.cube_labels().begin(), e.cube_labels().end(), label) != e.cube_labels().end();
+BehaviourReply::Status to_reply_status(uint8_t status) {
+  switch (status) {
+    case goal_status::SUCCEEDED:
+      return BehaviourReply::Status::kSucceeded;
+    case goal_status::FAILED:
+      return BehaviourReply::Status::kFailed;
+    case goal_status::CANCELED:
+      return BehaviourReply::Status::kCancelled;
+    case goal_status::TIMED_OUT:
+      return BehaviourReply::Status::kTimedOut;
+    default:
+      return BehaviourReply::Status::kRejected;
+  }
 }
 
 }  // namespace
 
-// Everything the experiment waits on, filled by the executor thread, read by the worker.
-struct Board {
-  std::mutex mutex;
-  std::condition_variable changed;
-  std::optional<ids::SimGroundTruth> truth;
-  std::optional<ids::ArmState> arm;
-  std::optional<geometry_msgs::msg::TransformStamped> raw, corrected;
-  std::optional<ids::CalibrationStatus> calibration_status;
-  std::optional<ids::TablePlane> table;
-  std::vector<std::pair<StampNs, ids::ExtrinsicsQuality>> qualities;  // recent
-  std::vector<ids::DetectedObjectArray> objects;                      // recent
-  std::map<std::string, ids::CalibrationResult> calibration_results;
-  std::map<std::string, ids::ExplorationResult> exploration_results;
-  // The last heartbeat of each service instance: who is alive, and since when.
-  struct Incarnation {
-    int32_t pid = 0;
-    double uptime = 0.0;  // s
-  };
-  std::map<std::string, Incarnation> peers;
-  std::set<std::string> exploration_heard;  // goal ids the exploration service gave feedback on
-  bool stopping = false;
+// The Lab over DDS. Subscriptions (executor thread) keep the latest state on the board; the
+// experiment (worker thread) waits on it. Goals go through the shared goal protocol.
+class DdsLab : public Lab {
+ public:
+  DdsLab(ServiceContext& context, const pb::CoordinatorConfig& config)
+      : context_(context),
+        config_(config),
+        e_(config.scene_calibration()),
+        calibration_(context.node,
+                     GoalTopics{config.topics().calibration_goal(), config.topics().calibration_feedback(),
+                                config.topics().calibration_result(), config.topics().calibration_cancel()},
+                     client_options(config, e_.calibration_instance())),
+        exploration_(context.node,
+                     GoalTopics{config.topics().exploration_goal(), config.topics().exploration_feedback(),
+                                config.topics().exploration_result(), config.topics().exploration_cancel()},
+                     client_options(config, e_.exploration_instance())) {
+    const auto& t = config.topics();
+    auto& node = context.node;
+    sim_pub_ = node.advertise<ids::SimCommand>(t.sim_command(), qos::kCommand);
+    arm_pub_ = node.advertise<ids::ArmCommand>(t.arm_command(), qos::kCommand);
+    progress_pub_ = node.advertise<ids::ExperimentProgress>(t.progress(), qos::kLatched);
+    keep(node.subscribe<ids::SimGroundTruth>(t.ground_truth(), qos::kLatched, [this](const ids::SimGroundTruth& m) {
+      board_.update([&] { truth_ = m; });
+    }));
+    keep(node.subscribe<ids::ArmState>(
+        t.arm_state(), qos::kState, [this](const ids::ArmState& m) { board_.update([&] { arm_ = m; }); },
+        SubscribeOptions{1024}));
+    keep(node.subscribe<geometry_msgs::msg::TransformStamped>(
+        t.raw_extrinsics(), qos::kLatched,
+        [this](const geometry_msgs::msg::TransformStamped& m) { board_.update([&] { raw_ = m; }); }));
+    keep(node.subscribe<geometry_msgs::msg::TransformStamped>(
+        t.corrected_extrinsics(), qos::kLatched,
+        [this](const geometry_msgs::msg::TransformStamped& m) { board_.update([&] { corrected_ = m; }); }));
+    keep(node.subscribe<ids::ExtrinsicsQuality>(t.raw_extrinsics_quality(), qos::kLatched,
+                                                [this](const ids::ExtrinsicsQuality& m) {
+                                                  board_.update([&] {
+                                                    quality_stamps_.push_back(msgs::to_stamp(m.header().stamp()));
+                                                    if (quality_stamps_.size() > 200) quality_stamps_.pop_front();
+                                                  });
+                                                }));
+    keep(node.subscribe<ids::DetectedObjectArray>(t.objects(), qos::kState,
+                                                  [this](const ids::DetectedObjectArray& m) {
+                                                    board_.update([&] {
+                                                      objects_.push_back(m);
+                                                      if (objects_.size() > 60) objects_.pop_front();
+                                                    });
+                                                  }));
+    keep(node.subscribe<ids::TablePlane>(t.table(), qos::kLatched,
+                                         [this](const ids::TablePlane& m) { board_.update([&] { table_ = m; }); }));
+    keep(node.subscribe<ids::CalibrationStatus>(
+        t.calibration_status(), qos::kLatched,
+        [this](const ids::CalibrationStatus& m) { board_.update([&] { calibration_status_ = m; }); }));
+  }
+
+  void stop() {
+    board_.stop();
+    calibration_.stop();
+    exploration_.stop();
+  }
+
+  // ---------------------------------------------------------------------------- Lab
+  GroundTruth reset_scene(uint32_t seed) override {
+    uint32_t previous_trial = 0;
+    {
+      std::lock_guard<std::mutex> lock(board_.mutex());
+      if (truth_) previous_trial = truth_->trial();
+    }
+    ids::SimCommand reset;
+    reset.command_id(++command_counter_);
+    reset.command(ids::SimCommand_Constants::RESET_SCENE);
+    reset.seed(seed);
+    publish_when_matched(sim_pub_, reset, "the simulator");
+    return wait_for_truth("the simulator to reset the scene (is robot_sim running?)", 30.0,
+                          [&] { return truth_->seed() == seed && truth_->trial() > previous_trial; });
+  }
+
+  GroundTruth ground_truth(StampNs not_before) override {
+    return wait_for_truth("ground truth", 10.0,
+                          [&] { return msgs::to_stamp(truth_->header().stamp()) >= not_before; });
+  }
+
+  StampNs move_arm(const Vector3& position, double yaw) override {
+    ids::ArmCommand command;
+    const uint64_t id = ++command_counter_;
+    command.command_id(id);
+    command.target_tool_pose(msgs::to_pose(robot::tool_pose_pointing_down(position, yaw)));
+    command.max_linear_speed(0.25);
+    publish_when_matched(arm_pub_, command, "the arm driver");
+    std::unique_lock<std::mutex> lock(board_.mutex());
+    wait(lock, e_.motion_timeout_s(), "the arm (is robot_sim or the robot driver running?)",
+         [&] { return arm_ && arm_->last_command_id() == id && arm_->active_command_id() != id; });
+    if (arm_->last_result() != ids::ArmState_Constants::RESULT_SUCCEEDED) {
+      throw LabError("the arm did not reach (" + std::to_string(position.x()) + ", " + std::to_string(position.y()) +
+                     ", " + std::to_string(position.z()) + "): result " + std::to_string(arm_->last_result()));
+    }
+    return msgs::to_stamp(arm_->header().stamp());
+  }
+
+  std::pair<Isometry3, StampNs> settled_extrinsics(StampNs not_before, uint32_t frames) override {
+    std::unique_lock<std::mutex> lock(board_.mutex());
+    // Settled when the AR-tag service has averaged enough frames taken after the arm arrived.
+    wait(lock, e_.extrinsics_timeout_s(),
+         "AR-tag extrinsics from frames at the tag pose (is artag_extrinsics running?)", [&] {
+           uint32_t after = 0;
+           for (StampNs stamp : quality_stamps_) after += stamp >= not_before ? 1 : 0;
+           return after >= frames && raw_ && msgs::to_stamp(raw_->header().stamp()) >= not_before;
+         });
+    const StampNs raw_stamp = msgs::to_stamp(raw_->header().stamp());
+    const Isometry3 X_raw = msgs::to_eigen(raw_->transform());
+    // The calibration applies its correction to these raw extrinsics and republishes.
+    wait(lock, 20.0, "the calibration service to publish corrected extrinsics",
+         [&] { return corrected_ && msgs::to_stamp(corrected_->header().stamp()) >= raw_stamp; });
+    return {X_raw, raw_stamp};
+  }
+
+  std::vector<VisionFrame> vision(StampNs not_before, StampNs extrinsics_not_before, uint32_t frames,
+                                  std::optional<TablePlane>* table) override {
+    std::vector<VisionFrame> out;
+    std::unique_lock<std::mutex> lock(board_.mutex());
+    wait(lock, e_.vision_timeout_s(), "object lists from perception taken after the arm left (is perception running?)",
+         [&] {
+           out.clear();
+           for (const auto& f : objects_) {
+             if (msgs::to_stamp(f.header().stamp()) >= not_before &&
+                 msgs::to_stamp(f.extrinsics_stamp()) >= extrinsics_not_before)
+               out.push_back(to_frame(f));
+           }
+           return out.size() >= frames;
+         });
+    if (table_) {
+      const auto& c = table_->coefficients();
+      *table = TablePlane(c[0], c[1], c[2], c[3]);
+    }
+    return out;
+  }
+
+  CalibrationState clear_calibration() override {
+    ids::CalibrationGoal goal;
+    goal.command(ids::CalibrationGoal_Constants::CLEAR);
+    return calibrate(goal);
+  }
+
+  CalibrationState add_calibration_pair(const std::string& object_id, const Vector3& p_Camera,
+                                        const Vector3& p_Base) override {
+    ids::CalibrationGoal goal;
+    goal.command(ids::CalibrationGoal_Constants::ADD_PAIRS);
+    ids::CentroidPair pair;
+    pair.object_id(object_id);
+    pair.vision_centroid_camera(msgs::to_point(p_Camera));
+    pair.touch_centroid_base(msgs::to_point(p_Base));
+    goal.pairs().push_back(pair);
+    return calibrate(goal);
+  }
+
+  BehaviourReply run_behaviour(const BehaviourCall& call) override {
+    ids::ExplorationGoal goal;
+    goal.behavior(call.behaviour);
+    goal.estimate(msgs::to_point(call.estimate));
+    goal.object_size(call.object_size);
+    goal.timeout(call.timeout_s);
+    for (const auto& [name, value] : call.parameters) {
+      ids::NamedValue v;
+      v.name(name);
+      v.value(value);
+      goal.parameters().push_back(v);
+    }
+    // The goal's own timeout bounds the behaviour; the call waits a little longer for its result.
+    const auto outcome = call_goal(exploration_, goal, call.timeout_s + 10.0);
+    BehaviourReply reply;
+    reply.message = outcome.message;
+    reply.server_restarts = outcome.server_restarts;
+    if (outcome.server_restarts > 0) context_.diagnostics.count("exploration/restarted_during_goal");
+    if (!outcome.result) {
+      reply.status = BehaviourReply::Status::kNoAnswer;
+      context_.diagnostics.count("exploration/no_answer");
+      return reply;
+    }
+    const auto& r = *outcome.result;
+    reply.status = to_reply_status(r.status());
+    reply.attempts = static_cast<int>(r.attempts());
+    for (const auto& p : r.points()) reply.points[p.name()] = msgs::to_eigen(p.point());
+    for (const auto& v : r.values()) reply.values[v.name()] = v.value();
+    for (const auto& p : r.contact_points()) reply.contact_points.push_back(msgs::to_eigen(p));
+    return reply;
+  }
+
+  void progress(const Progress& p) override {
+    ids::ExperimentProgress m;
+    m.header(msgs::make_header(wall_now_ns(), ""));
+    m.experiment(p.experiment);
+    m.phase(p.phase);
+    m.seed(p.seed);
+    m.seed_index(p.seed_index);
+    m.seed_count(p.seed_count);
+    m.step(p.step);
+    m.message(p.message);
+    m.finished(p.finished);
+    progress_pub_.publish(m);
+    if (p.finished) {
+      PF_LOG(Info) << p.phase << (p.message.empty() ? "" : ": ") << p.message;
+    } else {
+      PF_LOG(Info) << "[seed " << p.seed << " " << p.seed_index + 1 << "/" << p.seed_count << "] " << p.phase
+                   << (p.message.empty() ? "" : ": ") << p.message;
+    }
+  }
+
+  std::string scene() {
+    std::lock_guard<std::mutex> lock(board_.mutex());
+    return truth_ ? truth_->scene() : "";
+  }
+
+ private:
+  static GoalClientOptions client_options(const pb::CoordinatorConfig& config, const std::string& instance) {
+    GoalClientOptions o;
+    o.client_name = "coordinator";
+    o.server_instance = instance;
+    o.diagnostics_topic = config.topics().diagnostics();
+    return o;
+  }
+
+  void keep(Subscription subscription) { subscriptions_.push_back(std::move(subscription)); }
+
+  template <class Client, class Goal>
+  typename Client::Outcome call_goal(Client& client, const Goal& goal, double timeout_s) {
+    try {
+      return client.call(goal, timeout_s);
+    } catch (const GoalClientStopped&) {
+      throw LabStopped();
+    }
+  }
+
+  // Returns the status the calibration service published after the change (it holds the
+  // corrected extrinsics in use).
+  CalibrationState calibrate(const ids::CalibrationGoal& goal) {
+    uint32_t revision_before = 0;
+    {
+      std::lock_guard<std::mutex> lock(board_.mutex());
+      if (calibration_status_) revision_before = calibration_status_->revision();
+    }
+    const auto outcome = call_goal(calibration_, goal, e_.goal_timeout_s());
+    if (!outcome.result) throw LabError("the calibration service did not answer: " + outcome.message);
+    const auto& result = *outcome.result;
+    if (result.status() != goal_status::SUCCEEDED) throw LabError("calibration refused: " + outcome.message);
+    std::unique_lock<std::mutex> lock(board_.mutex());
+    // The status with this change: the pairs the result names, and a newer revision than before
+    // the goal (the service persists its revision, so a restarted one never goes back).
+    wait(lock, 20.0, "the calibration status with " + std::to_string(result.pair_count()) + " pairs", [&] {
+      return calibration_status_ && calibration_status_->pair_count() == result.pair_count() &&
+             calibration_status_->revision() > revision_before;
+    });
+    CalibrationState state;
+    state.update = calibration_status_->update();
+    state.pair_count = calibration_status_->pair_count();
+    state.degenerate = calibration_status_->degenerate();
+    state.message = result.message();
+    state.X_BaseCamera_corrected = msgs::to_eigen(calibration_status_->corrected_extrinsics().transform());
+    state.revision = calibration_status_->revision();
+    return state;
+  }
+
+  template <class Ready>
+  GroundTruth wait_for_truth(const std::string& what, double timeout_s, Ready ready) {
+    std::unique_lock<std::mutex> lock(board_.mutex());
+    wait(lock, timeout_s, what, [&] { return truth_ && ready(); });
+    return to_truth(*truth_);
+  }
+
+  // A sample written before the peer's reader is matched never reaches it (volatile QoS): wait
+  // for the match (the peer being up) first; matching changes nothing on the board, so poll.
+  template <class T>
+  void publish_when_matched(const Publisher<T>& publisher, const T& sample, const std::string& peer) {
+    {
+      std::unique_lock<std::mutex> lock(board_.mutex());
+      wait(lock, 60.0, peer + " to be listening (is it running?)", [&] { return publisher.matched_subscribers() > 0; },
+           std::chrono::milliseconds(20));
+    }
+    publisher.publish(sample);
+  }
+
+  template <class Ready>
+  void wait(std::unique_lock<std::mutex>& lock, double timeout_s, const std::string& what, Ready ready,
+            std::chrono::milliseconds poll = std::chrono::milliseconds(0)) {
+    switch (board_.wait(lock, timeout_s, ready, poll)) {
+      case Condition::Wait::kReady:
+        return;
+      case Condition::Wait::kStopped:
+        throw LabStopped();
+      case Condition::Wait::kTimedOut:
+        throw LabError("timed out after " + std::to_string(static_cast<int>(timeout_s)) + " s waiting for " + what);
+    }
+  }
+
+  ServiceContext& context_;
+  const pb::CoordinatorConfig& config_;
+  const pb::SceneCalibrationExperiment& e_;
+  CalibrationClient calibration_;
+  ExplorationClient exploration_;
+  Publisher<ids::SimCommand> sim_pub_;
+  Publisher<ids::ArmCommand> arm_pub_;
+  Publisher<ids::ExperimentProgress> progress_pub_;
+  std::vector<Subscription> subscriptions_;
+  uint64_t command_counter_ = static_cast<uint64_t>(wall_now_ns());  // unique across restarts
+
+  Condition board_;
+  std::optional<ids::SimGroundTruth> truth_;
+  std::optional<ids::ArmState> arm_;
+  std::optional<geometry_msgs::msg::TransformStamped> raw_, corrected_;
+  std::optional<ids::CalibrationStatus> calibration_status_;
+  std::optional<ids::TablePlane> table_;
+  std::deque<StampNs> quality_stamps_;  // recent AR-tag frames
+  std::deque<ids::DetectedObjectArray> objects_;  // recent object lists
 };
 
 struct CoordinatorService::Impl {
   ServiceContext& context;
   pb::CoordinatorConfig config;
-  Board board;
+  DdsLab lab;
   std::thread worker;
 
-  Publisher<ids::SimCommand> sim_pub;
-  Publisher<ids::ArmCommand> arm_pub;
-  Publisher<ids::CalibrationGoal> calibration_pub;
-  Publisher<ids::ExplorationGoal> exploration_pub;
-  Publisher<ids::ExplorationCancel> cancel_pub;
-  Publisher<ids::ExperimentProgress> progress_pub;
-  std::vector<Subscription> subs;
-  uint64_t command_counter = static_cast<uint64_t>(wall_now_ns());
-  uint32_t goal_counter = 0;
-
-  Impl(ServiceContext& ctx, const pb::CoordinatorConfig& cfg) : context(ctx), config(cfg) {}
+  Impl(ServiceContext& ctx, const pb::CoordinatorConfig& cfg) : context(ctx), config(cfg), lab(ctx, config) {}
   ~Impl() {
-    {
-      std::lock_guard<std::mutex> lock(board.mutex);
-      board.stopping = true;
-    }
-    board.changed.notify_all();
+    lab.stop();
     if (worker.joinable()) worker.join();
   }
 
-  // Waits until `ready()` (under the board's lock) or throws std::runtime_error(`what`).
-  template <class Ready>
-  void wait(double timeout_s, const std::string& what, Ready ready) {
-    std::unique_lock<std::mutex> lock(board.mutex);
-    const auto deadline = Clock::now() + std::chrono::duration<double>(timeout_s);
-    while (!ready()) {
-      if (board.stopping) throw Stop{};
-      if (board.changed.wait_until(lock, deadline) == std::cv_status::timeout && !ready()) {
-        throw std::runtime_error("timed out after " + std::to_string(static_cast<int>(timeout_s)) + " s waiting for " +
-                                 what);
-      }
-    }
-  }
-  template <class Ready>
-  bool wait_quietly(double timeout_s, Ready ready) {
-    try {
-      wait(timeout_s, "", ready);
-      return true;
-    } catch (const std::runtime_error&) {
-      return false;
-    }
-  }
-
-  void progress(const std::string& phase, uint32_t seed, uint32_t index, uint32_t count, uint32_t step,
-                const std::string& message, bool finished = false) {
-    ids::ExperimentProgress p;
-    p.header(msgs::make_header(wall_now_ns(), ""));
-    p.experiment("scene_calibration");
-    p.phase(phase);
-    p.seed(seed);
-    p.seed_index(index);
-    p.seed_count(count);
-    p.step(step);
-    p.message(message);
-    p.finished(finished);
-    progress_pub.publish(p);
-    PF_LOG(Info) << "[seed " << seed << " " << index + 1 << "/" << count << "] " << phase
-                 << (message.empty() ? "" : ": ") << message;
-  }
-
-  // A sample written before the peer's reader is matched never reaches it (volatile QoS): wait
-  // for the match (the peer being up) first.
-  template <class T>
-  void publish_to(const Publisher<T>& publisher, const T& sample, const std::string& peer) {
-    wait(60.0, peer + " to be listening (is it running?)", [&] { return publisher.matched_subscribers() > 0; });
-    publisher.publish(sample);
-  }
-
-  // ---------------------------------------------------------------------------- robot steps
-  StampNs move_arm(const Vector3& position, double yaw) {
-    ids::ArmCommand command;
-    const uint64_t id = ++command_counter;
-    command.command_id(id);
-    command.target_tool_pose(msgs::to_pose(robot::tool_pose_pointing_down(position, yaw)));
-    command.max_linear_speed(0.25);
-    publish_to(arm_pub, command, "the arm driver");
-    StampNs done = 0;
-    wait(config.scene_calibration().motion_timeout_s(), "the arm (is robot_sim or the robot driver running?)", [&] {
-      if (!board.arm || board.arm->last_command_id() != id || board.arm->active_command_id() == id) return false;
-      done = msgs::to_stamp(board.arm->header().stamp());
-      return true;
-    });
-    uint8_t result;
-    {
-      std::lock_guard<std::mutex> lock(board.mutex);
-      result = board.arm->last_result();
-    }
-    if (result != ids::ArmState_Constants::RESULT_SUCCEEDED) {
-      throw std::runtime_error("the arm did not reach (" + std::to_string(position.x()) + ", " +
-                               std::to_string(position.y()) + ", " + std::to_string(position.z()) + "): result " +
-                               std::to_string(result));
-    }
-    return done;
-  }
-
-  ids::CalibrationResult calibrate(ids::CalibrationGoal goal) {
-    const auto& e = config.scene_calibration();
-    for (uint32_t attempt = 0; attempt <= e.goal_retries() + 1; ++attempt) {
-      goal.goal_id("coordinator-cal-" + std::to_string(++goal_counter));
-      publish_to(calibration_pub, goal, "the calibration service");
-      const std::string id = goal.goal_id();
-      if (wait_quietly(e.goal_timeout_s() / 4, [&] { return board.calibration_results.count(id) > 0; })) {
-        std::lock_guard<std::mutex> lock(board.mutex);
-        return board.calibration_results[id];
-      }
-      context.diagnostics.count("calibration/retried");
-      PF_LOG(Warn) << "no answer from calibration to goal " << id << "; retrying";
-    }
-    throw std::runtime_error("the calibration service does not answer (is it running?)");
-  }
-
-  bool board_has_result(const std::string& id) {
-    std::lock_guard<std::mutex> lock(board.mutex);
-    return board.exploration_results.count(id) > 0;
-  }
-
-  std::optional<ids::ExplorationResult> find_centroid(const Vector3& estimate, double size) {
-    const auto& e = config.scene_calibration();
-    for (uint32_t attempt = 0; attempt <= e.goal_retries(); ++attempt) {
-      ids::ExplorationGoal goal;
-      goal.goal_id("coordinator-find-" + std::to_string(++goal_counter));
-      goal.behavior(ids::ExplorationGoal_Constants::FIND_OBJECT_CENTROID);
-      goal.estimate(msgs::to_point(estimate));
-      goal.object_size(size);
-      goal.timeout(e.goal_timeout_s());
-      const std::string id = goal.goal_id();
-      publish_to(exploration_pub, goal, "the exploration service");
-      const std::string& peer = e.exploration_instance();
-      std::optional<Board::Incarnation> at_send;
-      {
-        std::lock_guard<std::mutex> lock(board.mutex);
-        if (auto it = board.peers.find(peer); it != board.peers.end()) at_send = it->second;
-      }
-      // A new pid, or an uptime below the one at send time: the instance that had the goal is gone.
-      // (Called under the board's lock. With no heartbeat before the send, the first one after it
-      // is the instance that has the goal.)
-      const auto restarted = [&] {
-        auto it = board.peers.find(peer);
-        if (it == board.peers.end()) return false;
-        if (!at_send) at_send = it->second;
-        return it->second.pid != at_send->pid || it->second.uptime + 1.0 < at_send->uptime;
-      };
-      // Sent again every 2 s until the service gives word of it: a goal written while the
-      // service's reader is not matched yet (just restarted) or is about to be dropped (died, its
-      // lease not expired) is lost. The service ignores a repeat of the goal it runs.
-      bool lost = false;
-      const auto heard = [&] {
-        return board.exploration_heard.count(id) > 0 || board.exploration_results.count(id) > 0;
-      };
-      for (int resend = 0; resend < 15 && !wait_quietly(2.0, [&] { return heard() || (lost = restarted()); });
-           ++resend) {
-        exploration_pub.publish(goal);
-      }
-      if (!lost) {
-        wait_quietly(e.goal_timeout_s() + 10.0, [&] {
-          lost = restarted();
-          return lost || board.exploration_results.count(id) > 0;
-        });
-      }
-      if (lost) {
-        context.diagnostics.count("exploration/restarted_during_goal");
-        PF_LOG(Warn) << peer << " restarted while it had goal " << id << "; sending it again";
-        continue;
-      }
-      if (!board_has_result(id)) {
-        // A silent peer (crashed, restarted): cancel in case it is still at it, and retry.
-        ids::ExplorationCancel cancel;
-        cancel.goal_id(id);
-        cancel_pub.publish(cancel);
-        context.diagnostics.count("exploration/silent");
-        PF_LOG(Warn) << "no result for " << id << " within " << e.goal_timeout_s() + 10.0 << " s; retrying";
-        continue;
-      }
-      ids::ExplorationResult result;
-      {
-        std::lock_guard<std::mutex> lock(board.mutex);
-        result = board.exploration_results[id];
-      }
-      if (result.status() == ids::GoalStatus_Constants::SUCCEEDED) return result;
-      if (result.status() == ids::GoalStatus_Constants::REJECTED) {
-        // Busy, most likely with a goal an earlier life of this coordinator sent: give it time to
-        // end (it is bounded by its own timeout), then retry.
-        PF_LOG(Warn) << "goal " << id << " rejected: " << result.message() << "; retrying in 5 s";
-        wait_quietly(5.0, [] { return false; });
-        continue;
-      }
-      PF_LOG(Warn) << "find_object_centroid " << id << " ended with status " << static_cast<int>(result.status())
-                   << ": " << result.message();
-      if (result.status() == ids::GoalStatus_Constants::FAILED)
-        return std::nullopt;  // retrying a failed search repeats it
-    }
-    return std::nullopt;
-  }
-
-  // ---------------------------------------------------------------------------- one seed
-  pb::SeedRun run_seed(uint32_t seed, uint32_t index, uint32_t count) {
-    const auto& e = config.scene_calibration();
-    const auto start = Clock::now();
-    pb::SeedRun run;
-    run.set_seed(seed);
-
-    if (e.reset_simulation()) {
-      progress("reset", seed, index, count, 0, "");
-      uint32_t previous_trial = 0;
-      {
-        std::lock_guard<std::mutex> lock(board.mutex);
-        if (board.truth) previous_trial = board.truth->trial();
-      }
-      ids::SimCommand reset;
-      reset.command_id(++command_counter);
-      reset.command(ids::SimCommand_Constants::RESET_SCENE);
-      reset.seed(seed);
-      publish_to(sim_pub, reset, "the simulator");
-      wait(30.0, "the simulator to reset the scene (is robot_sim running?)",
-           [&] { return board.truth && board.truth->seed() == seed && board.truth->trial() > previous_trial; });
-    } else {
-      wait(30.0, "ground truth", [&] { return board.truth.has_value(); });
-    }
-
-    ids::CalibrationGoal clear;
-    clear.command(ids::CalibrationGoal_Constants::CLEAR);
-    calibrate(clear);
-
-    progress("extrinsics", seed, index, count, 0, "showing the wrist tag to the camera");
-    const StampNs at_tag_pose = move_arm(to_vec(e.tag_pose_position()), e.tag_pose_yaw());
-    // Settled when the AR-tag service has averaged enough frames taken after the arm arrived.
-    wait(e.extrinsics_timeout_s(), "AR-tag extrinsics from frames at the tag pose (is artag_extrinsics running?)", [&] {
-      uint32_t after = 0;
-      for (const auto& [stamp, quality] : board.qualities) after += stamp >= at_tag_pose ? 1 : 0;
-      return after >= e.extrinsics_frames() && board.raw && msgs::to_stamp(board.raw->header().stamp()) >= at_tag_pose;
-    });
-    StampNs raw_stamp;
-    Isometry3 X_raw;
-    {
-      std::lock_guard<std::mutex> lock(board.mutex);
-      raw_stamp = msgs::to_stamp(board.raw->header().stamp());
-      X_raw = msgs::to_eigen(board.raw->transform());
-    }
-    // The calibration applies its (now empty) correction to these raw extrinsics and republishes.
-    wait(20.0, "the calibration service to publish corrected extrinsics",
-         [&] { return board.corrected && msgs::to_stamp(board.corrected->header().stamp()) >= raw_stamp; });
-
-    progress("vision", seed, index, count, 0, "arm out of view; measuring the cubes");
-    const StampNs at_home = move_arm(to_vec(e.home_position()), e.home_yaw());
-    std::vector<ids::DetectedObjectArray> frames;
-    wait(e.vision_timeout_s(), "object lists from perception taken after the arm left (is perception running?)", [&] {
-      frames.clear();
-      for (const auto& f : board.objects) {
-        if (msgs::to_stamp(f.header().stamp()) >= at_home && msgs::to_stamp(f.extrinsics_stamp()) >= raw_stamp)
-          frames.push_back(f);
-      }
-      return frames.size() >= e.vision_frames();
-    });
-    // Average each track's camera-frame centroid over the frames.
-    std::optional<ids::TablePlane> table;
-    {
-      std::lock_guard<std::mutex> lock(board.mutex);
-      table = board.table;
-    }
-    // A track counts as a cube when its latest frame carries a cube label (perception labels a
-    // couple of objects a frame and its tracker carries labels on); its centroid is averaged over
-    // every frame it appears in.
-    std::map<uint32_t, std::pair<Vector3, int>> sums;
-    std::map<uint32_t, bool> cube_now;
-    for (const auto& f : frames) {
-      for (const auto& o : f.objects()) {
-        bool on_table = true;
-        if (table) {
-          const auto& c = table->coefficients();  // a x + b y + c z + d = 0 in base, unit normal up
-          const Vector3 p = msgs::to_eigen(o.centroid());
-          const double height = c[0] * p.x() + c[1] * p.y() + c[2] * p.z() + c[3];
-          on_table = height > 0.0 && height < 3.0 * e.cube_size();
-        }
-        cube_now[o.track_id()] = is_cube_label(o.label(), e) && on_table;
-        auto [slot, inserted] = sums.try_emplace(o.track_id(), Vector3::Zero(), 0);
-        slot->second.first += msgs::to_eigen(o.centroid_camera());
-        ++slot->second.second;
-      }
-    }
-    std::vector<VisionCube> vision;
-    for (const auto& [track, sum] : sums) {
-      if (!cube_now[track]) continue;
-      if (sum.second * 3 < static_cast<int>(frames.size())) continue;  // seen in too few frames
-      VisionCube v;
-      v.track_id = track;
-      v.p_camera = sum.first / sum.second;
-      vision.push_back(v);
-    }
-    std::vector<TruthCube> truth;
-    {
-      std::lock_guard<std::mutex> lock(board.mutex);
-      for (const auto& o : board.truth->objects()) {
-        if (o.type() == "cube") truth.push_back({o.id(), msgs::to_eigen(o.centroid())});
-      }
-    }
-    match_to_truth(vision, truth, X_raw, e.match_distance());
-    for (const auto& v : vision) {
-      const Vector3 p = X_raw * v.p_camera;
-      PF_LOG(Info) << "vision cube track " << v.track_id << " at (" << p.x() << ", " << p.y() << ", " << p.z() << ")"
-                   << (v.truth_index >= 0 ? " = " + truth[static_cast<size_t>(v.truth_index)].id
-                                          : std::string(" (no true cube near)"));
-    }
-    run.set_cubes_in_scene(static_cast<uint32_t>(truth.size()));
-    run.set_cubes_seen_by_vision(static_cast<uint32_t>(vision.size()));
-    const auto add_row = [&](uint32_t k, const std::string& update, const Isometry3& X) {
-      const Offsets o = offsets(vision, truth, X);
-      auto* row = run.add_rows();
-      row->set_cubes_verified(k);
-      row->set_update(update);
-      row->set_mean_offset_cm(100.0 * o.mean);
-      row->set_max_offset_cm(100.0 * o.max);
-      progress(
-          "measured", seed, index, count, k,
-          std::to_string(o.count) + " cubes, mean offset " + std::to_string(100.0 * o.mean) + " cm (" + update + ")");
-    };
-    add_row(0, "none", X_raw);
-    if (vision.empty()) throw std::runtime_error("vision found no cubes");
-
-    // A random order drawn from the seed (the paper's), which the spread order starts from.
-    std::vector<size_t> random_order(vision.size());
-    for (size_t i = 0; i < random_order.size(); ++i) random_order[i] = i;
-    std::shuffle(random_order.begin(), random_order.end(), std::mt19937(seed));
-    const VerifyOrder verify_order =
-        e.verify_order() == pb::SceneCalibrationExperiment::RANDOM ? VerifyOrder::kRandom : VerifyOrder::kSpread;
-    std::vector<Vector3> estimates_raw;  // base frame through the raw extrinsics: good enough to spread
-    for (const auto& v : vision) estimates_raw.push_back(X_raw * v.p_camera);
-    std::vector<bool> search_failed(vision.size(), false);
-    Isometry3 X_current = X_raw;
-    uint32_t verified = 0;
-    uint32_t status_revision = 0;
-    {
-      std::lock_guard<std::mutex> lock(board.mutex);
-      if (board.calibration_status) status_revision = board.calibration_status->revision();
-    }
-    double touch_error_sum = 0;
-    int touch_errors = 0;
-    std::vector<bool> touched(vision.size(), false);
-    while (verified < e.cubes_to_verify()) {
-      const auto next = next_cube_to_verify(estimates_raw, touched, search_failed, random_order, verify_order);
-      if (!next) break;  // every cube verified or failed
-      const size_t candidate = *next;
-      const VisionCube& v = vision[candidate];
-      const Vector3 estimate = X_current * v.p_camera;
-      progress("touch", seed, index, count, verified,
-               "find_object_centroid near " + std::to_string(estimate.x()) + ", " + std::to_string(estimate.y()));
-      const auto found = find_centroid(estimate, e.cube_size());
-      if (!found) {
-        run.set_searches_failed(run.searches_failed() + 1);
-        search_failed[candidate] = true;
-        continue;
-      }
-      const Vector3 touched_centroid = msgs::to_eigen(found->centroid());
-      if (v.truth_index >= 0) {
-        touch_error_sum += (touched_centroid - truth[static_cast<size_t>(v.truth_index)].centroid).norm();
-        ++touch_errors;
-      }
-      ids::CalibrationGoal add;
-      add.command(ids::CalibrationGoal_Constants::ADD_PAIRS);
-      ids::CentroidPair pair;
-      pair.object_id("track_" + std::to_string(v.track_id));
-      pair.vision_centroid_camera(msgs::to_point(v.p_camera));
-      pair.touch_centroid_base(found->centroid());
-      add.pairs().push_back(pair);
-      const ids::CalibrationResult result = calibrate(add);
-      if (result.status() != ids::GoalStatus_Constants::SUCCEEDED) {
-        throw std::runtime_error("calibration refused a pair: " + result.message());
-      }
-      ++verified;
-      touched[candidate] = true;
-      // The corrected extrinsics as the calibration service publishes them (its correction applied
-      // to the raw extrinsics it holds, which the AR-tag service may have refined meanwhile).
-      wait(20.0, "the calibration status with " + std::to_string(verified) + " pairs", [&] {
-        return board.calibration_status && board.calibration_status->pair_count() == verified &&
-               board.calibration_status->revision() > status_revision;
-      });
-      {
-        std::lock_guard<std::mutex> lock(board.mutex);
-        X_current = msgs::to_eigen(board.calibration_status->corrected_extrinsics().transform());
-        status_revision = board.calibration_status->revision();
-      }
-      static const char* names[] = {"none", "translation", "averaged translation", "rigid transformation"};
-      add_row(verified, names[std::min<int>(result.update(), 3)], X_current);
-    }
-    // The arm back out of the way, ready for the next trial; then the ground truth of that moment.
-    const StampNs back_home = move_arm(to_vec(e.home_position()), e.home_yaw());
-    wait(10.0, "ground truth after the last motion",
-         [&] { return board.truth && msgs::to_stamp(board.truth->header().stamp()) >= back_home; });
-    {
-      std::lock_guard<std::mutex> lock(board.mutex);
-      uint32_t disturbed = 0;
-      for (const auto& o : board.truth->objects()) disturbed += o.disturbed() ? 1 : 0;
-      run.set_objects_disturbed(disturbed);
-      run.set_collisions(board.truth->collisions());
-    }
-    for (size_t i = 0; i < vision.size(); ++i) {
-      if (vision[i].truth_index < 0) continue;
-      const auto& t = truth[static_cast<size_t>(vision[i].truth_index)];
-      auto* c = run.add_cubes();
-      c->set_id(t.id);
-      c->set_true_x(t.centroid.x());
-      c->set_true_y(t.centroid.y());
-      c->set_true_z(t.centroid.z());
-      const Vector3 raw = X_raw * vision[i].p_camera, corrected = X_current * vision[i].p_camera;
-      c->set_raw_x(raw.x());
-      c->set_raw_y(raw.y());
-      c->set_raw_z(raw.z());
-      c->set_corrected_x(corrected.x());
-      c->set_corrected_y(corrected.y());
-      c->set_corrected_z(corrected.z());
-      c->set_touched(touched[i]);
-    }
-    if (touch_errors) run.set_touch_error_mm_mean(1000.0 * touch_error_sum / touch_errors);
-    run.set_wall_time_s(std::chrono::duration<double>(Clock::now() - start).count());
-    return run;
-  }
-
-  // ---------------------------------------------------------------------------- the experiment
-  void run_experiment() {
-    const auto& e = config.scene_calibration();
-    std::vector<uint32_t> seeds(e.seeds().begin(), e.seeds().end());
-    if (seeds.empty()) seeds = {1, 2, 3, 4, 5};
+  void run() {
     const std::string state_dir = env_or("PROXFUSION_STATE_DIR", config.state_dir());
     const std::string report_dir = env_or("PROXFUSION_REPORT_DIR", config.report_dir());
-    const std::string state_path = state_dir + "/experiment.state.textproto";
-    std::string fingerprint;
-    google::protobuf::TextFormat::PrintToString(e, &fingerprint);
-    pb::ExperimentState state;
-    {
-      std::ifstream in(state_path);
-      std::ostringstream text;
-      text << in.rdbuf();
-      if (!text.str().empty() && (!google::protobuf::TextFormat::ParseFromString(text.str(), &state) ||
-                                  state.config_fingerprint() != fingerprint)) {
-        state.Clear();  // another experiment's progress (or unreadable): start over
-      }
-    }
-    state.set_experiment("scene_calibration");
-    state.set_config_fingerprint(fingerprint);
-    const auto save_state = [&] {
-      make_dirs(state_dir);
-      std::string text;
-      google::protobuf::TextFormat::PrintToString(state, &text);
-      const std::string tmp = state_path + ".tmp";
-      std::ofstream(tmp) << text;
-      std::rename(tmp.c_str(), state_path.c_str());
-    };
-    for (size_t i = 0; i < seeds.size(); ++i) {
-      bool done = false;
-      for (const auto& r : state.finished()) done = done || r.seed() == seeds[i];
-      if (done) {
-        progress("skipped", seeds[i], static_cast<uint32_t>(i), static_cast<uint32_t>(seeds.size()), 0,
-                 "finished before a restart");
-        continue;
-      }
-      pb::SeedRun run;
-      try {
-        run = run_seed(seeds[i], static_cast<uint32_t>(i), static_cast<uint32_t>(seeds.size()));
-      } catch (const std::runtime_error& error) {
-        // The seed's rows so far are kept; the reason is in the report.
-        run.set_seed(seeds[i]);
-        run.set_failure(error.what());
-        context.diagnostics.count("seeds/failed");
-        PF_LOG(Error) << "seed " << seeds[i] << " stopped: " << error.what();
-      }
-      *state.add_finished() = run;
-      save_state();
-    }
-    // The report.
-    pb::SceneCalibrationReport report;
-    report.set_experiment("scene_calibration");
-    std::vector<pb::SeedRun> runs(state.finished().begin(), state.finished().end());
-    std::vector<double> times;
-    uint32_t disturbed = 0, collisions = 0;
-    for (const auto& run : runs) {
-      report.add_seeds(run.seed());
-      *report.add_runs() = run;
-      disturbed += run.objects_disturbed();
-      collisions = std::max(collisions, run.collisions());
-      if (run.wall_time_s() > 0) times.push_back(run.wall_time_s());
-    }
-    for (const auto& row : aggregate_rows(runs)) *report.add_rows() = row;
-    for (double v : paper_table1()) report.add_paper_offsets_cm(v);
-    report.set_objects_disturbed(disturbed);
-    report.set_collisions(collisions);
-    {
-      std::lock_guard<std::mutex> lock(board.mutex);
-      if (board.truth) report.set_scene(board.truth->scene());
-    }
-    if (!times.empty()) {
-      std::sort(times.begin(), times.end());
-      report.set_wall_time_per_seed_s_median(times[times.size() / 2]);
-    }
-    make_dirs(report_dir);
+    const DurableStore store(state_dir + "/experiment.state.textproto");
+    pb::SceneCalibrationReport report = run_scene_calibration(lab, config.scene_calibration(), store);
+    report.set_scene(lab.scene());
+    std::string written = report_dir + "/table1.json";
     try {
+      make_dirs(report_dir);
       write_json(report, report_dir + "/table1.json");
-      for (const auto& run : runs) {
+      for (const auto& run : report.runs()) {
         if (run.cubes_size() == 0) continue;
         draw_offsets(run, false, report_dir + "/fig5_before_calibration.png");
         draw_offsets(run, true, report_dir + "/fig5_after_calibration.png");
+        written += ", " + report_dir + "/fig5_before_calibration.png, " + report_dir + "/fig5_after_calibration.png";
         break;
       }
     } catch (const std::exception& error) {
       PF_LOG(Error) << "cannot write the report: " << error.what();
       context.diagnostics.count("report/write_failed");
     }
-    std::cout << "\n"
-              << format_table(report) << "  report: " << report_dir << "/table1.json, " << report_dir
-              << "/fig5_before_calibration.png, " << report_dir << "/fig5_after_calibration.png\n"
-              << std::flush;
-    progress("finished", 0, static_cast<uint32_t>(seeds.size()), static_cast<uint32_t>(seeds.size()), 0,
-             "report in " + report_dir, true);
-    // The experiment is over; the next run starts from scratch.
-    std::remove(state_path.c_str());
+    std::cout << "\n" << format_table(report) << "  report: " << written << "\n" << std::flush;
+    if (report.failed_seeds_size() > 0) {
+      context.diagnostics.set_health(Health::kError,
+                                     std::to_string(report.failed_seeds_size()) + " seed(s) failed every try");
+      context.exit_code = kExitSeedsFailed;
+    }
+    lab.progress({"scene_calibration", "finished", "report in " + report_dir, 0,
+                  static_cast<uint32_t>(report.seeds_size()), static_cast<uint32_t>(report.seeds_size()), 0, true});
   }
 };
 
 CoordinatorService::CoordinatorService(ServiceContext& context, const pb::CoordinatorConfig& config)
     : impl_(std::make_unique<Impl>(context, config)) {
   Impl& s = *impl_;
-  Board& b = s.board;
-  const auto& t = config.topics();
-  s.sim_pub = context.node.advertise<ids::SimCommand>(t.sim_command(), qos::kCommand);
-  s.arm_pub = context.node.advertise<ids::ArmCommand>(t.arm_command(), qos::kCommand);
-  s.calibration_pub = context.node.advertise<ids::CalibrationGoal>(t.calibration_goal(), qos::kCommand);
-  s.exploration_pub = context.node.advertise<ids::ExplorationGoal>(t.exploration_goal(), qos::kCommand);
-  s.cancel_pub = context.node.advertise<ids::ExplorationCancel>(t.exploration_cancel(), qos::kCommand);
-  s.progress_pub = context.node.advertise<ids::ExperimentProgress>(t.progress(), qos::kLatched);
-  const auto store = [&b](auto&& update) {
-    {
-      std::lock_guard<std::mutex> lock(b.mutex);
-      update();
-    }
-    b.changed.notify_all();
-  };
-  s.subs.push_back(context.node.subscribe<ids::SimGroundTruth>(
-      t.ground_truth(), qos::kLatched, [store, &b](const ids::SimGroundTruth& m) { store([&] { b.truth = m; }); }));
-  s.subs.push_back(context.node.subscribe<ids::ArmState>(
-      t.arm_state(), qos::kState, [store, &b](const ids::ArmState& m) { store([&] { b.arm = m; }); },
-      SubscribeOptions{1024}));
-  s.subs.push_back(context.node.subscribe<geometry_msgs::msg::TransformStamped>(
-      t.raw_extrinsics(), qos::kLatched,
-      [store, &b](const geometry_msgs::msg::TransformStamped& m) { store([&] { b.raw = m; }); }));
-  s.subs.push_back(context.node.subscribe<geometry_msgs::msg::TransformStamped>(
-      t.corrected_extrinsics(), qos::kLatched,
-      [store, &b](const geometry_msgs::msg::TransformStamped& m) { store([&] { b.corrected = m; }); }));
-  s.subs.push_back(context.node.subscribe<ids::ExtrinsicsQuality>(
-      t.raw_extrinsics_quality(), qos::kLatched, [store, &b](const ids::ExtrinsicsQuality& m) {
-        store([&] {
-          b.qualities.emplace_back(msgs::to_stamp(m.header().stamp()), m);
-          if (b.qualities.size() > 200) b.qualities.erase(b.qualities.begin());
-        });
-      }));
-  s.subs.push_back(context.node.subscribe<ids::DetectedObjectArray>(t.objects(), qos::kState,
-                                                                    [store, &b](const ids::DetectedObjectArray& m) {
-                                                                      store([&] {
-                                                                        b.objects.push_back(m);
-                                                                        if (b.objects.size() > 60)
-                                                                          b.objects.erase(b.objects.begin());
-                                                                      });
-                                                                    }));
-  s.subs.push_back(context.node.subscribe<ids::TablePlane>(
-      t.table(), qos::kLatched, [store, &b](const ids::TablePlane& m) { store([&] { b.table = m; }); }));
-  s.subs.push_back(context.node.subscribe<ids::CalibrationStatus>(
-      t.calibration_status(), qos::kLatched,
-      [store, &b](const ids::CalibrationStatus& m) { store([&] { b.calibration_status = m; }); }));
-  s.subs.push_back(context.node.subscribe<ids::CalibrationResult>(
-      t.calibration_result(), qos::kCommand,
-      [store, &b](const ids::CalibrationResult& m) { store([&] { b.calibration_results[m.goal_id()] = m; }); }));
-  s.subs.push_back(context.node.subscribe<ids::ServiceDiagnostics>(
-      t.diagnostics(), qos::kLatched,
-      [store, &b](const ids::ServiceDiagnostics& m) { store([&] {
-                                                        b.peers[m.instance()] = {m.pid(), m.uptime()};
-                                                      }); },
-      SubscribeOptions{256}));
-  s.subs.push_back(context.node.subscribe<ids::ExplorationFeedback>(
-      t.exploration_feedback(), qos::kCommand,
-      [store, &b](const ids::ExplorationFeedback& m) { store([&] { b.exploration_heard.insert(m.goal_id()); }); },
-      SubscribeOptions{256}));
-  s.subs.push_back(context.node.subscribe<ids::ExplorationResult>(
-      t.exploration_result(), qos::kCommand,
-      [store, &b](const ids::ExplorationResult& m) { store([&] { b.exploration_results[m.goal_id()] = m; }); }));
-
   s.worker = std::thread([&s, &context] {
     try {
-      s.run_experiment();
+      s.run();
       if (s.config.exit_when_done()) context.executor.stop();
-    } catch (const Stop&) {
-      // shutting down
+    } catch (const LabStopped&) {
+      // shutting down; the progress is on disk for the next start
     } catch (const std::exception& error) {
       PF_LOG(Error) << "experiment failed: " << error.what();
       context.diagnostics.set_health(Health::kError, error.what());

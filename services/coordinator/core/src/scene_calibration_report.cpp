@@ -102,7 +102,13 @@ std::vector<pb::TableRow> aggregate_rows(const std::vector<pb::SeedRun>& runs) {
 
 std::string format_table(const pb::SceneCalibrationReport& report) {
   std::ostringstream out;
-  out << "Table I - scene calibration (" << report.seeds_size() << " seeds, scene " << report.scene() << ")\n";
+  out << "Table I - scene calibration (" << report.seeds_size() << " seeds, " << report.seeds_completed()
+      << " completed";
+  if (report.failed_seeds_size() > 0) {
+    out << "; FAILED:";
+    for (uint32_t seed : report.failed_seeds()) out << " " << seed;
+  }
+  out << "; scene " << report.scene() << ")\n";
   out << "  cubes  update                  mean offset (cm)   sd (cm)   paper (cm)\n";
   for (const auto& row : report.rows()) {
     out << "  " << std::setw(5) << row.cubes_verified() << "  " << std::left << std::setw(22) << row.update()

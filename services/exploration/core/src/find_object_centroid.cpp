@@ -4,6 +4,8 @@
 #include <cmath>
 #include <optional>
 
+#include "exploration.pb.h"
+
 namespace proxfusion::exploration {
 
 namespace {
@@ -378,6 +380,50 @@ CentroidResult find_object_centroid(Hand& hand, const Vector3& estimate, double 
   result.found = false;
   result.message = last_failure;
   return result;
+}
+
+CentroidParameters centroid_parameters(const pb::ExplorationConfig& config) {
+  const auto& c = config.centroid_search();
+  CentroidParameters p;
+  p.open_width = c.open_width();
+  p.search_radius = c.search_radius();
+  p.eps_table = c.eps_table();
+  p.eps_cube = c.eps_cube();
+  p.approach_height = c.approach_height();
+  p.fast_speed = c.fast_speed();
+  p.slow_speed = c.slow_speed();
+  p.coarse_step = c.coarse_step();
+  p.fine_step = c.fine_step();
+  p.edge_gap = c.edge_gap();
+  p.edge_step = c.edge_step();
+  p.centre_tolerance = c.centre_tolerance();
+  p.max_attempts = static_cast<int>(c.max_attempts());
+  p.sweep_margin = c.sweep_margin();
+  p.max_steps = static_cast<int>(c.max_steps());
+  p.gripper = robot::from_proto(config.gripper());
+  return p;
+}
+
+std::string FindObjectCentroidBehaviour::check(const BehaviourRequest& request) const {
+  if (!(request.object_size > 0.0 && request.object_size < 0.2)) return "object size must be in (0, 0.2) m";
+  if (request.search_radius > 0.1) return "search radius must be at most 0.1 m";
+  return "";
+}
+
+BehaviourOutcome FindObjectCentroidBehaviour::run(Hand& hand, const BehaviourRequest& request) const {
+  CentroidParameters p = parameters_;
+  if (request.search_radius > 0) p.search_radius = request.search_radius;
+  p.yaw = request.parameter("yaw", p.yaw);
+  const CentroidResult r = find_object_centroid(hand, request.estimate, request.object_size, p);
+  BehaviourOutcome out;
+  out.succeeded = r.found;
+  out.message = r.message;
+  out.attempts = r.attempts;
+  out.motions = r.guarded_steps;
+  if (r.found) out.points["centroid"] = r.centroid;
+  out.values["table_height"] = r.table_height;
+  out.contact_points = r.contact_points;
+  return out;
 }
 
 }  // namespace proxfusion::exploration

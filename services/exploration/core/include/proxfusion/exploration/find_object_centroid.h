@@ -22,10 +22,17 @@
 #include <string>
 #include <vector>
 
+#include "proxfusion/exploration/behaviour.h"
 #include "proxfusion/exploration/hand.h"
+
+namespace proxfusion::pb {
+class ExplorationConfig;
+}
 
 namespace proxfusion::exploration {
 
+/// The defaults here equal the schema's (idl/proto/exploration.proto, checked by
+/// find_object_centroid_test); a service builds them from its config with centroid_parameters().
 struct CentroidParameters {
   double open_width = 0.10;     ///< m; wide enough for cube + 2 x search radius
   double search_radius = 0.03;  ///< m (the paper's 3 cm)
@@ -60,5 +67,23 @@ struct CentroidResult {
 /// Returns not-found (with why) when the cube cannot be found or a motion fails; throws
 /// BehaviourStopped when cancelled or the robot stops answering.
 CentroidResult find_object_centroid(Hand& hand, const Vector3& estimate, double size, const CentroidParameters& p);
+
+/// The settings from the service's config (centroid_search and gripper).
+CentroidParameters centroid_parameters(const pb::ExplorationConfig& config);
+
+/// find_object_centroid as the registered behaviour "find_object_centroid". Request: estimate
+/// (base frame), object_size (the cube's edge, in (0, 0.2) m), search_radius (<= 0: the
+/// configured one), parameters["yaw"] (rad, the cube's faces against base x; default 0).
+/// Outcome: points["centroid"], values["table_height"], contact_points P0..P3.
+class FindObjectCentroidBehaviour : public Behaviour {
+ public:
+  explicit FindObjectCentroidBehaviour(CentroidParameters parameters) : parameters_(std::move(parameters)) {}
+  std::string id() const override { return "find_object_centroid"; }
+  std::string check(const BehaviourRequest& request) const override;
+  BehaviourOutcome run(Hand& hand, const BehaviourRequest& request) const override;
+
+ private:
+  CentroidParameters parameters_;
+};
 
 }  // namespace proxfusion::exploration

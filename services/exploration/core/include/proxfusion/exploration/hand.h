@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "proxfusion/common/geometry.h"
+#include "proxfusion/common/time.h"
 #include "proxfusion/robot/gripper_model.h"
 
 namespace proxfusion::exploration {
@@ -31,6 +32,7 @@ struct FingerReading {
   std::array<bool, robot::kSensorCount> contact{};  ///< SAI: contact detected
   std::array<Isometry3, robot::kSensorCount> S;     ///< X_BaseSensor
   double gripper_width = 0.0;
+  StampNs stamp = 0;  ///< of the sample (robot time)
 
   /// The surface point sensor i measures (S_i + x_i along its axis); only when valid.
   Vector3 point(int sensor) const { return robot::measured_point(S[sensor], x[sensor]); }

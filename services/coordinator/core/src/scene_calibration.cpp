@@ -1,0 +1,305 @@
+#include "proxfusion/coordinator/scene_calibration.h"
+
+#include <google/protobuf/text_format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <map>
+#include <random>
+
+#include "proxfusion/common/log.h"
+#include "proxfusion/coordinator/cube_selection.h"
+
+namespace proxfusion::coordinator {
+
+namespace {
+
+constexpr const char* kExperiment = "scene_calibration";
+
+Vector3 to_vector(const pb::Vec3& v) { return {v.x(), v.y(), v.z()}; }
+
+bool is_cube_label(const std::string& label, const pb::SceneCalibrationExperiment& e) {
+  if (e.cube_labels().empty()) return label == "cube";
+  return std::find(e.cube_labels().begin(), e.cube_labels().end(), label) != e.cube_labels().end();
+}
+
+std::string format_mm(const Vector3& p) {
+  char text[64];
+  std::snprintf(text, sizeof text, "(%.3f, %.3f, %.3f)", p.x(), p.y(), p.z());
+  return text;
+}
+
+}  // namespace
+
+const char* update_name(int update) {
+  static const char* names[] = {"none", "translation", "averaged translation", "rigid transformation"};
+  return names[std::clamp(update, 0, 3)];
+}
+
+std::vector<VisionCube> select_cubes(const std::vector<VisionFrame>& frames, const std::optional<TablePlane>& table,
+                                     const pb::SceneCalibrationExperiment& e) {
+  // Perception labels a couple of objects a frame and its tracker carries labels on, so a track's
+  // latest frame says whether it is a cube.
+  std::map<uint32_t, std::pair<Vector3, int>> sums;
+  std::map<uint32_t, bool> cube_now;
+  for (const auto& f : frames) {
+    for (const auto& o : f.objects) {
+      bool on_table = true;
+      if (table) {
+        const double height = table->head<3>().dot(o.p_Base) + (*table)[3];
+        on_table = height > 0.0 && height < 3.0 * e.cube_size();
+      }
+      cube_now[o.track_id] = is_cube_label(o.label, e) && on_table;
+      auto [slot, inserted] = sums.try_emplace(o.track_id, Vector3::Zero(), 0);
+      slot->second.first += o.p_Camera;
+      ++slot->second.second;
+    }
+  }
+  std::vector<VisionCube> cubes;
+  for (const auto& [track, sum] : sums) {
+    if (!cube_now[track]) continue;
+    if (sum.second * 3 < static_cast<int>(frames.size())) continue;  // seen in too few frames
+    VisionCube v;
+    v.track_id = track;
+    v.p_camera = sum.first / sum.second;
+    cubes.push_back(v);
+  }
+  return cubes;
+}
+
+pb::SeedRun run_scene_calibration_seed(Lab& lab, const pb::SceneCalibrationExperiment& e, uint32_t seed,
+                                       uint32_t index, uint32_t count) {
+  const auto start = std::chrono::steady_clock::now();
+  const auto progress = [&](const std::string& phase, uint32_t step, const std::string& message) {
+    lab.progress({kExperiment, phase, message, seed, index, count, step, false});
+  };
+  pb::SeedRun run;
+  run.set_seed(seed);
+
+  progress("reset", 0, "");
+  GroundTruth truth_now = e.reset_simulation() ? lab.reset_scene(seed) : lab.ground_truth(0);
+  lab.clear_calibration();
+
+  progress("extrinsics", 0, "showing the wrist tag to the camera");
+  const StampNs at_tag_pose = lab.move_arm(to_vector(e.tag_pose_position()), e.tag_pose_yaw());
+  const auto [X_raw, raw_stamp] = lab.settled_extrinsics(at_tag_pose, e.extrinsics_frames());
+
+  progress("vision", 0, "arm out of view; measuring the cubes");
+  const StampNs at_home = lab.move_arm(to_vector(e.home_position()), e.home_yaw());
+  std::optional<TablePlane> table;
+  const std::vector<VisionFrame> frames = lab.vision(at_home, raw_stamp, e.vision_frames(), &table);
+  std::vector<VisionCube> vision = select_cubes(frames, table, e);
+
+  // Ground truth judges, and only here: which vision object is which true cube.
+  std::vector<TruthCube> truth;
+  for (const auto& o : truth_now.objects) {
+    if (o.type == "cube") truth.push_back({o.id, o.centroid});
+  }
+  match_to_truth(vision, truth, X_raw, e.match_distance());
+  for (const auto& v : vision) {
+    PF_LOG(Info) << "vision cube track " << v.track_id << " at " << format_mm(X_raw * v.p_camera)
+                 << (v.truth_index >= 0 ? " = " + truth[static_cast<size_t>(v.truth_index)].id
+                                        : std::string(" (no true cube near)"));
+  }
+  run.set_cubes_in_scene(static_cast<uint32_t>(truth.size()));
+  run.set_cubes_seen_by_vision(static_cast<uint32_t>(vision.size()));
+  const auto add_row = [&](uint32_t k, const std::string& update, const Isometry3& X) {
+    const Offsets o = offsets(vision, truth, X);
+    auto* row = run.add_rows();
+    row->set_cubes_verified(k);
+    row->set_update(update);
+    row->set_mean_offset_cm(100.0 * o.mean);
+    row->set_max_offset_cm(100.0 * o.max);
+    progress("measured", k,
+             std::to_string(o.count) + " cubes, mean offset " + std::to_string(100.0 * o.mean) + " cm (" + update +
+                 ")");
+  };
+  add_row(0, "none", X_raw);
+  if (vision.empty()) throw LabError("vision found no cubes");
+
+  // A random order drawn from the seed (the paper's), which the spread order starts from.
+  std::vector<size_t> random_order(vision.size());
+  for (size_t i = 0; i < random_order.size(); ++i) random_order[i] = i;
+  std::shuffle(random_order.begin(), random_order.end(), std::mt19937(seed));
+  const VerifyOrder verify_order =
+      e.verify_order() == pb::SceneCalibrationExperiment::RANDOM ? VerifyOrder::kRandom : VerifyOrder::kSpread;
+  std::vector<Vector3> estimates_raw;  // base frame through the raw extrinsics: good enough to spread
+  for (const auto& v : vision) estimates_raw.push_back(X_raw * v.p_camera);
+  std::vector<bool> touched(vision.size(), false), search_failed(vision.size(), false);
+  Isometry3 X_current = X_raw;
+  uint32_t verified = 0;
+  double touch_error_sum = 0;
+  int touch_errors = 0;
+  while (verified < e.cubes_to_verify()) {
+    const auto next = next_cube_to_verify(estimates_raw, touched, search_failed, random_order, verify_order);
+    if (!next) break;  // every cube verified or failed
+    const VisionCube& v = vision[*next];
+    BehaviourCall call;
+    call.behaviour = "find_object_centroid";
+    call.estimate = X_current * v.p_camera;
+    call.object_size = e.cube_size();
+    call.timeout_s = e.goal_timeout_s();
+    progress("touch", verified, "find_object_centroid near " + format_mm(call.estimate));
+    const BehaviourReply found = lab.run_behaviour(call);
+    if (found.status == BehaviourReply::Status::kTimedOut || found.status == BehaviourReply::Status::kNoAnswer ||
+        found.status == BehaviourReply::Status::kCancelled) {
+      // Not the cube's fault: the exploration service did not finish. The seed is tried again.
+      throw LabError("find_object_centroid did not finish: " + found.message);
+    }
+    if (found.status != BehaviourReply::Status::kSucceeded || !found.points.count("centroid")) {
+      // The fingers did not find this cube (Algorithm 1's timeout): the next cube is tried.
+      PF_LOG(Warn) << "find_object_centroid near " << format_mm(call.estimate) << " failed: " << found.message;
+      run.set_searches_failed(run.searches_failed() + 1);
+      search_failed[*next] = true;
+      continue;
+    }
+    const Vector3 touched_centroid = found.points.at("centroid");
+    if (v.truth_index >= 0) {
+      touch_error_sum += (touched_centroid - truth[static_cast<size_t>(v.truth_index)].centroid).norm();
+      ++touch_errors;
+    }
+    const CalibrationState state =
+        lab.add_calibration_pair("track_" + std::to_string(v.track_id), v.p_camera, touched_centroid);
+    ++verified;
+    touched[*next] = true;
+    // The corrected extrinsics as the calibration service published them.
+    X_current = state.X_BaseCamera_corrected;
+    add_row(verified, update_name(state.update), X_current);
+  }
+  // The arm back out of the way, ready for the next seed; then the truth of that moment.
+  const StampNs back_home = lab.move_arm(to_vector(e.home_position()), e.home_yaw());
+  const GroundTruth after = lab.ground_truth(back_home);
+  uint32_t disturbed = 0;
+  for (const auto& o : after.objects) disturbed += o.disturbed ? 1 : 0;
+  run.set_objects_disturbed(disturbed);
+  run.set_collisions(after.collisions);
+  for (size_t i = 0; i < vision.size(); ++i) {
+    if (vision[i].truth_index < 0) continue;
+    const auto& t = truth[static_cast<size_t>(vision[i].truth_index)];
+    auto* c = run.add_cubes();
+    c->set_id(t.id);
+    c->set_true_x(t.centroid.x());
+    c->set_true_y(t.centroid.y());
+    c->set_true_z(t.centroid.z());
+    const Vector3 raw = X_raw * vision[i].p_camera, corrected = X_current * vision[i].p_camera;
+    c->set_raw_x(raw.x());
+    c->set_raw_y(raw.y());
+    c->set_raw_z(raw.z());
+    c->set_corrected_x(corrected.x());
+    c->set_corrected_y(corrected.y());
+    c->set_corrected_z(corrected.z());
+    c->set_touched(touched[i]);
+  }
+  if (touch_errors) run.set_touch_error_mm_mean(1000.0 * touch_error_sum / touch_errors);
+  run.set_wall_time_s(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  return run;
+}
+
+pb::SceneCalibrationReport run_scene_calibration(Lab& lab, const pb::SceneCalibrationExperiment& e,
+                                                 const DurableStore& store) {
+  std::vector<uint32_t> seeds(e.seeds().begin(), e.seeds().end());
+  if (seeds.empty()) seeds = {1, 2, 3, 4, 5};
+  const auto count = static_cast<uint32_t>(seeds.size());
+  std::string fingerprint;
+  google::protobuf::TextFormat::PrintToString(e, &fingerprint);
+  pb::ExperimentState state;
+  std::string why;
+  switch (store.load(&state, &why)) {
+    case DurableStore::LoadStatus::kLoaded:
+      if (state.experiment() != kExperiment || state.config_fingerprint() != fingerprint) {
+        PF_LOG(Info) << store.path() << " holds another experiment's progress: starting over";
+        state.Clear();
+      } else {
+        PF_LOG(Info) << "resuming: " << state.finished_size() << " seed(s) finished before";
+      }
+      break;
+    case DurableStore::LoadStatus::kCorruptMovedAside:
+      PF_LOG(Error) << why << "; starting over";
+      break;
+    case DurableStore::LoadStatus::kMissing:
+      break;
+  }
+  state.set_experiment(kExperiment);
+  state.set_config_fingerprint(fingerprint);
+  const auto save = [&] {
+    try {
+      store.save(state);
+    } catch (const std::exception& error) {
+      // The experiment goes on; only a restart would lose the progress since the last save.
+      PF_LOG(Error) << "cannot save the experiment's progress: " << error.what();
+    }
+  };
+  for (uint32_t i = 0; i < count; ++i) {
+    const uint32_t seed = seeds[i];
+    bool done = false;
+    for (const auto& r : state.finished()) done = done || r.seed() == seed;
+    if (done) {
+      lab.progress({kExperiment, "skipped", "finished before a restart", seed, i, count, 0, false});
+      continue;
+    }
+    uint32_t attempts = state.current_seed() == seed ? state.current_attempts() : 0;
+    pb::SeedRun run;
+    std::string failure;
+    while (true) {
+      if (attempts >= e.seed_attempts()) {
+        run.Clear();
+        run.set_seed(seed);
+        run.set_failure(failure.empty() ? "no try of this seed finished (the coordinator stopped during each)"
+                                        : failure);
+        break;
+      }
+      state.set_current_seed(seed);
+      state.set_current_attempts(++attempts);
+      save();
+      try {
+        run = run_scene_calibration_seed(lab, e, seed, i, count);
+        break;
+      } catch (const LabError& error) {
+        failure = error.what();
+        PF_LOG(Error) << "seed " << seed << " try " << attempts << " of " << e.seed_attempts()
+                      << " failed: " << failure;
+        lab.progress({kExperiment, "retry", failure, seed, i, count, 0, false});
+      }
+    }
+    run.set_attempts(attempts);
+    *state.add_finished() = run;
+    state.clear_current_seed();
+    state.clear_current_attempts();
+    save();
+  }
+
+  pb::SceneCalibrationReport report;
+  report.set_experiment(kExperiment);
+  std::vector<pb::SeedRun> completed;
+  std::vector<double> times;
+  uint32_t disturbed = 0, collisions = 0;
+  for (const auto& run : state.finished()) {
+    report.add_seeds(run.seed());
+    *report.add_runs() = run;
+    if (run.has_failure()) {
+      report.add_failed_seeds(run.seed());
+      continue;
+    }
+    completed.push_back(run);
+    disturbed += run.objects_disturbed();
+    collisions = std::max(collisions, run.collisions());
+    if (run.wall_time_s() > 0) times.push_back(run.wall_time_s());
+  }
+  report.set_seeds_completed(static_cast<uint32_t>(completed.size()));
+  for (const auto& row : aggregate_rows(completed)) *report.add_rows() = row;
+  for (double v : paper_table1()) report.add_paper_offsets_cm(v);
+  report.set_objects_disturbed(disturbed);
+  report.set_collisions(collisions);
+  if (!times.empty()) {
+    std::sort(times.begin(), times.end());
+    report.set_wall_time_per_seed_s_median(times[times.size() / 2]);
+  }
+  try {
+    store.remove();  // the experiment is over; the next run starts from scratch
+  } catch (const std::exception& error) {
+    PF_LOG(Error) << error.what();
+  }
+  return report;
+}
+
+}  // namespace proxfusion::coordinator

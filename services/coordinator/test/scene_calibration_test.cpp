@@ -1,0 +1,252 @@
+// Table I's experiment on a fake lab: a camera whose AR-tag extrinsics are off by a known rigid
+// error, cubes whose vision centroids are exact in the camera frame, fingers that find the true
+// centroid, and the real correction arithmetic (calibration_core). The experiment must bring the
+// offset down as Algorithm 1 says, and survive behaviours that fail, time out or never answer,
+// seeds that fail every try, and a restart in the middle of a seed.
+#include "proxfusion/coordinator/scene_calibration.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <google/protobuf/text_format.h>
+
+#include <functional>
+
+#include "proxfusion/calibration/correction.h"
+
+namespace proxfusion::coordinator {
+namespace {
+
+class FakeLab : public Lab {
+ public:
+  FakeLab() {
+    const std::vector<Vector3> cubes = {{0.45, -0.20, 0.0125}, {0.60, 0.15, 0.0125}, {0.70, -0.05, 0.0125},
+                                        {0.50, 0.20, 0.0125},  {0.65, 0.30, 0.0125}, {0.40, 0.05, 0.0125}};
+    for (size_t i = 0; i < cubes.size(); ++i) truth_.objects.push_back({"cube_" + std::to_string(i), "cube", cubes[i]});
+    truth_.scene = "fake";
+  }
+
+  // What a behaviour call answers, by call number (0-based); the default finds the true centroid.
+  std::function<BehaviourReply(int call, const BehaviourCall&)> behaviour = [this](int, const BehaviourCall& c) {
+    return touch(c);
+  };
+  int behaviour_calls = 0;
+  int resets = 0;
+  std::vector<std::string> phases;
+
+  BehaviourReply touch(const BehaviourCall& call) const {
+    const GroundTruth::Object* nearest = nullptr;
+    for (const auto& o : truth_.objects) {
+      if (!nearest || (o.centroid - call.estimate).norm() < (nearest->centroid - call.estimate).norm()) nearest = &o;
+    }
+    BehaviourReply r;
+    r.status = BehaviourReply::Status::kSucceeded;
+    r.points["centroid"] = nearest->centroid + Vector3(0.0003, -0.0002, 0.0001);  // the fingers' error
+    return r;
+  }
+
+  GroundTruth reset_scene(uint32_t seed) override {
+    ++resets;
+    truth_.seed = seed;
+    ++truth_.trial;
+    pairs_.clear();
+    return truth_;
+  }
+  GroundTruth ground_truth(StampNs) override { return truth_; }
+  StampNs move_arm(const Vector3&, double) override { return stamp_ += 1000; }
+  std::pair<Isometry3, StampNs> settled_extrinsics(StampNs, uint32_t) override { return {X_raw(), stamp_}; }
+  std::vector<VisionFrame> vision(StampNs, StampNs, uint32_t frames, std::optional<TablePlane>* table) override {
+    std::vector<VisionFrame> out(frames);
+    for (auto& f : out) {
+      uint32_t track = 10;
+      for (const auto& o : truth_.objects) {
+        const Vector3 p_Camera = X_true_.inverse() * o.centroid;
+        f.objects.push_back({track++, "cube", X_raw() * p_Camera, p_Camera});
+      }
+      f.objects.push_back({99, "mug", X_raw() * Vector3(0.1, 0.1, 1.0), Vector3(0.1, 0.1, 1.0)});  // not a cube
+    }
+    *table = TablePlane(0, 0, 1, 0);
+    return out;
+  }
+  CalibrationState clear_calibration() override {
+    pairs_.clear();
+    return state();
+  }
+  CalibrationState add_calibration_pair(const std::string& id, const Vector3& p_Camera, const Vector3& p_Base) override {
+    pairs_.push_back({id, p_Camera, p_Base});
+    return state();
+  }
+  BehaviourReply run_behaviour(const BehaviourCall& call) override { return behaviour(behaviour_calls++, call); }
+  void progress(const Progress& p) override { phases.push_back(p.phase); }
+
+ private:
+  Isometry3 X_raw() const { return E_ * X_true_; }
+  CalibrationState state() const {
+    const auto c = calibration::compute_correction(pairs_, X_raw());
+    CalibrationState s;
+    s.update = static_cast<int>(c.type);
+    s.pair_count = static_cast<uint32_t>(pairs_.size());
+    s.X_BaseCamera_corrected = c.T * X_raw();
+    return s;
+  }
+
+  GroundTruth truth_;
+  StampNs stamp_ = 1000;
+  std::vector<calibration::CentroidPair> pairs_;
+  // The camera about 1 m from the cubes, and the bent tag bracket's error.
+  Isometry3 X_true_ = make_pose_rpy(Vector3(1.25, 0.0, 0.65), -2.2, 0.0, 1.57);
+  Isometry3 E_ = make_pose_rpy(Vector3(0.02, -0.015, 0.01), 0.02, -0.01, 0.03);
+};
+
+pb::SceneCalibrationExperiment settings(std::vector<uint32_t> seeds) {
+  pb::SceneCalibrationExperiment e;
+  for (uint32_t s : seeds) e.add_seeds(s);
+  return e;
+}
+
+DurableStore fresh_store(const std::string& name) {
+  const std::string dir = std::string(::testing::TempDir()) + "/coordinator_" + name + "_" + std::to_string(getpid());
+  std::system(("rm -rf " + dir).c_str());
+  return DurableStore(dir + "/experiment.state.textproto");
+}
+
+TEST(SceneCalibration, TheOffsetFallsAsCubesAreVerified) {
+  FakeLab lab;
+  const pb::SeedRun run = run_scene_calibration_seed(lab, settings({1}), 1, 0, 1);
+  ASSERT_EQ(run.rows_size(), 6);
+  EXPECT_EQ(run.cubes_seen_by_vision(), 6u) << "the mug is not a cube";
+  EXPECT_GT(run.rows(0).mean_offset_cm(), 1.5);
+  EXPECT_EQ(run.rows(1).update(), "translation");
+  EXPECT_LT(run.rows(1).mean_offset_cm(), run.rows(0).mean_offset_cm());
+  for (int k = 3; k <= 5; ++k) {
+    EXPECT_EQ(run.rows(k).update(), "rigid transformation");
+    EXPECT_LT(run.rows(k).mean_offset_cm(), 0.1) << "row " << k;
+  }
+  EXPECT_EQ(lab.behaviour_calls, 5);
+  EXPECT_LT(run.touch_error_mm_mean(), 0.5);
+}
+
+TEST(SceneCalibration, ACubeTheFingersDoNotFindIsSkippedAndAnotherVerified) {
+  FakeLab lab;
+  lab.behaviour = [&lab](int call, const BehaviourCall& c) {
+    if (call != 1) return lab.touch(c);
+    BehaviourReply r;
+    r.status = BehaviourReply::Status::kFailed;
+    r.message = "no cube between the fingers";
+    return r;
+  };
+  const pb::SeedRun run = run_scene_calibration_seed(lab, settings({1}), 1, 0, 1);
+  EXPECT_EQ(run.searches_failed(), 1u);
+  EXPECT_EQ(run.rows_size(), 6) << "five cubes verified of the six";
+  EXPECT_EQ(lab.behaviour_calls, 6);
+}
+
+TEST(SceneCalibration, ABehaviourThatTimesOutOrNeverAnswersFailsTheTryAndTheSeedIsRunAgain) {
+  for (auto status : {BehaviourReply::Status::kTimedOut, BehaviourReply::Status::kNoAnswer}) {
+    FakeLab lab;
+    lab.behaviour = [&lab, status](int call, const BehaviourCall& c) {
+      if (call != 2) return lab.touch(c);
+      BehaviourReply r;
+      r.status = status;
+      r.message = "exploration did not finish";
+      return r;
+    };
+    const auto report = run_scene_calibration(lab, settings({1, 2}), fresh_store("retry"));
+    ASSERT_EQ(report.runs_size(), 2);
+    EXPECT_EQ(report.runs(0).attempts(), 2u);
+    EXPECT_EQ(report.runs(1).attempts(), 1u);
+    EXPECT_EQ(report.seeds_completed(), 2u);
+    EXPECT_EQ(report.failed_seeds_size(), 0);
+    EXPECT_EQ(lab.resets, 3) << "the failed try's seed starts again from a reset scene";
+    ASSERT_EQ(report.rows_size(), 6);
+    EXPECT_EQ(report.rows(5).seeds(), 2u);
+  }
+}
+
+TEST(SceneCalibration, ASeedThatFailsEveryTryIsReportedAsFailedNotDropped) {
+  FakeLab lab;
+  lab.behaviour = [&lab](int, const BehaviourCall& c) {
+    if (lab.resets == 1 || lab.resets == 2) {  // seed 1, both tries
+      BehaviourReply r;
+      r.status = BehaviourReply::Status::kTimedOut;
+      r.message = "goal timed out";
+      return r;
+    }
+    return lab.touch(c);
+  };
+  auto e = settings({1, 2});
+  e.set_seed_attempts(2);
+  const auto report = run_scene_calibration(lab, e, fresh_store("failed"));
+  ASSERT_EQ(report.runs_size(), 2);
+  EXPECT_TRUE(report.runs(0).has_failure());
+  EXPECT_NE(report.runs(0).failure().find("goal timed out"), std::string::npos) << report.runs(0).failure();
+  EXPECT_EQ(report.seeds_size(), 2);
+  EXPECT_EQ(report.seeds_completed(), 1u);
+  ASSERT_EQ(report.failed_seeds_size(), 1);
+  EXPECT_EQ(report.failed_seeds(0), 1u);
+  ASSERT_EQ(report.rows_size(), 6);
+  EXPECT_EQ(report.rows(0).seeds(), 1u) << "rows come from completed seeds only";
+  const std::string table = format_table(report);
+  EXPECT_NE(table.find("2 seeds, 1 completed; FAILED: 1"), std::string::npos) << table;
+}
+
+TEST(SceneCalibration, ARestartResumesWithTheSeedItWasOnAndCountsTheTry) {
+  const DurableStore store = fresh_store("resume");
+  auto e = settings({1, 2, 3});
+  {
+    // The first life finished seed 1 and died during seed 2.
+    FakeLab first;
+    pb::ExperimentState state;
+    std::string fingerprint;
+    google::protobuf::TextFormat::PrintToString(e, &fingerprint);
+    state.set_experiment("scene_calibration");
+    state.set_config_fingerprint(fingerprint);
+    *state.add_finished() = run_scene_calibration_seed(first, e, 1, 0, 3);
+    state.mutable_finished(0)->set_attempts(1);
+    state.set_current_seed(2);
+    state.set_current_attempts(1);
+    store.save(state);
+  }
+  FakeLab second;
+  const auto report = run_scene_calibration(second, e, store);
+  ASSERT_EQ(report.runs_size(), 3);
+  EXPECT_EQ(report.runs(0).seed(), 1u);
+  EXPECT_EQ(report.runs(1).seed(), 2u);
+  EXPECT_EQ(report.runs(1).attempts(), 2u) << "the try the first life died in counts";
+  EXPECT_EQ(second.resets, 2) << "seeds 2 and 3 only";
+  EXPECT_EQ(report.seeds_completed(), 3u);
+  pb::ExperimentState left;
+  EXPECT_EQ(store.load(&left, nullptr), DurableStore::LoadStatus::kMissing) << "removed once the experiment ends";
+}
+
+TEST(SceneCalibration, AStopDuringASeedKeepsTheProgressForTheNextStart) {
+  const DurableStore store = fresh_store("stop");
+  FakeLab lab;
+  lab.behaviour = [](int, const BehaviourCall&) -> BehaviourReply { throw LabStopped(); };
+  EXPECT_THROW(run_scene_calibration(lab, settings({4}), store), LabStopped);
+  pb::ExperimentState state;
+  ASSERT_EQ(store.load(&state, nullptr), DurableStore::LoadStatus::kLoaded);
+  EXPECT_EQ(state.current_seed(), 4u);
+  EXPECT_EQ(state.current_attempts(), 1u);
+}
+
+TEST(SelectCubes, KeepsCubeLabelsOnTheTableSeenOften) {
+  pb::SceneCalibrationExperiment e;
+  e.add_cube_labels("wooden_cube");
+  std::vector<VisionFrame> frames(3);
+  for (auto& f : frames) {
+    f.objects.push_back({1, "wooden_cube", Vector3(0.5, 0, 0.0125), Vector3(0, 0, 1)});
+    f.objects.push_back({2, "wooden_cube", Vector3(0.5, 0, 0.30), Vector3(0, 0, 2)});  // held high: not on the table
+    f.objects.push_back({3, "mug", Vector3(0.6, 0, 0.05), Vector3(0, 0, 3)});
+  }
+  frames[0].objects.push_back({4, "wooden_cube", Vector3(0.7, 0, 0.0125), Vector3(0, 0, 4)});  // one frame of three
+  frames[2].objects[0].p_Camera = Vector3(0, 0, 1.3);
+  const auto cubes = select_cubes(frames, TablePlane(0, 0, 1, 0), e);
+  ASSERT_EQ(cubes.size(), 2u);
+  EXPECT_EQ(cubes[0].track_id, 1u);
+  EXPECT_NEAR(cubes[0].p_camera.z(), 1.1, 1e-12) << "averaged over the frames";
+  EXPECT_EQ(cubes[1].track_id, 4u) << "a third of the frames is enough";
+}
+
+}  // namespace
+}  // namespace proxfusion::coordinator
