@@ -15,8 +15,10 @@ namespace {
 
 using namespace std::chrono_literals;
 namespace ids = proxfusion_msgs::msg;
-using Server = GoalServer<ids::CalibrationGoal, ids::CalibrationFeedback, ids::CalibrationResult, ids::CalibrationCancel>;
-using Client = GoalClient<ids::CalibrationGoal, ids::CalibrationFeedback, ids::CalibrationResult, ids::CalibrationCancel>;
+using Server =
+    GoalServer<ids::CalibrationGoal, ids::CalibrationFeedback, ids::CalibrationResult, ids::CalibrationCancel>;
+using Client =
+    GoalClient<ids::CalibrationGoal, ids::CalibrationFeedback, ids::CalibrationResult, ids::CalibrationCancel>;
 using Outcome = Client::Outcome;
 
 const GoalTopics kTopics{"rt/t/goal", "rt/t/feedback", "rt/t/result", "rt/t/cancel"};
@@ -136,11 +138,11 @@ TEST(GoalProtocol, ARepeatedGoalIsAnsweredFromReplayWithoutRunningAgain) {
   service.on_executor([&] { server = std::make_unique<Server>(service.node, kTopics, h, inline_options); });
   std::vector<ids::CalibrationResult> results;
   std::mutex mutex;
-  Subscription sub = test.node.subscribe<ids::CalibrationResult>(kTopics.result, qos::kCommand,
-                                                                 [&](const ids::CalibrationResult& r) {
-                                                                   std::lock_guard<std::mutex> lock(mutex);
-                                                                   results.push_back(r);
-                                                                 });
+  Subscription sub =
+      test.node.subscribe<ids::CalibrationResult>(kTopics.result, qos::kCommand, [&](const ids::CalibrationResult& r) {
+        std::lock_guard<std::mutex> lock(mutex);
+        results.push_back(r);
+      });
   auto goals = test.node.advertise<ids::CalibrationGoal>(kTopics.goal, qos::kCommand);
   ids::CalibrationGoal goal;
   goal.goal_id("tester/s/1");
@@ -187,7 +189,8 @@ TEST(GoalProtocol, ABusyServerAnswersBusyAndTheClientRunsItsGoalOnceTheFirstEnds
   Party service(bus), first_party(bus), second_party(bus);
   Gate gate;
   std::unique_ptr<Server> server;
-  service.on_executor([&] { server = std::make_unique<Server>(service.node, kTopics, gated(gate), Server::Options{}); });
+  service.on_executor(
+      [&] { server = std::make_unique<Server>(service.node, kTopics, gated(gate), Server::Options{}); });
   Client first(first_party.node, kTopics, client_options());
   Client second(second_party.node, kTopics, client_options("", "other"));
   auto first_call = std::async(std::launch::async, [&] { return first.call(goal_with(1), 10.0); });
@@ -208,7 +211,8 @@ TEST(GoalProtocol, ACancelledGoalEndsCanceled) {
   Party service(bus), client_party(bus);
   Gate gate;
   std::unique_ptr<Server> server;
-  service.on_executor([&] { server = std::make_unique<Server>(service.node, kTopics, gated(gate), Server::Options{}); });
+  service.on_executor(
+      [&] { server = std::make_unique<Server>(service.node, kTopics, gated(gate), Server::Options{}); });
   Client client(client_party.node, kTopics, client_options());
   auto call = std::async(std::launch::async, [&] { return client.call(goal_with(1), 10.0); });
   ASSERT_TRUE(gate.wait_started(1));
@@ -288,7 +292,8 @@ TEST(GoalProtocol, AClientGivesUpAfterItsTimeoutWithAClearStatusAndCancels) {
   Party service(bus), client_party(bus);
   Gate gate;  // never released
   std::unique_ptr<Server> server;
-  service.on_executor([&] { server = std::make_unique<Server>(service.node, kTopics, gated(gate), Server::Options{}); });
+  service.on_executor(
+      [&] { server = std::make_unique<Server>(service.node, kTopics, gated(gate), Server::Options{}); });
   Client client(client_party.node, kTopics, client_options());
   const auto start = std::chrono::steady_clock::now();
   const Outcome o = client.call(goal_with(1), 0.5);

@@ -128,3 +128,19 @@ TEST(Spread, MeasuresLineDistanceAndExtent) {
 
 }  // namespace
 }  // namespace proxfusion::calibration
+
+#include "calibration.pb.h"
+
+namespace proxfusion::calibration {
+namespace {
+
+// The schema holds the defaults a service runs with; the struct's must be the same.
+TEST(CorrectionOptions, TheStructsDefaultsAreTheSchemas) {
+  const pb::CorrectionSettings schema;
+  const CorrectionOptions code;
+  EXPECT_EQ(code.min_spread, schema.min_spread());
+  EXPECT_EQ(code.collinear_tolerance, schema.collinear_tolerance());
+}
+
+}  // namespace
+}  // namespace proxfusion::calibration

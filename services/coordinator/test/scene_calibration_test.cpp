@@ -72,7 +72,8 @@ class FakeLab : public Lab {
     pairs_.clear();
     return state();
   }
-  CalibrationState add_calibration_pair(const std::string& id, const Vector3& p_Camera, const Vector3& p_Base) override {
+  CalibrationState add_calibration_pair(const std::string& id, const Vector3& p_Camera,
+                                        const Vector3& p_Base) override {
     pairs_.push_back({id, p_Camera, p_Base});
     return state();
   }

@@ -24,7 +24,6 @@ namespace {
 
 std::string profiles_file() { return source_dir() + "/deploy/dds/profiles.xml"; }
 
-
 }  // namespace
 
 TestSystem::TestSystem(const std::string& name) : name_(name) {

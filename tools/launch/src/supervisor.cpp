@@ -37,7 +37,6 @@ std::string join_path(const std::string& dir, const std::string& path) {
   return dir + "/" + path;
 }
 
-
 std::string now_text() {
   const std::time_t t = std::time(nullptr);
   std::tm utc{};

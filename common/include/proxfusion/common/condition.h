@@ -40,9 +40,9 @@ class Condition {
   template <class Ready>
   Wait wait(std::unique_lock<std::mutex>& lock, double timeout_s, Ready&& ready,
             std::chrono::milliseconds poll = std::chrono::milliseconds(0)) {
-    const auto deadline = std::chrono::steady_clock::now() +
-                          std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                              std::chrono::duration<double>(timeout_s));
+    const auto deadline =
+        std::chrono::steady_clock::now() +
+        std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(timeout_s));
     while (true) {
       if (ready()) return Wait::kReady;
       if (stopped_) return Wait::kStopped;

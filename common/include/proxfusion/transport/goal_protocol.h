@@ -329,7 +329,7 @@ struct GoalClientOptions {
   std::string client_name;      ///< first part of the goal ids ("coordinator")
   std::string server_instance;  ///< the server's heartbeat instance; empty: no restart detection
   std::string diagnostics_topic = topics::kDiagnostics;
-  double resend_period_s = 2.0;  ///< a goal not heard of (or BUSY) is sent again this often
+  double resend_period_s = 2.0;   ///< a goal not heard of (or BUSY) is sent again this often
   double match_timeout_s = 60.0;  ///< how long call() waits for the server's reader to match
 };
 
@@ -460,7 +460,9 @@ class GoalClient {
   }
 
   /// Makes every call() throw GoalClientStopped; callable from any thread.
-  void stop() { state_->update([&] { state_->stopped = true; }); }
+  void stop() {
+    state_->update([&] { state_->stopped = true; });
+  }
 
   /// The id part that changes with every start of this client.
   const std::string& session() const { return state_->session; }

@@ -38,7 +38,8 @@ GroundTruth to_truth(const ids::SimGroundTruth& m) {
   t.trial = m.trial();
   t.collisions = m.collisions();
   t.stamp = msgs::to_stamp(m.header().stamp());
-  for (const auto& o : m.objects()) t.objects.push_back({o.id(), o.type(), msgs::to_eigen(o.centroid()), o.disturbed()});
+  for (const auto& o : m.objects())
+    t.objects.push_back({o.id(), o.type(), msgs::to_eigen(o.centroid()), o.disturbed()});
   return t;
 }
 
@@ -90,9 +91,8 @@ class DdsLab : public Lab {
     sim_pub_ = node.advertise<ids::SimCommand>(t.sim_command(), qos::kCommand);
     arm_pub_ = node.advertise<ids::ArmCommand>(t.arm_command(), qos::kCommand);
     progress_pub_ = node.advertise<ids::ExperimentProgress>(t.progress(), qos::kLatched);
-    keep(node.subscribe<ids::SimGroundTruth>(t.ground_truth(), qos::kLatched, [this](const ids::SimGroundTruth& m) {
-      board_.update([&] { truth_ = m; });
-    }));
+    keep(node.subscribe<ids::SimGroundTruth>(
+        t.ground_truth(), qos::kLatched, [this](const ids::SimGroundTruth& m) { board_.update([&] { truth_ = m; }); }));
     keep(node.subscribe<ids::ArmState>(
         t.arm_state(), qos::kState, [this](const ids::ArmState& m) { board_.update([&] { arm_ = m; }); },
         SubscribeOptions{1024}));
@@ -109,13 +109,12 @@ class DdsLab : public Lab {
                                                     if (quality_stamps_.size() > 200) quality_stamps_.pop_front();
                                                   });
                                                 }));
-    keep(node.subscribe<ids::DetectedObjectArray>(t.objects(), qos::kState,
-                                                  [this](const ids::DetectedObjectArray& m) {
-                                                    board_.update([&] {
-                                                      objects_.push_back(m);
-                                                      if (objects_.size() > 60) objects_.pop_front();
-                                                    });
-                                                  }));
+    keep(node.subscribe<ids::DetectedObjectArray>(t.objects(), qos::kState, [this](const ids::DetectedObjectArray& m) {
+      board_.update([&] {
+        objects_.push_back(m);
+        if (objects_.size() > 60) objects_.pop_front();
+      });
+    }));
     keep(node.subscribe<ids::TablePlane>(t.table(), qos::kLatched,
                                          [this](const ids::TablePlane& m) { board_.update([&] { table_ = m; }); }));
     keep(node.subscribe<ids::CalibrationStatus>(
@@ -146,8 +145,7 @@ class DdsLab : public Lab {
   }
 
   GroundTruth ground_truth(StampNs not_before) override {
-    return wait_for_truth("ground truth", 10.0,
-                          [&] { return msgs::to_stamp(truth_->header().stamp()) >= not_before; });
+    return wait_for_truth("ground truth", 10.0, [&] { return msgs::to_stamp(truth_->header().stamp()) >= not_before; });
   }
 
   StampNs move_arm(const Vector3& position, double yaw) override {
@@ -208,7 +206,8 @@ class DdsLab : public Lab {
   CalibrationState clear_calibration() override {
     ids::CalibrationGoal goal;
     goal.command(ids::CalibrationGoal_Constants::CLEAR);
-    return calibrate(goal);
+    // Before the first raw extrinsics the service publishes no status: the result is the word.
+    return calibrate(goal, /*wait_for_status=*/false);
   }
 
   CalibrationState add_calibration_pair(const std::string& object_id, const Vector3& p_Camera,
@@ -220,7 +219,7 @@ class DdsLab : public Lab {
     pair.vision_centroid_camera(msgs::to_point(p_Camera));
     pair.touch_centroid_base(msgs::to_point(p_Base));
     goal.pairs().push_back(pair);
-    return calibrate(goal);
+    return calibrate(goal, /*wait_for_status=*/true);
   }
 
   BehaviourReply run_behaviour(const BehaviourCall& call) override {
@@ -300,9 +299,9 @@ class DdsLab : public Lab {
     }
   }
 
-  // Returns the status the calibration service published after the change (it holds the
-  // corrected extrinsics in use).
-  CalibrationState calibrate(const ids::CalibrationGoal& goal) {
+  // With `wait_for_status`, returns the status the calibration service published after the
+  // change (it holds the corrected extrinsics in use); otherwise what the result says.
+  CalibrationState calibrate(const ids::CalibrationGoal& goal, bool wait_for_status) {
     uint32_t revision_before = 0;
     {
       std::lock_guard<std::mutex> lock(board_.mutex());
@@ -312,6 +311,12 @@ class DdsLab : public Lab {
     if (!outcome.result) throw LabError("the calibration service did not answer: " + outcome.message);
     const auto& result = *outcome.result;
     if (result.status() != goal_status::SUCCEEDED) throw LabError("calibration refused: " + outcome.message);
+    CalibrationState state;
+    state.update = result.update();
+    state.pair_count = result.pair_count();
+    state.degenerate = result.degenerate();
+    state.message = result.message();
+    if (!wait_for_status) return state;
     std::unique_lock<std::mutex> lock(board_.mutex());
     // The status with this change: the pairs the result names, and a newer revision than before
     // the goal (the service persists its revision, so a restarted one never goes back).
@@ -319,11 +324,7 @@ class DdsLab : public Lab {
       return calibration_status_ && calibration_status_->pair_count() == result.pair_count() &&
              calibration_status_->revision() > revision_before;
     });
-    CalibrationState state;
     state.update = calibration_status_->update();
-    state.pair_count = calibration_status_->pair_count();
-    state.degenerate = calibration_status_->degenerate();
-    state.message = result.message();
     state.X_BaseCamera_corrected = msgs::to_eigen(calibration_status_->corrected_extrinsics().transform());
     state.revision = calibration_status_->revision();
     return state;
@@ -342,8 +343,9 @@ class DdsLab : public Lab {
   void publish_when_matched(const Publisher<T>& publisher, const T& sample, const std::string& peer) {
     {
       std::unique_lock<std::mutex> lock(board_.mutex());
-      wait(lock, 60.0, peer + " to be listening (is it running?)", [&] { return publisher.matched_subscribers() > 0; },
-           std::chrono::milliseconds(20));
+      wait(
+          lock, 60.0, peer + " to be listening (is it running?)", [&] { return publisher.matched_subscribers() > 0; },
+          std::chrono::milliseconds(20));
     }
     publisher.publish(sample);
   }
@@ -378,7 +380,7 @@ class DdsLab : public Lab {
   std::optional<geometry_msgs::msg::TransformStamped> raw_, corrected_;
   std::optional<ids::CalibrationStatus> calibration_status_;
   std::optional<ids::TablePlane> table_;
-  std::deque<StampNs> quality_stamps_;  // recent AR-tag frames
+  std::deque<StampNs> quality_stamps_;            // recent AR-tag frames
   std::deque<ids::DetectedObjectArray> objects_;  // recent object lists
 };
 

@@ -67,8 +67,8 @@ std::vector<VisionCube> select_cubes(const std::vector<VisionFrame>& frames, con
   return cubes;
 }
 
-pb::SeedRun run_scene_calibration_seed(Lab& lab, const pb::SceneCalibrationExperiment& e, uint32_t seed,
-                                       uint32_t index, uint32_t count) {
+pb::SeedRun run_scene_calibration_seed(Lab& lab, const pb::SceneCalibrationExperiment& e, uint32_t seed, uint32_t index,
+                                       uint32_t count) {
   const auto start = std::chrono::steady_clock::now();
   const auto progress = [&](const std::string& phase, uint32_t step, const std::string& message) {
     lab.progress({kExperiment, phase, message, seed, index, count, step, false});
@@ -110,9 +110,9 @@ pb::SeedRun run_scene_calibration_seed(Lab& lab, const pb::SceneCalibrationExper
     row->set_update(update);
     row->set_mean_offset_cm(100.0 * o.mean);
     row->set_max_offset_cm(100.0 * o.max);
-    progress("measured", k,
-             std::to_string(o.count) + " cubes, mean offset " + std::to_string(100.0 * o.mean) + " cm (" + update +
-                 ")");
+    progress(
+        "measured", k,
+        std::to_string(o.count) + " cubes, mean offset " + std::to_string(100.0 * o.mean) + " cm (" + update + ")");
   };
   add_row(0, "none", X_raw);
   if (vision.empty()) throw LabError("vision found no cubes");
