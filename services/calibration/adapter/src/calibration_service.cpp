@@ -13,7 +13,8 @@
 namespace proxfusion::calibration {
 
 namespace ids = proxfusion_msgs::msg;
-using Server = GoalServer<ids::CalibrationGoal, ids::CalibrationFeedback, ids::CalibrationResult, ids::CalibrationCancel>;
+using Server =
+    GoalServer<ids::CalibrationGoal, ids::CalibrationFeedback, ids::CalibrationResult, ids::CalibrationCancel>;
 
 namespace {
 

@@ -12,6 +12,7 @@
 #include "proxfusion/common/log.h"
 #include "proxfusion/exploration/behaviour.h"
 #include "proxfusion/exploration/find_object_centroid.h"
+#include "proxfusion/exploration/handle_search.h"
 #include "proxfusion/msgs/convert.h"
 #include "proxfusion/robot/gripper_model.h"
 #include "proxfusion/transport/goal_protocol.h"
@@ -193,8 +194,9 @@ class DdsHand : public Hand {
   void publish_when_matched(const Publisher<T>& publisher, const T& sample, const char* who) {
     {
       std::unique_lock<std::mutex> lock(board_.mutex());
-      wait(lock, config_.motion_timeout_s(), (std::string("a listening ") + who).c_str(),
-           [&] { return publisher.matched_subscribers() > 0; }, std::chrono::milliseconds(20));
+      wait(
+          lock, config_.motion_timeout_s(), (std::string("a listening ") + who).c_str(),
+          [&] { return publisher.matched_subscribers() > 0; }, std::chrono::milliseconds(20));
     }
     publisher.publish(sample);
   }
@@ -209,9 +211,9 @@ class DdsHand : public Hand {
         [[fallthrough]];
       case Condition::Wait::kStopped: {
         const auto why = stop_.value_or(BehaviourStopped::Why::kShutdown);
-        throw BehaviourStopped(why, why == BehaviourStopped::Why::kCancelled   ? "cancelled"
+        throw BehaviourStopped(why, why == BehaviourStopped::Why::kCancelled  ? "cancelled"
                                     : why == BehaviourStopped::Why::kTimedOut ? "the goal's time ran out"
-                                                                               : "stopped");
+                                                                              : "stopped");
       }
       case Condition::Wait::kTimedOut:
         throw BehaviourStopped(BehaviourStopped::Why::kTimedOut, std::string("timed out waiting for ") + what);
@@ -297,6 +299,8 @@ struct ExplorationService::Impl {
   Impl(ServiceContext& ctx, const pb::ExplorationConfig& cfg) : context(ctx), config(cfg) {
     // The behaviours this service runs. A new one is its class in core and one line here.
     registry.add(std::make_unique<FindObjectCentroidBehaviour>(centroid_parameters(config)));
+    registry.add(std::make_unique<FindHandleBehaviour>(handle_search_parameters(config)));
+    registry.add(std::make_unique<ScanObjectBehaviour>(handle_search_parameters(config)));
   }
 
   ~Impl() {
@@ -312,9 +316,9 @@ struct ExplorationService::Impl {
     try {
       const BehaviourOutcome outcome = behaviour.run(*hand, request);
       fill_result(outcome, &out);
-      PF_LOG(Info) << request.behaviour << " " << goal.goal_id() << ": "
-                   << (outcome.succeeded ? "succeeded" : "failed") << " after " << outcome.attempts
-                   << " attempt(s), " << outcome.motions << " motions: " << outcome.message;
+      PF_LOG(Info) << request.behaviour << " " << goal.goal_id() << ": " << (outcome.succeeded ? "succeeded" : "failed")
+                   << " after " << outcome.attempts << " attempt(s), " << outcome.motions
+                   << " motions: " << outcome.message;
     } catch (const BehaviourStopped& stopped) {
       out.status(stopped.why() == BehaviourStopped::Why::kTimedOut ? goal_status::TIMED_OUT : goal_status::CANCELED);
       out.message(stopped.what());

@@ -21,11 +21,11 @@
 namespace proxfusion::exploration {
 
 struct BehaviourRequest {
-  std::string behaviour;                  ///< registry id
-  Vector3 estimate = Vector3::Zero();     ///< vision's estimate of the object centre, base frame
-  double object_size = 0.0;               ///< m
-  double search_radius = 0.0;             ///< m; <= 0: the behaviour's default
-  Vector3 region_min = Vector3::Zero();   ///< a box in the base frame, for region behaviours
+  std::string behaviour;                 ///< registry id
+  Vector3 estimate = Vector3::Zero();    ///< vision's estimate of the object centre, base frame
+  double object_size = 0.0;              ///< m
+  double search_radius = 0.0;            ///< m; <= 0: the behaviour's default
+  Vector3 region_min = Vector3::Zero();  ///< a box in the base frame, for region behaviours
   Vector3 region_max = Vector3::Zero();
   std::map<std::string, double> parameters;  ///< behaviour-specific, SI units
 
