@@ -16,3 +16,7 @@ proxfusion_add_library(exploration_adapter
   PUBLIC_INCLUDE "${CMAKE_CURRENT_SOURCE_DIR}/adapter/include"
   PUBLIC_LINK exploration_core proxfusion_dds)
 proxfusion_add_service(exploration SOURCES main.cpp LINK exploration_adapter)
+if(PROXFUSION_BUILD_TESTS)
+  proxfusion_add_test(exploration_service_test SOURCES test/exploration_service_test.cpp
+    LINK exploration_adapter LABELS unit)
+endif()
