@@ -27,10 +27,6 @@ using CalibrationClient =
 using ExplorationClient =
     GoalClient<ids::ExplorationGoal, ids::ExplorationFeedback, ids::ExplorationResult, ids::ExplorationCancel>;
 
-/// Exit code of a coordinator whose experiment finished with failed seeds (the launcher and
-/// compose take it as final, not as a crash to restart from).
-constexpr int kExitSeedsFailed = 5;
-
 GroundTruth to_truth(const ids::SimGroundTruth& m) {
   GroundTruth t;
   t.scene = m.scene();
@@ -421,7 +417,7 @@ struct CoordinatorService::Impl {
     if (report.failed_seeds_size() > 0) {
       context.diagnostics.set_health(Health::kError,
                                      std::to_string(report.failed_seeds_size()) + " seed(s) failed every try");
-      context.exit_code = kExitSeedsFailed;
+      context.exit_code = config.failed_seeds_exit_code();
     }
     lab.progress({"scene_calibration", "finished", "report in " + report_dir, 0,
                   static_cast<uint32_t>(report.seeds_size()), static_cast<uint32_t>(report.seeds_size()), 0, true});
