@@ -25,6 +25,9 @@ proxfusion_add_test(shipped_config_test SOURCES contract/shipped_config_test.cpp
 proxfusion_add_test(exploration_integration_test SOURCES integration/exploration_integration_test.cpp
   LINK proxfusion_test_harness LABELS integration DEPENDS robot_sim finger_sensing exploration TIMEOUT 400)
 
+proxfusion_add_test(handle_search_integration_test SOURCES integration/handle_search_integration_test.cpp
+  LINK proxfusion_test_harness LABELS integration DEPENDS robot_sim finger_sensing exploration TIMEOUT 400)
+
 proxfusion_add_test(scene_calibration_test SOURCES integration/scene_calibration_test.cpp
   LINK proxfusion_test_harness proxfusion_proto LABELS integration
   DEPENDS robot_sim camera_capture artag_extrinsics perception finger_sensing calibration exploration coordinator

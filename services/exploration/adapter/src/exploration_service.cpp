@@ -58,6 +58,10 @@ class DdsHand : public Hand {
     board_.update([&] { stop_ = why; });
     board_.stop();
   }
+  /// The goal has ended: no more progress reports.
+  void end_goal() {
+    board_.update([&] { context_ = nullptr; });
+  }
   /// A new goal: progress goes to `context`, waits run again.
   void start_goal(const GoalContext* context) {
     board_.update([&] {
@@ -324,7 +328,7 @@ struct ExplorationService::Impl {
       out.message(stopped.what());
       PF_LOG(Warn) << request.behaviour << " " << goal.goal_id() << " stopped: " << stopped.what();
     }
-    hand->start_goal(nullptr);
+    hand->end_goal();
     const StampNs end = hand->last_stamp();
     out.header(msgs::make_header(end, "base"));
     out.duration(to_seconds(end - hand->goal_start()));
