@@ -220,6 +220,26 @@ TEST(SceneCalibration, ARestartResumesWithTheSeedItWasOnAndCountsTheTry) {
   EXPECT_EQ(store.load(&left, nullptr), DurableStore::LoadStatus::kMissing) << "removed once the experiment ends";
 }
 
+TEST(SceneCalibration, ASeedWhoseLastTryDiedWithTheCoordinatorKeepsTheEarlierTriesReason) {
+  const DurableStore store = fresh_store("reason");
+  auto e = settings({5});
+  e.set_seed_attempts(2);
+  std::string fingerprint;
+  google::protobuf::TextFormat::PrintToString(e, &fingerprint);
+  pb::ExperimentState state;
+  state.set_experiment("scene_calibration");
+  state.set_config_fingerprint(fingerprint);
+  state.set_current_seed(5);
+  state.set_current_attempts(2);  // try 1 failed, the coordinator died in try 2
+  state.set_current_failure("timed out after 20 s waiting for the arm");
+  store.save(state);
+  FakeLab lab;
+  const auto report = run_scene_calibration(lab, e, store);
+  ASSERT_EQ(report.failed_seeds_size(), 1);
+  EXPECT_EQ(report.runs(0).failure(), "timed out after 20 s waiting for the arm");
+  EXPECT_EQ(lab.resets, 0) << "no try left";
+}
+
 TEST(SceneCalibration, AStopDuringASeedKeepsTheProgressForTheNextStart) {
   const DurableStore store = fresh_store("stop");
   FakeLab lab;

@@ -237,9 +237,10 @@ pb::SceneCalibrationReport run_scene_calibration(Lab& lab, const pb::SceneCalibr
       lab.progress({kExperiment, "skipped", "finished before a restart", seed, i, count, 0, false});
       continue;
     }
-    uint32_t attempts = state.current_seed() == seed ? state.current_attempts() : 0;
+    const bool resumed = state.current_seed() == seed;
+    uint32_t attempts = resumed ? state.current_attempts() : 0;
     pb::SeedRun run;
-    std::string failure;
+    std::string failure = resumed ? state.current_failure() : "";
     while (true) {
       if (attempts >= e.seed_attempts()) {
         run.Clear();
@@ -256,6 +257,8 @@ pb::SceneCalibrationReport run_scene_calibration(Lab& lab, const pb::SceneCalibr
         break;
       } catch (const LabError& error) {
         failure = error.what();
+        state.set_current_failure(failure);
+        save();
         PF_LOG(Error) << "seed " << seed << " try " << attempts << " of " << e.seed_attempts()
                       << " failed: " << failure;
         lab.progress({kExperiment, "retry", failure, seed, i, count, 0, false});
@@ -265,6 +268,7 @@ pb::SceneCalibrationReport run_scene_calibration(Lab& lab, const pb::SceneCalibr
     *state.add_finished() = run;
     state.clear_current_seed();
     state.clear_current_attempts();
+    state.clear_current_failure();
     save();
   }
 
