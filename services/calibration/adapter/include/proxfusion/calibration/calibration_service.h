@@ -2,7 +2,7 @@
 // The calibration service: holds the vision/touch centroid pairs, computes the correction of the
 // camera-to-robot transform (correction.h), applies it to the raw extrinsics from the AR tag and
 // publishes the corrected X_BaseCamera (reliable, TRANSIENT_LOCAL) with its status. Every change
-// is persisted (state_store.h), so a restarted service resumes with the same correction.
+// is persisted (common durable_store.h), so a restarted service resumes with the same correction.
 //
 // Goals (rt/calibration/goal): ADD_PAIRS (a pair for an object already held replaces it),
 // CLEAR, RECOMPUTE. Each goal gets ACCEPTED feedback and exactly one result with its id; a goal
