@@ -1,6 +1,8 @@
 # Shared libraries of every service. Layers, from the bottom:
 #   proxfusion_common     logging, config loading, geometry/time, executor, diagnostics, signals
 #                         (no DDS, no IDL types)
+#   proxfusion_mesh       triangle meshes: OBJ reader, primitives, ray casting, z-buffer depth
+#                         rendering, surface sampling (Eigen only; the simulator and perception)
 #   proxfusion_transport  the typed Node interface, the in-process fake, IDL <-> Eigen conversions
 #                         and message validation (IDL types, no Fast DDS headers)
 #   proxfusion_dds        the Fast DDS Node and the shared service main()
@@ -11,6 +13,12 @@ proxfusion_add_library(proxfusion_common
           src/shm_cleanup.cpp
   PUBLIC_LINK Eigen3::Eigen Threads::Threads
   PRIVATE_LINK proxfusion_proto)
+
+proxfusion_add_library(proxfusion_mesh
+  SOURCES src/mesh/triangle_mesh.cpp src/mesh/ray_cast.cpp src/mesh/depth_render.cpp
+  PUBLIC_LINK proxfusion_common)
+# Ray casting (the finger sensors) and rendering are the simulator's hot paths.
+target_compile_options(proxfusion_mesh PRIVATE -O3)
 
 # The gripper and its sensors (no DDS): shared by the simulator, finger_sensing and exploration.
 proxfusion_add_library(proxfusion_robot_model
@@ -38,6 +46,7 @@ if(PROXFUSION_BUILD_TESTS)
             test/diagnostics_test.cpp test/shm_cleanup_test.cpp
     LINK proxfusion_common proxfusion_proto
     LABELS unit)
+  proxfusion_add_test(mesh_test SOURCES test/mesh_test.cpp LINK proxfusion_mesh LABELS unit)
   proxfusion_add_test(robot_model_test SOURCES test/gripper_model_test.cpp LINK proxfusion_robot_model LABELS unit)
   proxfusion_add_test(transport_test
     SOURCES test/fake_node_test.cpp test/validate_test.cpp test/convert_test.cpp

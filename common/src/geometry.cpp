@@ -25,6 +25,20 @@ Eigen::Matrix3d rotation_z(double angle) { return Eigen::AngleAxisd(angle, Vecto
 
 double yaw_of(const Eigen::Matrix3d& rotation) { return std::atan2(rotation(1, 0), rotation(0, 0)); }
 
+Isometry3 look_at(const Vector3& eye, const Vector3& target, const Vector3& up) {
+  const Vector3 z = (target - eye).normalized();
+  Vector3 x = z.cross(up);  // right
+  if (x.norm() < 1e-9) x = z.unitOrthogonal();
+  x.normalize();
+  const Vector3 y = z.cross(x);  // down
+  Isometry3 X = Isometry3::Identity();
+  X.linear().col(0) = x;
+  X.linear().col(1) = y;
+  X.linear().col(2) = z;
+  X.translation() = eye;
+  return X;
+}
+
 double rotation_angle_between(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
   return Eigen::AngleAxisd(a.transpose() * b).angle();
 }

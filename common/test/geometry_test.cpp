@@ -58,3 +58,28 @@ TEST(Geometry, WrapAngle) {
 
 }  // namespace
 }  // namespace proxfusion
+
+namespace proxfusion {
+namespace {
+
+TEST(Geometry, LookAtPointsTheOpticalAxisAtTheTargetWithImageDownAgainstUp) {
+  const Isometry3 X_WorldCamera = look_at(Vector3(1, 0, 1), Vector3(0, 0, 0));
+  const Vector3 p_Camera = X_WorldCamera.inverse() * Vector3(0, 0, 0);
+  EXPECT_NEAR(p_Camera.x(), 0.0, 1e-12);
+  EXPECT_NEAR(p_Camera.y(), 0.0, 1e-12);
+  EXPECT_NEAR(p_Camera.z(), std::sqrt(2.0), 1e-12);
+  EXPECT_LT(X_WorldCamera.linear().col(1).z(), 0.0);  // image y (down) points against world up
+  EXPECT_TRUE(X_WorldCamera.linear().isUnitary(1e-12));
+  EXPECT_NEAR(X_WorldCamera.linear().determinant(), 1.0, 1e-12);
+}
+
+TEST(Geometry, LookAtAlongUpStillGivesARotation) {
+  const Isometry3 down = look_at(Vector3(0, 0, 1), Vector3(0, 0, 0));
+  EXPECT_TRUE(down.linear().isUnitary(1e-12));
+  EXPECT_NEAR(down.linear().col(2).z(), -1.0, 1e-12);
+  EXPECT_NEAR(down.linear().col(0).y(), 1.0, 1e-12);  // x falls back to world +y
+  EXPECT_NEAR(down.linear().determinant(), 1.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace proxfusion

@@ -7,10 +7,10 @@
 #   perception_models   the model library, built by `proxfusion build-models` into the build tree
 
 proxfusion_add_library(perception_core
-  SOURCES core/src/cloud.cpp core/src/table.cpp core/src/clustering.cpp core/src/mesh.cpp core/src/tracker.cpp core/src/handle.cpp
+  SOURCES core/src/cloud.cpp core/src/table.cpp core/src/clustering.cpp core/src/tracker.cpp core/src/handle.cpp
           core/src/pipeline.cpp core/src/model_library.cpp core/src/settings.cpp core/src/report.cpp
           core/src/segmentation.cpp core/src/recognition.cpp core/src/pcd_io.cpp
-  PUBLIC_LINK proxfusion_common
+  PUBLIC_LINK proxfusion_common proxfusion_mesh
   PRIVATE_LINK proxfusion_proto ${PCL_LIBRARIES}
   PUBLIC_INCLUDE "${CMAKE_CURRENT_SOURCE_DIR}/core/include")
 target_include_directories(perception_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})

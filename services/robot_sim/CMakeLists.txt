@@ -1,9 +1,9 @@
 # robot_sim: the simulated robot, camera, fingers and scene (the embedded default).
 proxfusion_add_library(robot_sim_core
-  SOURCES core/src/mesh.cpp core/src/scene.cpp core/src/renderer.cpp core/src/depth_noise.cpp
+  SOURCES core/src/scene.cpp core/src/renderer.cpp core/src/depth_noise.cpp
           core/src/finger_sensor_model.cpp core/src/simulation.cpp core/src/render_files.cpp
   PUBLIC_INCLUDE "${CMAKE_CURRENT_SOURCE_DIR}/core/include"
-  PUBLIC_LINK proxfusion_common proxfusion_robot_model proxfusion_proto
+  PUBLIC_LINK proxfusion_common proxfusion_mesh proxfusion_robot_model proxfusion_proto
   PRIVATE_LINK apriltag::apriltag apriltag::apriltag-utils opencv_core opencv_imgproc opencv_imgcodecs)
 target_compile_definitions(robot_sim_core PRIVATE PROXFUSION_SHARED_DATA_DIR="${PROXFUSION_SHARED_DATA_DIR}")
 # The renderer and the physics loops are the simulator's hot paths.
@@ -11,7 +11,7 @@ target_compile_options(robot_sim_core PRIVATE -O3)
 
 if(PROXFUSION_BUILD_TESTS)
   proxfusion_add_test(robot_sim_core_test
-    SOURCES test/mesh_test.cpp test/sensor_model_test.cpp test/depth_noise_test.cpp test/simulation_test.cpp
+    SOURCES test/sensor_model_test.cpp test/depth_noise_test.cpp test/simulation_test.cpp
             test/scene_test.cpp
     LINK robot_sim_core apriltag::apriltag apriltag::apriltag-utils
     LABELS unit TIMEOUT 300)

@@ -58,7 +58,7 @@ int run_sim_finger_samples(Args args) {
   }
   // A 4 cm square plate, 2 mm thick, facing each sensor in turn at each distance.
   auto plate_mesh =
-      std::make_shared<sim::TriangleMesh>(sim::make_box_at(Vector3(0.04, 0.04, 0.002), Vector3(0, 0, -0.001)));
+      std::make_shared<sim::TriangleMesh>(mesh::make_box_at(Vector3(0.04, 0.04, 0.002), Vector3(0, 0, -0.001)));
   sim::SimObject plate;
   plate.id = "calibration_plate";
   plate.type = "box";

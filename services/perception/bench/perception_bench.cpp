@@ -33,8 +33,9 @@ std::shared_ptr<const ModelLibrary> library() {
   return lib;
 }
 
-const TriangleMesh& mug_mesh() {
-  static const TriangleMesh mesh = load_obj(std::string(PROXFUSION_SHARED_DATA_DIR) + "/ycb/025_mug/mug_visual.obj");
+const mesh::TriangleMesh& mug_mesh() {
+  static const mesh::TriangleMesh mesh =
+      mesh::load_obj(std::string(PROXFUSION_SHARED_DATA_DIR) + "/ycb/025_mug/mug_visual.obj");
   return mesh;
 }
 

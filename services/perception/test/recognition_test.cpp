@@ -173,7 +173,7 @@ TEST(ModelLibrary, ALibrarySavedIsTheLibraryLoaded) {
   ViewOptions views;
   views.azimuths = 4;
   views.elevations_deg = {40};
-  library.models.push_back(build_mesh_model("box", make_box(Vector3(0.05, 0.03, 0.02)), views, library, false));
+  library.models.push_back(build_mesh_model("box", mesh::make_box(Vector3(0.05, 0.03, 0.02)), views, library, false));
   const std::string path = ::testing::TempDir() + "/perception_library_test.pb";
   save_library(library, path);
   const ModelLibrary loaded = load_library(path);
@@ -222,28 +222,6 @@ TEST(ModelLibrary, AMissingOrDamagedLibraryIsAClearError) {
     file.SerializeToOstream(&out);
   }
   EXPECT_NE(message(inconsistent).find("format 7"), std::string::npos) << message(inconsistent);
-}
-
-TEST(Mesh, ABadObjFileNamesItsLine) {
-  const std::string path = ::testing::TempDir() + "/perception_bad.obj";
-  std::ofstream(path) << "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 9\n";
-  try {
-    load_obj(path);
-    FAIL() << "loaded";
-  } catch (const std::runtime_error& error) {
-    EXPECT_NE(std::string(error.what()).find(path + ":5:"), std::string::npos) << error.what();
-  }
-}
-
-TEST(Mesh, ABoxSeenFromAboveShowsOnlyItsTop) {
-  const TriangleMesh box = make_box(Vector3(0.1, 0.1, 0.05));
-  const Points points = render_visible_points(box, look_at(Vector3(0, 0.0001, 1.0), Vector3::Zero(), Vector3::UnitY()),
-                                              PinholeIntrinsics{});
-  ASSERT_GT(points.size(), 1000u);  // ~ (0.1 m * 570 px / 0.95 m)^2
-  for (const Eigen::Vector3f& p : points) {
-    EXPECT_NEAR(p.z(), 0.05, 1e-4);
-    EXPECT_LE(std::abs(p.x()), 0.0501);
-  }
 }
 
 }  // namespace

@@ -13,7 +13,7 @@ struct WallScene {
   TriangleMesh wall;
   RenderOutput ideal;
   explicit WallScene(double distance, double tilt_deg = 0.0) {
-    wall = make_box_at(Vector3(6, 6, 0.01), Vector3(0, 0, 0.005));
+    wall = mesh::make_box_at(Vector3(6, 6, 0.01), Vector3(0, 0, 0.005));
     RenderItem item;
     item.mesh = &wall;
     item.X_BaseItem = make_pose_rpy(Vector3(0, 0, distance), tilt_deg * M_PI / 180.0, 0, 0);

@@ -28,6 +28,11 @@ struct PoseDifference {
 };
 PoseDifference pose_difference(const Isometry3& a, const Isometry3& b);
 
+/// A camera's optical frame (z forward, x right, y down) at `eye` looking at `target`, with image
+/// "up" towards `up`: X_WorldCamera. Looking along `up`, x is z.unitOrthogonal() (for a camera
+/// looking straight down with up = +z: world +y).
+Isometry3 look_at(const Vector3& eye, const Vector3& target, const Vector3& up = Vector3::UnitZ());
+
 /// Interpolates between two poses: linear in translation, slerp in rotation; t in [0, 1].
 Isometry3 interpolate(const Isometry3& a, const Isometry3& b, double t);
 

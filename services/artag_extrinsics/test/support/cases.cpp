@@ -65,18 +65,6 @@ std::vector<TagPoseCase> synthetic_tag_pose_cases(double distance, double max_ti
   return cases;
 }
 
-Isometry3 look_at(const Vector3& p_BaseCamera, const Vector3& p_BaseTarget, const Vector3& up) {
-  const Vector3 z = (p_BaseTarget - p_BaseCamera).normalized();
-  const Vector3 x = z.cross(up).normalized();
-  const Vector3 y = z.cross(x);
-  Isometry3 X = Isometry3::Identity();
-  X.linear().col(0) = x;
-  X.linear().col(1) = y;
-  X.linear().col(2) = z;
-  X.translation() = p_BaseCamera;
-  return X;
-}
-
 Isometry3 default_nominal_mounting() { return make_pose_rpy(Vector3(0.0, 0.045, -0.04), -M_PI / 2.0, 0.0, 0.0); }
 
 namespace {

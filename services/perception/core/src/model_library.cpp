@@ -80,7 +80,7 @@ int ModelLibrary::find(const std::string& name) const {
   return -1;
 }
 
-Model build_mesh_model(const std::string& name, const TriangleMesh& mesh, const ViewOptions& views,
+Model build_mesh_model(const std::string& name, const mesh::TriangleMesh& mesh, const ViewOptions& views,
                        const ModelLibrary& params, bool has_handle, double keypoint_spacing) {
   const double spacing = keypoint_spacing > 0 ? keypoint_spacing : params.keypoint_spacing;
   Model model;
@@ -95,7 +95,7 @@ Model build_mesh_model(const std::string& name, const TriangleMesh& mesh, const 
       const Vector3 eye =
           centre + views.distance_m * Vector3(std::cos(elevation) * std::cos(azimuth),
                                               std::cos(elevation) * std::sin(azimuth), std::sin(elevation));
-      const Points view = render_visible_points(mesh, look_at(eye, centre), views.camera);
+      const Points view = mesh::render_visible_points(mesh, look_at(eye, centre), views.camera);
       append(compute_features(view, eye.cast<float>(), spacing, params.features), &model);
       seen.insert(seen.end(), view.begin(), view.end());
       ++model.views;
@@ -204,15 +204,15 @@ ModelLibrary build_library(const pb::ModelLibrarySpec& spec, const std::string& 
       switch (source.shape_case()) {
         case pb::ModelSource::kMeshFile: {
           const std::string path = locate(source.mesh_file());
-          model = build_mesh_model(source.name(), load_obj(path, source.scale()), views, library, source.has_handle(),
-                                   source.keypoint_spacing_m());
+          model = build_mesh_model(source.name(), mesh::load_obj(path, source.scale()), views, library,
+                                   source.has_handle(), source.keypoint_spacing_m());
           model.source = path;
           break;
         }
         case pb::ModelSource::kBox: {
           const Vector3 size(source.box().x(), source.box().y(), source.box().z());
-          model = build_mesh_model(source.name(), make_box(size * source.scale()), views, library, source.has_handle(),
-                                   source.keypoint_spacing_m());
+          model = build_mesh_model(source.name(), mesh::make_box(size * source.scale()), views, library,
+                                   source.has_handle(), source.keypoint_spacing_m());
           model.source = "box " + std::to_string(size.x()) + " x " + std::to_string(size.y()) + " x " +
                          std::to_string(size.z()) + " m";
           break;

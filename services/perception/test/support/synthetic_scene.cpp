@@ -8,121 +8,20 @@
 #include <memory>
 #include <random>
 
+#include "proxfusion/mesh/ray_cast.h"
+
 namespace proxfusion::perception::testing {
 
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// Bounding-volume hierarchy over a mesh's triangles (median split), for ray casting.
-class Bvh {
- public:
-  explicit Bvh(const TriangleMesh& mesh) : mesh_(mesh) {
-    order_.resize(mesh.faces.size());
-    for (size_t i = 0; i < order_.size(); ++i) order_[i] = static_cast<int>(i);
-    centroids_.resize(mesh.faces.size());
-    for (size_t i = 0; i < mesh.faces.size(); ++i) {
-      const auto& f = mesh.faces[i];
-      centroids_[i] = ((mesh.vertices[f[0]] + mesh.vertices[f[1]] + mesh.vertices[f[2]]) / 3).cast<double>();
-    }
-    nodes_.reserve(2 * order_.size() / 4 + 1);
-    build(0, static_cast<int>(order_.size()));
-  }
-
-  // Nearest hit along origin + t dir, t in (0, t_max); returns t or infinity.
-  double intersect(const Vector3& origin, const Vector3& dir, double t_max) const {
-    double best = t_max;
-    const Vector3 inv(1 / dir.x(), 1 / dir.y(), 1 / dir.z());
-    int stack[128];
-    int top = 0;
-    stack[top++] = 0;
-    while (top > 0) {
-      const Node& node = nodes_[static_cast<size_t>(stack[--top])];
-      if (!hits_box(node.box, origin, inv, best)) continue;
-      if (node.count > 0) {
-        for (int i = node.first; i < node.first + node.count; ++i) {
-          const double t = hit_triangle(order_[static_cast<size_t>(i)], origin, dir);
-          if (t > 1e-9 && t < best) best = t;
-        }
-      } else {
-        stack[top++] = node.left;
-        stack[top++] = node.right;
-      }
-    }
-    return best < t_max ? best : kInf;
-  }
-
-  const Eigen::AlignedBox3d& bounds() const { return nodes_.front().box; }
-
- private:
-  struct Node {
-    Eigen::AlignedBox3d box;
-    int left = -1, right = -1, first = 0, count = 0;
-  };
-
-  int build(int first, int count) {
-    const int index = static_cast<int>(nodes_.size());
-    nodes_.emplace_back();
-    Eigen::AlignedBox3d box;
-    for (int i = first; i < first + count; ++i) {
-      const auto& f = mesh_.faces[static_cast<size_t>(order_[static_cast<size_t>(i)])];
-      for (int k = 0; k < 3; ++k) box.extend(mesh_.vertices[static_cast<size_t>(f[k])].cast<double>());
-    }
-    nodes_[static_cast<size_t>(index)].box = box;
-    if (count <= 4) {
-      nodes_[static_cast<size_t>(index)].first = first;
-      nodes_[static_cast<size_t>(index)].count = count;
-      return index;
-    }
-    int axis = 0;
-    box.sizes().maxCoeff(&axis);
-    const int mid = first + count / 2;
-    std::nth_element(order_.begin() + first, order_.begin() + mid, order_.begin() + first + count, [&](int a, int b) {
-      return centroids_[static_cast<size_t>(a)][axis] < centroids_[static_cast<size_t>(b)][axis];
-    });
-    const int left = build(first, mid - first);
-    const int right = build(mid, first + count - mid);
-    nodes_[static_cast<size_t>(index)].left = left;
-    nodes_[static_cast<size_t>(index)].right = right;
-    return index;
-  }
-
-  static bool hits_box(const Eigen::AlignedBox3d& box, const Vector3& o, const Vector3& inv, double t_max) {
-    double t0 = 0, t1 = t_max;
-    for (int a = 0; a < 3; ++a) {
-      double near = (box.min()[a] - o[a]) * inv[a], far = (box.max()[a] - o[a]) * inv[a];
-      if (near > far) std::swap(near, far);
-      t0 = std::max(t0, near);
-      t1 = std::min(t1, far);
-      if (t0 > t1) return false;
-    }
-    return true;
-  }
-
-  // Moeller-Trumbore.
-  double hit_triangle(int face, const Vector3& o, const Vector3& d) const {
-    const auto& f = mesh_.faces[static_cast<size_t>(face)];
-    const Vector3 a = mesh_.vertices[static_cast<size_t>(f[0])].cast<double>();
-    const Vector3 e1 = mesh_.vertices[static_cast<size_t>(f[1])].cast<double>() - a;
-    const Vector3 e2 = mesh_.vertices[static_cast<size_t>(f[2])].cast<double>() - a;
-    const Vector3 p = d.cross(e2);
-    const double det = e1.dot(p);
-    if (std::abs(det) < 1e-14) return kInf;
-    const double inv = 1 / det;
-    const Vector3 s = o - a;
-    const double u = s.dot(p) * inv;
-    if (u < 0 || u > 1) return kInf;
-    const Vector3 q = s.cross(e1);
-    const double v = d.dot(q) * inv;
-    if (v < 0 || u + v > 1) return kInf;
-    return e2.dot(q) * inv;
-  }
-
-  const TriangleMesh& mesh_;
-  std::vector<int> order_;
-  std::vector<Vector3> centroids_;
-  std::vector<Node> nodes_;
-};
+// Nearest mesh hit along o + t d (d need not be unit: t is in its units), t in (0, t_max); or
+// infinity.
+double ray_cast(const mesh::MeshBvh& bvh, const Vector3& o, const Vector3& d, double t_max) {
+  const auto hit = bvh.cast(o, d, t_max, 1e-9);
+  return hit && hit->distance < t_max ? hit->distance : kInf;
+}
 
 // Slab test against an axis-aligned box in its own frame; nearest entry t (> 0).
 double hit_box(const Vector3& lo, const Vector3& hi, const Vector3& o, const Vector3& d) {
@@ -179,7 +78,7 @@ std::vector<Vector3> add_cubes(SyntheticScene* scene, int count, uint32_t seed, 
 }
 
 RenderedScene render(const SyntheticScene& scene) {
-  const PinholeIntrinsics& cam = scene.camera;
+  const mesh::PinholeCamera& cam = scene.camera;
   RenderedScene out;
   out.cloud.width = static_cast<uint32_t>(cam.width);
   out.cloud.height = static_cast<uint32_t>(cam.height);
@@ -188,10 +87,10 @@ RenderedScene render(const SyntheticScene& scene) {
   out.object_of_pixel.assign(n, -1);
   out.hit_in_object.assign(n, Eigen::Vector3f::Constant(NAN));
 
-  std::map<const TriangleMesh*, std::unique_ptr<Bvh>> bvhs;
+  std::map<const mesh::TriangleMesh*, std::unique_ptr<mesh::MeshBvh>> bvhs;
   struct Prepared {
     Isometry3 X_ObjectWorld;
-    const Bvh* bvh = nullptr;
+    const mesh::MeshBvh* bvh = nullptr;
     Vector3 centre_world;
     double radius = 0;
   };
@@ -202,9 +101,12 @@ RenderedScene render(const SyntheticScene& scene) {
     Eigen::AlignedBox3d box;
     if (object.mesh) {
       auto& bvh = bvhs[object.mesh];
-      if (!bvh) bvh = std::make_unique<Bvh>(*object.mesh);
+      // The scene does not own its meshes: a shared_ptr that does not delete.
+      if (!bvh)
+        bvh = std::make_unique<mesh::MeshBvh>(
+            std::shared_ptr<const mesh::TriangleMesh>(std::shared_ptr<void>(), object.mesh));
       p.bvh = bvh.get();
-      box = bvh->bounds();
+      box = bvh->bounds().cast<double>();
     } else {
       box = Eigen::AlignedBox3d(Vector3(-object.box_size.x() / 2, -object.box_size.y() / 2, 0),
                                 Vector3(object.box_size.x() / 2, object.box_size.y() / 2, object.box_size.z()));
@@ -251,7 +153,7 @@ RenderedScene render(const SyntheticScene& scene) {
         const Vector3 o_local = p.X_ObjectWorld * eye;
         const Vector3 d_local = p.X_ObjectWorld.linear() * d;
         const SceneObject& object = scene.objects[i];
-        const double t = p.bvh ? p.bvh->intersect(o_local, d_local, best)
+        const double t = p.bvh ? ray_cast(*p.bvh, o_local, d_local, best)
                                : hit_box(Vector3(-object.box_size.x() / 2, -object.box_size.y() / 2, 0),
                                          Vector3(object.box_size.x() / 2, object.box_size.y() / 2, object.box_size.z()),
                                          o_local, d_local);

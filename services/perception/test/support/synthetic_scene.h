@@ -3,14 +3,15 @@
 // camera, ray-cast (only surfaces the camera sees), with Kinect-like depth noise. This stands in
 // for the simulator's renders until robot_sim publishes them; tests build a scene, render it to an
 // organized cloud in the camera's optical frame, and compare results with the scene's ground
-// truth. Independent of the library's own z-buffer renderer (mesh.h), so a bug there cannot hide
-// in both the models and the scenes.
+// truth. Ray-cast, independent of the z-buffer renderer the model library uses
+// (proxfusion/mesh/depth_render.h), so a bug there cannot hide in both the models and the scenes.
 #include <cstdint>
 #include <string>
 #include <vector>
 
+#include "proxfusion/mesh/depth_render.h"
+#include "proxfusion/mesh/triangle_mesh.h"
 #include "proxfusion/perception/cloud.h"
-#include "proxfusion/perception/mesh.h"
 
 namespace proxfusion::perception::testing {
 
@@ -21,12 +22,12 @@ struct SceneObject {
   /// A box of this size (bottom face at z = 0 of its frame, centred in x and y)...
   Vector3 box_size = Vector3::Zero();
   /// ...or a mesh (not owned; must outlive render()).
-  const TriangleMesh* mesh = nullptr;
+  const mesh::TriangleMesh* mesh = nullptr;
   uint32_t rgb = 0xA0522D;
 };
 
 struct SyntheticScene {
-  PinholeIntrinsics camera;
+  mesh::PinholeCamera camera;
   Isometry3 X_WorldCamera = Isometry3::Identity();  ///< optical frame (z forward, x right, y down)
   double table_height = 0.0;                        ///< table top at world z
   Eigen::Vector2d table_center = Eigen::Vector2d::Zero();

@@ -9,10 +9,6 @@
 
 namespace proxfusion::sim {
 
-namespace {
-constexpr float kNear = 0.02f;  // m; geometry closer than this to the camera is clipped
-}
-
 TagBitmap make_tag_bitmap(const std::string& family, int id) {
   if (family != "tag36h11") throw std::invalid_argument("only tag36h11 can be rendered, not " + family);
   apriltag_family_t* tf = tag36h11_create();
@@ -67,7 +63,7 @@ void Renderer::render(const std::vector<RenderItem>& items, const Isometry3& X_B
   out->rgb.assign(3 * n, 0);
   shade_.assign(n, 0.0f);
   item_index_.assign(n, -1);
-  inv_depth_.assign(n, 0.0f);  // 1/z: larger is nearer; 0 = nothing yet
+  zbuffer_.reset(intrinsics_);  // geometry nearer than 2 cm to the camera is clipped
 
   const Isometry3 X_CameraBase = X_BaseCamera.inverse();
   const Vector3 light_C = (X_CameraBase.linear() * light).normalized();
@@ -93,7 +89,7 @@ void Renderer::render(const std::vector<RenderItem>& items, const Isometry3& X_B
   }
   for (size_t p = 0; p < n; ++p) {
     const int16_t k = item_index_[p];
-    if (k >= 0) out->depth[p] = 1.0f / inv_depth_[p];
+    if (k >= 0) out->depth[p] = zbuffer_.depth(p);
     out->id[p] = k < 0 ? kNoItem : static_cast<int16_t>(items[k].id);
     float r, g, b;
     if (k < 0) {
@@ -125,7 +121,7 @@ void Renderer::raster_item(const RenderItem& item, int16_t index, const Eigen::M
   const Eigen::Vector3f light = light_C.cast<float>();
   for (const auto& tri : mesh.triangles) {
     const Eigen::Vector3f a = vertex_cache_[tri[0]], b = vertex_cache_[tri[1]], c = vertex_cache_[tri[2]];
-    if (a.z() < kNear && b.z() < kNear && c.z() < kNear) continue;
+    if (zbuffer_.behind_near(a, b, c)) continue;
     Eigen::Vector3f normal = (b - a).cross(c - a);
     const float norm = normal.norm();
     if (norm <= 0.f) continue;
@@ -139,93 +135,11 @@ void Renderer::raster_item(const RenderItem& item, int16_t index, const Eigen::M
       facing = -facing;
     }
     const float shade = std::max(0.0f, normal.dot(light));
-    // Clip against the near plane (Sutherland-Hodgman on one plane): up to 4 vertices.
-    Eigen::Vector3f in[3] = {a, b, c};
-    Eigen::Vector3f poly[4];
-    int count = 0;
-    for (int e = 0; e < 3; ++e) {
-      const Eigen::Vector3f& p = in[e];
-      const Eigen::Vector3f& q = in[(e + 1) % 3];
-      const bool p_in = p.z() >= kNear, q_in = q.z() >= kNear;
-      if (p_in) poly[count++] = p;
-      if (p_in != q_in) {
-        const float t = (kNear - p.z()) / (q.z() - p.z());
-        poly[count++] = p + t * (q - p);
-      }
-    }
-    for (int k = 1; k + 1 < count; ++k) {
-      const Eigen::Vector3f t[3] = {poly[0], poly[k], poly[k + 1]};
-      raster_triangle(t, index, shade, facing, out);
-    }
-  }
-}
-
-void Renderer::raster_triangle(const Eigen::Vector3f (&p)[3], int16_t index, float shade, float cos_view_value,
-                               RenderOutput* out) {
-  const int w = intrinsics_.width, h = intrinsics_.height;
-  ScreenVertex s[3];
-  for (int i = 0; i < 3; ++i) {
-    const float inv_z = 1.0f / p[i].z();
-    s[i] = {static_cast<float>(intrinsics_.fx) * p[i].x() * inv_z + static_cast<float>(intrinsics_.cx),
-            static_cast<float>(intrinsics_.fy) * p[i].y() * inv_z + static_cast<float>(intrinsics_.cy), inv_z};
-  }
-  // Twice the signed area, as the edge function of edge 1->2 at vertex 0 (so barycentrics are
-  // positive inside whatever the winding).
-  const float area = (s[0].u - s[1].u) * (s[2].v - s[1].v) - (s[0].v - s[1].v) * (s[2].u - s[1].u);
-  if (std::abs(area) < 1e-12f) return;
-  const float inv_area = 1.0f / area;
-  // Pixel centres are at integer coordinates.
-  const int u0 = std::max(0, static_cast<int>(std::ceil(std::min({s[0].u, s[1].u, s[2].u}))));
-  const int u1 = std::min(w - 1, static_cast<int>(std::floor(std::max({s[0].u, s[1].u, s[2].u}))));
-  const int v0 = std::max(0, static_cast<int>(std::ceil(std::min({s[0].v, s[1].v, s[2].v}))));
-  const int v1 = std::min(h - 1, static_cast<int>(std::floor(std::max({s[0].v, s[1].v, s[2].v}))));
-  if (u0 > u1 || v0 > v1) return;
-  // Edge functions, stepped incrementally along rows.
-  const float e0u = (s[2].v - s[1].v), e0v = -(s[2].u - s[1].u);
-  const float e1u = (s[0].v - s[2].v), e1v = -(s[0].u - s[2].u);
-  const float e2u = (s[1].v - s[0].v), e2v = -(s[1].u - s[0].u);
-  // Normalise so that inside means all three edge functions >= 0.
-  const float sign = area > 0 ? 1.0f : -1.0f;
-  const float eu[3] = {sign * e0u, sign * e1u, sign * e2u};
-  const float ev[3] = {sign * e0v, sign * e1v, sign * e2v};
-  const ScreenVertex* origin[3] = {&s[1], &s[2], &s[0]};
-  const float inv_area_abs = sign * inv_area;
-  for (int v = v0; v <= v1; ++v) {
-    const float fv = static_cast<float>(v);
-    // Each edge function is linear along the row: w_i(u) = c_i + eu_i u. Intersect the three
-    // half-lines to get the covered span, instead of testing every pixel of the bounding box.
-    float lo = static_cast<float>(u0), hi = static_cast<float>(u1);
-    float c[3];
-    bool empty = false;
-    for (int i = 0; i < 3; ++i) {
-      c[i] = -origin[i]->u * eu[i] + (fv - origin[i]->v) * ev[i];
-      if (eu[i] > 1e-12f) {
-        lo = std::max(lo, -c[i] / eu[i]);
-      } else if (eu[i] < -1e-12f) {
-        hi = std::min(hi, -c[i] / eu[i]);
-      } else if (c[i] < 0.0f) {
-        empty = true;
-      }
-    }
-    if (empty) continue;
-    const int ua = std::max(u0, static_cast<int>(std::ceil(lo)));
-    const int ub = std::min(u1, static_cast<int>(std::floor(hi)));
-    const size_t row = static_cast<size_t>(v) * w;
-    for (int u = ua; u <= ub; ++u) {
-      const float fu = static_cast<float>(u);
-      // Clamp tiny negatives from rounding at the span ends.
-      const float b0 = std::max(0.0f, (c[0] + eu[0] * fu) * inv_area_abs);
-      const float b1 = std::max(0.0f, (c[1] + eu[1] * fu) * inv_area_abs);
-      const float b2 = std::max(0.0f, (c[2] + eu[2] * fu) * inv_area_abs);
-      const float inv_z = b0 * s[0].inv_z + b1 * s[1].inv_z + b2 * s[2].inv_z;
-      const size_t pixel = row + u;
-      float& nearest = inv_depth_[pixel];
-      if (inv_z <= nearest) continue;
-      nearest = inv_z;
-      out->cos_view[pixel] = cos_view_value;
+    zbuffer_.draw(a, b, c, [&](size_t pixel) {
+      out->cos_view[pixel] = facing;
       shade_[pixel] = shade;
       item_index_[pixel] = index;
-    }
+    });
   }
 }
 

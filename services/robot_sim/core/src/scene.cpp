@@ -63,7 +63,7 @@ struct Builder {
       case pb::SceneObject::kBox: {
         const Vector3 size(spec.box().size_x(), spec.box().size_y(), spec.box().size_z());
         object.type = "box";
-        object.mesh = std::make_shared<TriangleMesh>(make_box(size));
+        object.mesh = std::make_shared<TriangleMesh>(mesh::make_box(size));
         object.contact.kind = ContactVolume::Kind::kBox;
         object.contact.half_extents = 0.5 * size;
         object.centroid_in_object = Vector3(0, 0, 0.5 * size.z());
@@ -73,7 +73,7 @@ struct Builder {
         const auto& c = spec.cylinder();
         object.type = "cylinder";
         object.mesh =
-            std::make_shared<TriangleMesh>(make_cylinder(c.radius(), c.height(), static_cast<int>(c.segments())));
+            std::make_shared<TriangleMesh>(mesh::make_cylinder(c.radius(), c.height(), static_cast<int>(c.segments())));
         object.contact.kind = ContactVolume::Kind::kCylinder;
         object.contact.radius = c.radius();
         object.contact.height = c.height();
@@ -111,7 +111,7 @@ struct Builder {
           config.fail(field + ".basket.wall_thickness", "walls thicker than half the basket");
         }
         object.type = "basket";
-        object.mesh = std::make_shared<TriangleMesh>(make_basket(size, b.wall_thickness()));
+        object.mesh = std::make_shared<TriangleMesh>(mesh::make_basket(size, b.wall_thickness()));
         object.contact.kind = ContactVolume::Kind::kBox;
         object.contact.half_extents = 0.5 * size;
         object.centroid_in_object = Vector3(0, 0, 0.5 * size.z());
@@ -156,7 +156,7 @@ SimObject* World::find(const std::string& id) {
 
 std::shared_ptr<const TriangleMesh> MeshCache::load(const std::string& path, double scale) {
   auto& slot = meshes_[{path, scale}];
-  if (!slot) slot = std::make_shared<TriangleMesh>(load_obj(path, scale));
+  if (!slot) slot = std::make_shared<TriangleMesh>(mesh::load_obj(path, scale));
   return slot;
 }
 
@@ -167,20 +167,6 @@ std::string shared_data_dir() {
 #else
   return "../shared/data";
 #endif
-}
-
-Isometry3 look_at(const Vector3& eye, const Vector3& target) {
-  const Vector3 z = (target - eye).normalized();
-  Vector3 x = z.cross(Vector3::UnitZ());  // right, for a camera whose up is base +z
-  if (x.norm() < 1e-9) x = Vector3::UnitY();
-  x.normalize();
-  const Vector3 y = z.cross(x);  // down
-  Isometry3 X = Isometry3::Identity();
-  X.linear().col(0) = x;
-  X.linear().col(1) = y;
-  X.linear().col(2) = z;
-  X.translation() = eye;
-  return X;
 }
 
 SceneFile load_scene_file(const std::string& path) {
@@ -277,7 +263,7 @@ World build_world(const SceneFile& file, uint32_t seed, MeshCache& meshes) {
   const Vector3 eye = cam.has_eye() ? to_vec(cam.eye()) : Vector3(1.25, 0.0, 0.65);
   const Vector3 target = cam.has_target() ? to_vec(cam.target()) : Vector3(0.55, 0.0, 0.0);
   if ((eye - target).norm() < 0.05) config.fail("camera.eye", "camera eye and target coincide");
-  world.X_BaseCamera = look_at(eye, target);
+  world.X_BaseCamera = look_at(eye, target);  // image up towards base +z
   world.camera_fps = cam.fps();
 
   // Tag: true mounting = nominal * fixed error * random error from the seed.

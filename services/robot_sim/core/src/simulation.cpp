@@ -117,7 +117,7 @@ std::optional<double> ray_box(const Isometry3& X_BaseBox, const Vector3& half, c
 
 // A box mesh between two points, `thickness` across.
 TriangleMesh beam(double length, double thickness) {
-  return make_box_at(Vector3(thickness, thickness, length), Vector3(0, 0, 0.5 * length));
+  return mesh::make_box_at(Vector3(thickness, thickness, length), Vector3(0, 0, 0.5 * length));
 }
 
 Isometry3 frame_along(const Vector3& from, const Vector3& to) {
@@ -163,16 +163,17 @@ void Simulation::reset(World world) {
 
   const auto& g = world_.robot.gripper;
   const double tag_edge = world_.tag.size * tag_bitmap_.cells / std::max(tag_bitmap_.black_cells, 1);
-  tag_quad_ = make_quad(tag_edge, tag_edge);
-  tag_plate_ = make_box_at(Vector3(tag_edge + 0.01, tag_edge + 0.01, 0.004), Vector3(0, 0, -0.0025));
-  palm_mesh_ = make_box_at(Vector3(g.max_width + 2 * g.finger_thickness + 0.02, 0.05, 0.03), Vector3(0, 0, -0.015));
-  finger_mesh_ = make_box_at(Vector3(g.finger_thickness, g.finger_width, g.finger_length), Vector3::Zero());
-  wrist_mesh_ = make_box_at(Vector3(0.08, 0.08, 0.07), Vector3(0, 0, 0));
+  tag_quad_ = mesh::make_quad(tag_edge, tag_edge);
+  tag_plate_ = mesh::make_box_at(Vector3(tag_edge + 0.01, tag_edge + 0.01, 0.004), Vector3(0, 0, -0.0025));
+  palm_mesh_ =
+      mesh::make_box_at(Vector3(g.max_width + 2 * g.finger_thickness + 0.02, 0.05, 0.03), Vector3(0, 0, -0.015));
+  finger_mesh_ = mesh::make_box_at(Vector3(g.finger_thickness, g.finger_width, g.finger_length), Vector3::Zero());
+  wrist_mesh_ = mesh::make_box_at(Vector3(0.08, 0.08, 0.07), Vector3(0, 0, 0));
   forearm_mesh_ = beam(kForearmOffset.norm() - 0.035, 0.07);
   const auto& t = world_.table;
-  table_mesh_ = make_box_at(Vector3(t.x_max - t.x_min, t.y_max - t.y_min, 0.03),
-                            Vector3(0.5 * (t.x_min + t.x_max), 0.5 * (t.y_min + t.y_max), t.top_z - 0.015));
-  floor_mesh_ = make_box_at(Vector3(6.0, 6.0, 0.01), Vector3(0.5, 0.0, t.floor_z - 0.005));
+  table_mesh_ = mesh::make_box_at(Vector3(t.x_max - t.x_min, t.y_max - t.y_min, 0.03),
+                                  Vector3(0.5 * (t.x_min + t.x_max), 0.5 * (t.y_min + t.y_max), t.top_z - 0.015));
+  floor_mesh_ = mesh::make_box_at(Vector3(6.0, 6.0, 0.01), Vector3(0.5, 0.0, t.floor_z - 0.005));
 }
 
 Isometry3 Simulation::tag_pose() const {

@@ -10,8 +10,9 @@
 #include <string>
 #include <vector>
 
+#include "proxfusion/mesh/depth_render.h"
+#include "proxfusion/mesh/triangle_mesh.h"
 #include "proxfusion/perception/features.h"
-#include "proxfusion/perception/mesh.h"
 
 namespace proxfusion::pb {
 class ModelLibrarySpec;
@@ -46,12 +47,12 @@ struct ViewOptions {
   int azimuths = 8;
   std::vector<double> elevations_deg = {30.0, 50.0};
   double distance_m = 1.0;
-  PinholeIntrinsics camera;
+  mesh::PinholeCamera camera;
 };
 
-/// A model rendered from every view of `views` (camera on a sphere around the mesh's centre).
-/// Keypoints `keypoint_spacing` apart (0: the library's).
-Model build_mesh_model(const std::string& name, const TriangleMesh& mesh, const ViewOptions& views,
+/// A model rendered from every view of `views` (camera on a sphere around the mesh's centre) with
+/// the shared z-buffer renderer. Keypoints `keypoint_spacing` apart (0: the library's).
+Model build_mesh_model(const std::string& name, const mesh::TriangleMesh& mesh, const ViewOptions& views,
                        const ModelLibrary& params, bool has_handle, double keypoint_spacing = 0);
 /// A model from one recorded view (a PCD model) seen from `viewpoint`.
 Model build_view_model(const std::string& name, const Points& view, const Eigen::Vector3f& viewpoint,

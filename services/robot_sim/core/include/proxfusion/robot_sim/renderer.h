@@ -1,13 +1,13 @@
 #pragma once
-// A z-buffer rasterizer for the simulated RGB-D camera: meshes in, per-pixel ideal depth (along
-// the optical axis), item id, incidence angle and colour out. The AR tag is a planar textured
+// The simulated RGB-D camera's renderer: meshes in, per-pixel ideal depth (along the optical
+// axis), item id, incidence angle and colour out. Depth comes from the shared z-buffer
+// (proxfusion/mesh/depth_render.h); ids, shading and colour are the simulator's own. The AR tag is a planar textured
 // quad, sampled 3x3 per pixel through its homography so the real detector sees clean edges.
 // Depth noise is applied afterwards (depth_noise.h). Frames: optical (z forward, x right, y down).
 #include <cstdint>
 #include <vector>
 
 #include "proxfusion/common/geometry.h"
-#include "proxfusion/robot_sim/mesh.h"
 #include "proxfusion/robot_sim/scene.h"
 
 namespace proxfusion::sim {
@@ -54,17 +54,12 @@ class Renderer {
   const Intrinsics& intrinsics() const { return intrinsics_; }
 
  private:
-  struct ScreenVertex {
-    float u, v, inv_z;
-  };
   void raster_item(const RenderItem& item, int16_t index, const Eigen::Matrix3f& R_CI, const Eigen::Vector3f& t_CI,
                    const Vector3& light_C, RenderOutput* out);
-  void raster_triangle(const Eigen::Vector3f (&p)[3], int16_t index, float shade, float cos_view_value,
-                       RenderOutput* out);
 
   Intrinsics intrinsics_;
+  mesh::ZBuffer zbuffer_;
   std::vector<float> shade_;         // per pixel, for the colour pass
-  std::vector<float> inv_depth_;     // per pixel, the z-buffer (1/z)
   std::vector<int16_t> item_index_;  // per pixel, index into items
   std::vector<Eigen::Vector3f> vertex_cache_;
 };

@@ -11,17 +11,20 @@
 
 #include "proxfusion/common/config.h"
 #include "proxfusion/common/geometry.h"
+#include "proxfusion/mesh/depth_render.h"
+#include "proxfusion/mesh/ray_cast.h"
+#include "proxfusion/mesh/triangle_mesh.h"
 #include "proxfusion/robot/gripper_model.h"
-#include "proxfusion/robot_sim/mesh.h"
 #include "scene.pb.h"
 
 namespace proxfusion::sim {
 
-struct Intrinsics {
-  int width = 640;
-  int height = 480;
-  double fx = 570.3, fy = 570.3, cx = 319.5, cy = 239.5;
-};
+// The world's meshes and the camera come from the shared mesh library (common/).
+using mesh::MeshBvh;
+using mesh::RayHit;
+using mesh::TriangleMesh;
+/// The simulated camera's pinhole intrinsics.
+using Intrinsics = mesh::PinholeCamera;
 
 /// How an object resists the fingers: its volume for contact and pushing, in its own frame.
 struct ContactVolume {
@@ -123,10 +126,6 @@ SceneFile load_scene_file(const std::string& path);
 /// tag mounting error. Throws ConfigError (with the file's locations) when the scene cannot be
 /// built, e.g. a mesh that does not exist or a layout that cannot be placed.
 World build_world(const SceneFile& file, uint32_t seed, MeshCache& meshes);
-
-/// Camera looking from `eye` at `target`, image "up" towards base +z (optical frame: z forward,
-/// x right, y down).
-Isometry3 look_at(const Vector3& eye, const Vector3& target);
 
 /// The shared data folder: $PROXFUSION_SHARED_DATA, else the build's default.
 std::string shared_data_dir();

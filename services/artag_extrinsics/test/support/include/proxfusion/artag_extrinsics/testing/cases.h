@@ -41,10 +41,6 @@ std::vector<TagPoseCase> synthetic_tag_pose_cases(double distance, double max_ti
                                                   const TagTarget& tag = {}, const RenderOptions& options = {},
                                                   const PinholeCamera& camera = {});
 
-/// A camera pose from its position, the point it looks at and the base's up direction (optical
-/// frame: z forward, x right, y down).
-Isometry3 look_at(const Vector3& p_BaseCamera, const Vector3& p_BaseTarget, const Vector3& up = Vector3::UnitZ());
-
 struct ExtrinsicsFrame {
   StampNs stamp = 0;
   cv::Mat color;  ///< RGB

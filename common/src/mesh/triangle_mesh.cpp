@@ -1,14 +1,15 @@
-#include "proxfusion/robot_sim/mesh.h"
+#include "proxfusion/mesh/triangle_mesh.h"
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <map>
-#include <numeric>
 #include <sstream>
 #include <stdexcept>
 
-namespace proxfusion::sim {
+namespace proxfusion::mesh {
 
 void TriangleMesh::append(const TriangleMesh& other) {
   const int offset = static_cast<int>(vertices.size());
@@ -33,7 +34,14 @@ Eigen::Vector3f TriangleMesh::normal(size_t t) const {
   return norm > 0 ? Eigen::Vector3f(n / norm) : Eigen::Vector3f::UnitZ();
 }
 
+double TriangleMesh::area(size_t t) const {
+  const auto& tri = triangles[t];
+  const Vector3 a = vertices[tri[0]].cast<double>();
+  return 0.5 * (vertices[tri[1]].cast<double>() - a).cross(vertices[tri[2]].cast<double>() - a).norm();
+}
+
 namespace {
+
 bool is_closed_outward(const TriangleMesh& mesh) {
   std::map<std::pair<int, int>, int> directed;
   for (const auto& t : mesh.triangles) {
@@ -51,6 +59,7 @@ bool is_closed_outward(const TriangleMesh& mesh) {
   }
   return volume > 0.0;
 }
+
 }  // namespace
 
 TriangleMesh load_obj(const std::string& path, double scale) {
@@ -59,6 +68,9 @@ TriangleMesh load_obj(const std::string& path, double scale) {
   TriangleMesh mesh;
   std::string line;
   int line_number = 0;
+  const auto fail = [&](const std::string& why) {
+    throw std::runtime_error(path + ":" + std::to_string(line_number) + ": " + why);
+  };
   while (std::getline(in, line)) {
     ++line_number;
     std::istringstream fields(line);
@@ -66,23 +78,24 @@ TriangleMesh load_obj(const std::string& path, double scale) {
     fields >> tag;
     if (tag == "v") {
       double x, y, z;
-      if (!(fields >> x >> y >> z)) throw std::runtime_error(path + ":" + std::to_string(line_number) + ": bad vertex");
+      if (!(fields >> x >> y >> z) || !std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) fail("bad vertex");
       mesh.vertices.emplace_back(static_cast<float>(x * scale), static_cast<float>(y * scale),
                                  static_cast<float>(z * scale));
     } else if (tag == "f") {
       std::vector<int> corners;
       std::string corner;
       while (fields >> corner) {
-        const int index = std::atoi(corner.substr(0, corner.find('/')).c_str());
-        const int resolved = index < 0 ? static_cast<int>(mesh.vertices.size()) + index : index - 1;
-        if (resolved < 0 || resolved >= static_cast<int>(mesh.vertices.size())) {
-          throw std::runtime_error(path + ":" + std::to_string(line_number) + ": face refers to vertex " +
-                                   corner.substr(0, corner.find('/')) + ", which is not defined");
+        // The vertex index is the part before the first '/'.
+        const std::string index_text = corner.substr(0, corner.find('/'));
+        const long index = std::strtol(index_text.c_str(), nullptr, 10);
+        const long count = static_cast<long>(mesh.vertices.size());
+        const long resolved = index < 0 ? count + index : index - 1;
+        if (index == 0 || resolved < 0 || resolved >= count) {
+          fail("face refers to vertex " + index_text + ", which is not defined");
         }
-        corners.push_back(resolved);
+        corners.push_back(static_cast<int>(resolved));
       }
-      if (corners.size() < 3)
-        throw std::runtime_error(path + ":" + std::to_string(line_number) + ": face with fewer than 3 corners");
+      if (corners.size() < 3) fail("face with fewer than 3 corners");
       for (size_t k = 1; k + 1 < corners.size(); ++k)
         mesh.triangles.emplace_back(corners[0], corners[k], corners[k + 1]);
     }
@@ -155,114 +168,40 @@ TriangleMesh make_quad(double size_x, double size_y) {
   return mesh;
 }
 
-std::optional<double> intersect_triangle(const Vector3& origin, const Vector3& direction, const Vector3& a,
-                                         const Vector3& b, const Vector3& c) {
-  const Vector3 e1 = b - a, e2 = c - a;
-  const Vector3 p = direction.cross(e2);
-  const double det = e1.dot(p);
-  if (std::abs(det) < 1e-14) return std::nullopt;
-  const double inv = 1.0 / det;
-  const Vector3 s = origin - a;
-  const double u = s.dot(p) * inv;
-  if (u < 0.0 || u > 1.0) return std::nullopt;
-  const Vector3 q = s.cross(e1);
-  const double v = direction.dot(q) * inv;
-  if (v < 0.0 || u + v > 1.0) return std::nullopt;
-  const double t = e2.dot(q) * inv;
-  if (t < 0.0) return std::nullopt;
-  return t;
+TriangleMesh transformed(const TriangleMesh& mesh, const Isometry3& X_AM) {
+  TriangleMesh out = mesh;
+  const Eigen::Isometry3f X = X_AM.cast<float>();
+  for (Eigen::Vector3f& v : out.vertices) v = X * v;
+  out.closed_outward = mesh.closed_outward && X_AM.linear().determinant() > 0.0;
+  return out;
 }
 
-MeshBvh::MeshBvh(std::shared_ptr<const TriangleMesh> mesh) : mesh_(std::move(mesh)) {
-  const auto& m = *mesh_;
-  order_.resize(m.triangles.size());
-  std::iota(order_.begin(), order_.end(), 0);
-  triangle_boxes_.reserve(m.triangles.size());
-  for (const auto& t : m.triangles) {
-    Eigen::AlignedBox3f box(m.vertices[t[0]]);
-    box.extend(m.vertices[t[1]]);
-    box.extend(m.vertices[t[2]]);
-    triangle_boxes_.push_back(box);
-  }
-  nodes_.reserve(2 * m.triangles.size() / 4 + 1);
-  if (!order_.empty()) build(0, static_cast<int>(order_.size()), 0);
-}
-
-int MeshBvh::build(int first, int count, int depth) {
-  Node node;
-  node.box.setEmpty();
-  for (int i = first; i < first + count; ++i) node.box.extend(triangle_boxes_[order_[i]]);
-  const int index = static_cast<int>(nodes_.size());
-  nodes_.push_back(node);
-  if (count <= 4 || depth > 40) {
-    nodes_[index].first = first;
-    nodes_[index].count = count;
-    return index;
-  }
-  // Split at the median of the centroids along the longest axis.
-  int axis;
-  node.box.sizes().maxCoeff(&axis);
-  const int middle = first + count / 2;
-  std::nth_element(order_.begin() + first, order_.begin() + middle, order_.begin() + first + count,
-                   [&](int a, int b) { return triangle_boxes_[a].center()[axis] < triangle_boxes_[b].center()[axis]; });
-  const int left = build(first, middle - first, depth + 1);
-  const int right = build(middle, first + count - middle, depth + 1);
-  nodes_[index].left = left;
-  nodes_[index].right = right;
-  return index;
-}
-
-namespace {
-// Slab test; returns the entry distance or nothing.
-std::optional<double> hit_box(const Eigen::AlignedBox3f& box, const Vector3& origin, const Vector3& inv_dir,
-                              double max_distance) {
-  double t0 = 0.0, t1 = max_distance;
-  for (int k = 0; k < 3; ++k) {
-    double near = (box.min()[k] - origin[k]) * inv_dir[k];
-    double far = (box.max()[k] - origin[k]) * inv_dir[k];
-    if (near > far) std::swap(near, far);
-    t0 = std::max(t0, near);
-    t1 = std::min(t1, far);
-    if (t0 > t1) return std::nullopt;
-  }
-  return t0;
-}
-}  // namespace
-
-std::optional<RayHit> MeshBvh::cast(const Vector3& origin, const Vector3& direction, double max_distance) const {
-  if (nodes_.empty()) return std::nullopt;
-  const Vector3 inv_dir(1.0 / direction.x(), 1.0 / direction.y(), 1.0 / direction.z());
-  std::optional<RayHit> best;
-  double best_t = max_distance;
-  int stack[128];
-  int top = 0;
-  stack[top++] = 0;
-  const auto& m = *mesh_;
-  while (top > 0) {
-    const Node& node = nodes_[stack[--top]];
-    if (!hit_box(node.box, origin, inv_dir, best_t)) continue;
-    if (node.left < 0) {
-      for (int i = node.first; i < node.first + node.count; ++i) {
-        const auto& tri = m.triangles[order_[i]];
-        const auto t = intersect_triangle(origin, direction, m.vertices[tri[0]].cast<double>(),
-                                          m.vertices[tri[1]].cast<double>(), m.vertices[tri[2]].cast<double>());
-        if (t && *t <= best_t) {
-          best_t = *t;
-          RayHit hit;
-          hit.distance = *t;
-          hit.triangle = order_[i];
-          Vector3 n = m.normal(order_[i]).cast<double>();
-          if (n.dot(direction) > 0) n = -n;
-          hit.normal = n;
-          best = hit;
-        }
-      }
-    } else if (top + 2 <= 128) {
-      stack[top++] = node.left;
-      stack[top++] = node.right;
+std::vector<SurfacePoint> sample_surface(const TriangleMesh& mesh, size_t count, std::mt19937_64& rng) {
+  std::vector<double> cumulative(mesh.triangles.size());
+  double total = 0.0;
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) cumulative[t] = total += mesh.area(t);
+  std::vector<SurfacePoint> points;
+  if (!(total > 0.0)) return points;
+  points.reserve(count);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (size_t k = 0; k < count; ++k) {
+    const double pick = unit(rng) * total;
+    const size_t t =
+        std::min(static_cast<size_t>(std::upper_bound(cumulative.begin(), cumulative.end(), pick) - cumulative.begin()),
+                 cumulative.size() - 1);
+    // Uniform in the triangle: fold the unit square's upper half back onto the lower one.
+    double u = unit(rng), v = unit(rng);
+    if (u + v > 1.0) {
+      u = 1.0 - u;
+      v = 1.0 - v;
     }
+    const auto& tri = mesh.triangles[t];
+    const Vector3 a = mesh.vertices[tri[0]].cast<double>();
+    const Vector3 p =
+        a + u * (mesh.vertices[tri[1]].cast<double>() - a) + v * (mesh.vertices[tri[2]].cast<double>() - a);
+    points.push_back({p.cast<float>(), mesh.normal(t)});
   }
-  return best;
+  return points;
 }
 
-}  // namespace proxfusion::sim
+}  // namespace proxfusion::mesh
