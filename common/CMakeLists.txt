@@ -1,6 +1,6 @@
 # Shared libraries of every service. Layers, from the bottom:
-#   proxfusion_common     logging, config loading, geometry/time, executor, diagnostics, signals
-#                         (no DDS, no IDL types)
+#   proxfusion_common     logging, config loading, geometry/time, executor, diagnostics, signals,
+#                         Protobuf geometry <-> Eigen (proto_geometry.h) (no DDS, no IDL types)
 #   proxfusion_mesh       triangle meshes: OBJ reader, primitives, ray casting, z-buffer depth
 #                         rendering, surface sampling (Eigen only; the simulator and perception)
 #   proxfusion_transport  the typed Node interface, the in-process fake, IDL <-> Eigen conversions
@@ -10,7 +10,7 @@
 
 proxfusion_add_library(proxfusion_common
   SOURCES src/log.cpp src/config.cpp src/geometry.cpp src/executor.cpp src/diagnostics.cpp src/stop_signal.cpp
-          src/shm_cleanup.cpp
+          src/shm_cleanup.cpp src/proto_geometry.cpp
   PUBLIC_LINK Eigen3::Eigen Threads::Threads
   PRIVATE_LINK proxfusion_proto)
 
@@ -43,7 +43,7 @@ target_compile_definitions(proxfusion_idlcodec PRIVATE PROXFUSION_IDL_DIRS="${id
 if(PROXFUSION_BUILD_TESTS)
   proxfusion_add_test(common_core_test
     SOURCES test/config_test.cpp test/executor_test.cpp test/geometry_test.cpp test/time_series_test.cpp
-            test/diagnostics_test.cpp test/shm_cleanup_test.cpp
+            test/diagnostics_test.cpp test/shm_cleanup_test.cpp test/proto_geometry_test.cpp
     LINK proxfusion_common proxfusion_proto
     LABELS unit)
   proxfusion_add_test(mesh_test SOURCES test/mesh_test.cpp LINK proxfusion_mesh LABELS unit)

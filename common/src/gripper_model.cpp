@@ -1,21 +1,9 @@
 #include "proxfusion/robot/gripper_model.h"
 
+#include "proxfusion/common/proto_geometry.h"
 #include "robot.pb.h"
 
 namespace proxfusion::robot {
-
-namespace {
-
-Isometry3 pose_from_proto(const pb::Pose& pose) {
-  const Vector3 t(pose.translation().x(), pose.translation().y(), pose.translation().z());
-  if (pose.has_quaternion()) {
-    const auto& q = pose.quaternion();
-    return make_pose(t, Quaternion(q.w(), q.x(), q.y(), q.z()));
-  }
-  return make_pose_rpy(t, pose.rpy().x(), pose.rpy().y(), pose.rpy().z());
-}
-
-}  // namespace
 
 GripperGeometry from_proto(const pb::GripperGeometry& config) {
   GripperGeometry g;
@@ -26,7 +14,7 @@ GripperGeometry from_proto(const pb::GripperGeometry& config) {
   g.finger_width = config.finger_width();
   g.min_width = config.min_width();
   g.max_width = config.max_width();
-  g.X_WristTool = pose_from_proto(config.wrist_to_tool());
+  g.X_WristTool = to_eigen(config.wrist_to_tool());
   return g;
 }
 

@@ -16,6 +16,7 @@
 #include "cli.h"
 #include "proxfusion/artag_extrinsics/tag_pose.h"
 #include "proxfusion/camera_capture/replay.h"
+#include "proxfusion/common/proto_geometry.h"
 
 namespace proxfusion::cli {
 
@@ -108,15 +109,7 @@ int run_detect_tags(Args args) {
     artag_extrinsics::TagPose pose;
     if (camera && tag_size > 0.0 && artag_extrinsics::estimate_tag_pose(d, *camera, tag_size, &pose)) {
       pb::TagPoseReport* p = out->mutable_pose();
-      const Vector3 t = pose.X_CameraTag.translation();
-      const Quaternion q(pose.X_CameraTag.linear());
-      p->mutable_translation()->set_x(t.x());
-      p->mutable_translation()->set_y(t.y());
-      p->mutable_translation()->set_z(t.z());
-      p->mutable_rotation()->set_w(q.w());
-      p->mutable_rotation()->set_x(q.x());
-      p->mutable_rotation()->set_y(q.y());
-      p->mutable_rotation()->set_z(q.z());
+      pose_to_proto(pose.X_CameraTag, p);
       p->set_reprojection_error_px(pose.reprojection_error_px);
       p->set_view_angle_deg(pose.view_angle * 180.0 / M_PI);
       p->set_object_space_error(pose.object_space_error);

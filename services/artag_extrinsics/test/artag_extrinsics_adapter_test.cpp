@@ -9,6 +9,7 @@
 #include "artag_extrinsics.pb.h"
 #include "proxfusion/artag_extrinsics/testing/cases.h"
 #include "proxfusion/common/config.h"
+#include "proxfusion/common/proto_geometry.h"
 #include "proxfusion/msgs/convert.h"
 #include "proxfusion/topics.h"
 #include "proxfusion/transport/fake_node.h"
@@ -168,10 +169,7 @@ TEST(ArtagExtrinsicsAdapter, TheShippedConfigStatesTheNominalMountingOfEveryShip
   for (const char* scene_name : {"cubes", "cubes_rotation_error", "mug", "basket", "staircase"}) {
     pb::Scene scene;
     ConfigFile::load(std::string(PROXFUSION_SOURCE_DIR) + "/deploy/scenes/" + scene_name + ".textproto", &scene);
-    const auto& n = scene.tag().nominal_mounting();
-    const Isometry3 nominal =
-        make_pose(Vector3(n.translation().x(), n.translation().y(), n.translation().z()),
-                  Quaternion(n.quaternion().w(), n.quaternion().x(), n.quaternion().y(), n.quaternion().z()));
+    const Isometry3 nominal = to_eigen(scene.tag().nominal_mounting());
     EXPECT_TRUE(s.X_WristTag.isApprox(nominal, 1e-6)) << scene_name;
     EXPECT_EQ(scene.tag().id(), 0u) << scene_name;
     EXPECT_DOUBLE_EQ(scene.tag().size(), 0.06) << scene_name;

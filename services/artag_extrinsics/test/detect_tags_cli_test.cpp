@@ -11,6 +11,7 @@
 
 #include "artag_extrinsics.pb.h"
 #include "proxfusion/artag_extrinsics/testing/tag_render.h"
+#include "proxfusion/common/proto_geometry.h"
 
 namespace proxfusion::artag_extrinsics {
 namespace {
@@ -78,7 +79,7 @@ TEST(DetectTagsCli, GivesThePoseWithIntrinsicsFromACameraInfoFileAndATagSize) {
   EXPECT_NEAR(pose.translation().x(), 0.04, 0.002);
   EXPECT_NEAR(pose.translation().y(), -0.02, 0.002);
   EXPECT_NEAR(pose.translation().z(), 0.8, 0.005);
-  const Quaternion q(pose.rotation().w(), pose.rotation().x(), pose.rotation().y(), pose.rotation().z());
+  const Quaternion q = to_eigen(pose.rotation());
   EXPECT_LT(rotation_angle_between(q.toRotationMatrix(), X.linear()), 2.0 * M_PI / 180.0);
   // The same with the intrinsics as flags, in text form.
   ASSERT_EQ(run(dir + "/color.png --fx 570.3 --fy 570.3 --cx 319.5 --cy 239.5 --tag-size 0.06", &out), 0);

@@ -5,6 +5,7 @@
 
 #include "artag_extrinsics.pb.h"
 #include "proxfusion/common/log.h"
+#include "proxfusion/common/proto_geometry.h"
 #include "proxfusion/msgs/convert.h"
 #include "proxfusion/msgs/validate.h"
 #include "proxfusion/transport/qos.h"
@@ -14,15 +15,6 @@ namespace proxfusion::artag_extrinsics {
 namespace {
 
 constexpr double kDeg = M_PI / 180.0;
-
-Isometry3 to_pose(const pb::Pose& pose) {
-  const Vector3 t(pose.translation().x(), pose.translation().y(), pose.translation().z());
-  if (pose.has_quaternion()) {
-    const auto& q = pose.quaternion();
-    return make_pose(t, Quaternion(q.w(), q.x(), q.y(), q.z()));
-  }
-  return make_pose_rpy(t, pose.rpy().x(), pose.rpy().y(), pose.rpy().z());
-}
 
 bool all_zero(const std::vector<double>& d) {
   for (double v : d) {
@@ -45,7 +37,7 @@ EstimatorSettings estimator_settings(const pb::ArtagExtrinsicsConfig& config) {
   s.detector.threads = static_cast<int>(d.threads());
   s.tag_id = config.tag_id();
   s.tag_size = config.tag_size();
-  s.X_WristTag = to_pose(config.wrist_to_tag());
+  s.X_WristTag = to_eigen(config.wrist_to_tag());
   const auto& w = config.window();
   s.window.size = w.size();
   s.window.min_frames = w.min_frames();

@@ -9,6 +9,7 @@
 
 #include "perception.pb.h"
 #include "proxfusion/common/config.h"
+#include "proxfusion/common/proto_geometry.h"
 #include "proxfusion/perception/pcd_io.h"
 
 namespace proxfusion::perception {
@@ -44,16 +45,6 @@ bool circle_through(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Ei
   *radius = (a - *centre).norm();
   return true;
 }
-
-pb::Vec3 to_vec3(const Vector3& v) {
-  pb::Vec3 out;
-  out.set_x(v.x());
-  out.set_y(v.y());
-  out.set_z(v.z());
-  return out;
-}
-
-Vector3 from_vec3(const pb::Vec3& v) { return Vector3(v.x(), v.y(), v.z()); }
 
 void put_points(const Points& points, google::protobuf::RepeatedField<float>* out) {
   out->Reserve(static_cast<int>(points.size() * 3));
@@ -259,11 +250,11 @@ void save_library(const ModelLibrary& library, const std::string& path) {
     put_points(model.keypoints, out->mutable_keypoint_xyz());
     out->mutable_shot()->Add(model.descriptors.begin(), model.descriptors.end());
     out->set_views(static_cast<uint32_t>(model.views));
-    *out->mutable_min_corner() = to_vec3(model.min_corner);
-    *out->mutable_max_corner() = to_vec3(model.max_corner);
+    to_proto(model.min_corner, out->mutable_min_corner());
+    to_proto(model.max_corner, out->mutable_max_corner());
     out->set_has_handle(model.has_handle);
     out->set_body_radius_m(model.body_radius);
-    *out->mutable_body_axis_point() = to_vec3(model.body_axis_point);
+    to_proto(model.body_axis_point, out->mutable_body_axis_point());
   }
   std::ofstream stream(path, std::ios::binary | std::ios::trunc);
   if (!stream || !file.SerializeToOstream(&stream) || !stream.flush()) {
@@ -309,11 +300,11 @@ ModelLibrary load_library(const std::string& path) {
     model.keypoints = get_points(in.keypoint_xyz());
     model.descriptors.assign(in.shot().begin(), in.shot().end());
     model.views = static_cast<int>(in.views());
-    model.min_corner = from_vec3(in.min_corner());
-    model.max_corner = from_vec3(in.max_corner());
+    model.min_corner = to_eigen(in.min_corner());
+    model.max_corner = to_eigen(in.max_corner());
     model.has_handle = in.has_handle();
     model.body_radius = in.body_radius_m();
-    model.body_axis_point = from_vec3(in.body_axis_point());
+    model.body_axis_point = to_eigen(in.body_axis_point());
     library.models.push_back(std::move(model));
   }
   if (library.models.empty()) throw LibraryError("'" + path + "' holds no model");

@@ -1,22 +1,9 @@
 #include "proxfusion/perception/report.h"
 
 #include "perception.pb.h"
+#include "proxfusion/common/proto_geometry.h"
 
 namespace proxfusion::perception {
-
-namespace {
-void set(pb::Vec3* out, const Vector3& v) {
-  out->set_x(v.x());
-  out->set_y(v.y());
-  out->set_z(v.z());
-}
-void set(pb::Quaternion* out, const Quaternion& q) {
-  out->set_w(q.w());
-  out->set_x(q.x());
-  out->set_y(q.y());
-  out->set_z(q.z());
-}
-}  // namespace
 
 void fill_segment_report(const FrameResult& frame, pb::SegmentReport* report) {
   const SegmentationResult& s = frame.segmentation;
@@ -30,7 +17,7 @@ void fill_segment_report(const FrameResult& frame, pb::SegmentReport* report) {
     plane->add_coefficients(s.table.plane.normal.z());
     plane->add_coefficients(s.table.plane.offset);
     plane->set_inlier_count(s.table.inlier_count);
-    set(plane->mutable_centroid(), s.table.centroid);
+    to_proto(s.table.centroid, plane->mutable_centroid());
   }
   report->set_clusters_too_small(static_cast<uint32_t>(s.clusters_too_small));
   report->set_clusters_too_large(static_cast<uint32_t>(s.clusters_too_large));
@@ -38,21 +25,20 @@ void fill_segment_report(const FrameResult& frame, pb::SegmentReport* report) {
     const ObjectResult& o = frame.objects[i];
     pb::ObjectReport* out = report->add_object();
     out->set_index(static_cast<uint32_t>(i));
-    set(out->mutable_centroid(), o.centroid);
+    to_proto(o.centroid, out->mutable_centroid());
     out->set_point_count(static_cast<uint32_t>(o.point_count));
-    set(out->mutable_extent(), o.extent);
+    to_proto(o.extent, out->mutable_extent());
     out->set_label(o.label);
     if (o.label != "unknown") {
       out->set_confidence(o.confidence);
-      set(out->mutable_pose()->mutable_translation(), o.pose.translation());
-      set(out->mutable_pose()->mutable_quaternion(), Quaternion(o.pose.linear()));
+      to_proto(o.pose, out->mutable_pose());
     }
     if (o.handle_checked) {
       pb::HandleReport* handle = out->mutable_handle();
       handle->set_visible(o.handle.visible);
       handle->set_points(static_cast<uint32_t>(o.handle.points));
       if (o.handle.visible) {
-        set(handle->mutable_position(), o.handle_position);
+        to_proto(o.handle_position, handle->mutable_position());
         handle->set_angle_rad(o.handle_angle);
       }
     }
@@ -62,8 +48,7 @@ void fill_segment_report(const FrameResult& frame, pb::SegmentReport* report) {
 
 void fill_instance_report(const Instance& instance, pb::InstanceReport* report) {
   report->set_label(instance.label);
-  set(report->mutable_translation(), instance.X_SceneModel.translation());
-  set(report->mutable_rotation(), Quaternion(instance.X_SceneModel.linear()));
+  pose_to_proto(instance.X_SceneModel, report);
   report->set_correspondences(static_cast<uint32_t>(instance.correspondences));
   report->set_confidence(instance.confidence);
   report->set_mean_distance_m(instance.mean_distance);

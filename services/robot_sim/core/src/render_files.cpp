@@ -9,22 +9,12 @@
 #include <stdexcept>
 
 #include "camera.pb.h"
+#include "proxfusion/common/proto_geometry.h"
 #include "robot_sim.pb.h"
 
 namespace proxfusion::sim {
 
 namespace {
-
-void set(pb::PoseQuat* out, const Isometry3& pose) {
-  out->mutable_translation()->set_x(pose.translation().x());
-  out->mutable_translation()->set_y(pose.translation().y());
-  out->mutable_translation()->set_z(pose.translation().z());
-  const Quaternion q(pose.linear());
-  out->mutable_rotation()->set_w(q.w());
-  out->mutable_rotation()->set_x(q.x());
-  out->mutable_rotation()->set_y(q.y());
-  out->mutable_rotation()->set_z(q.z());
-}
 
 void write_json(const google::protobuf::Message& message, const std::string& path) {
   std::string json;
@@ -77,15 +67,16 @@ void write_render_files(Simulation& sim, const std::string& folder, const Render
   pb::RenderGroundTruth truth;
   truth.set_scene(world.scene_name);
   truth.set_seed(world.seed);
-  set(truth.mutable_camera_pose(), world.X_BaseCamera);
+  pose_to_proto(world.X_BaseCamera, truth.mutable_camera_pose());
   const ArmStateSnapshot arm = sim.arm_state();
-  set(truth.mutable_wrist_pose(), arm.X_BaseWrist);
-  set(truth.mutable_tag_mount_true(), world.tag.X_WristTag_true);
-  set(truth.mutable_tag_mount_nominal(), world.tag.X_WristTag_nominal);
+  pose_to_proto(arm.X_BaseWrist, truth.mutable_wrist_pose());
+  pose_to_proto(world.tag.X_WristTag_true, truth.mutable_tag_mount_true());
+  pose_to_proto(world.tag.X_WristTag_nominal, truth.mutable_tag_mount_nominal());
   const Isometry3 X_CameraTag = world.X_BaseCamera.inverse() * sim.tag_pose();
-  set(truth.mutable_tag_in_camera(), X_CameraTag);
+  pose_to_proto(X_CameraTag, truth.mutable_tag_in_camera());
   // What a perfect tag detection with the nominal mounting gives for X_BaseCamera.
-  set(truth.mutable_estimated_camera_pose(), arm.X_BaseWrist * world.tag.X_WristTag_nominal * X_CameraTag.inverse());
+  pose_to_proto(arm.X_BaseWrist * world.tag.X_WristTag_nominal * X_CameraTag.inverse(),
+                truth.mutable_estimated_camera_pose());
   std::vector<uint32_t> pixels(world.objects.size(), 0);
   for (int16_t id : ideal.id) {
     if (id >= 0 && static_cast<size_t>(id) < pixels.size()) ++pixels[id];
@@ -96,11 +87,8 @@ void write_render_files(Simulation& sim, const std::string& folder, const Render
     object->set_id(o.id);
     object->set_type(o.type);
     object->set_label(o.label);
-    set(object->mutable_pose(), o.X_BaseObject);
-    const Vector3 c = o.centroid_in_base();
-    object->mutable_centroid()->set_x(c.x());
-    object->mutable_centroid()->set_y(c.y());
-    object->mutable_centroid()->set_z(c.z());
+    pose_to_proto(o.X_BaseObject, object->mutable_pose());
+    to_proto(o.centroid_in_base(), object->mutable_centroid());
     object->set_visible_pixels(pixels[i]);
   }
   write_json(truth, folder + "/ground_truth.json");

@@ -6,26 +6,16 @@
 #include <cstdlib>
 
 #include "proxfusion/common/config.h"
+#include "proxfusion/common/proto_geometry.h"
 
 namespace proxfusion::sim {
 
 namespace {
 
-Isometry3 to_isometry(const pb::Pose& pose) {
-  const Vector3 t(pose.translation().x(), pose.translation().y(), pose.translation().z());
-  if (pose.has_quaternion()) {
-    const auto& q = pose.quaternion();
-    return make_pose(t, Quaternion(q.w(), q.x(), q.y(), q.z()));
-  }
-  return make_pose_rpy(t, pose.rpy().x(), pose.rpy().y(), pose.rpy().z());
-}
-
 Eigen::Vector3f to_color(const pb::Color& c, const Eigen::Vector3f& fallback, bool present) {
   return present ? Eigen::Vector3f(static_cast<float>(c.r()), static_cast<float>(c.g()), static_cast<float>(c.b()))
                  : fallback;
 }
-
-Vector3 to_vec(const pb::Vec3& v) { return {v.x(), v.y(), v.z()}; }
 
 bool file_exists(const std::string& path) {
   struct stat info {};
@@ -122,7 +112,7 @@ struct Builder {
         config.fail(field, "object '" + spec.id() + "' has no shape (box, cylinder, mesh or basket)");
     }
     object.bvh = std::make_shared<MeshBvh>(object.mesh);
-    object.X_BaseObject = to_isometry(spec.pose());
+    object.X_BaseObject = to_eigen(spec.pose());
     return object;
   }
 
@@ -260,8 +250,8 @@ World build_world(const SceneFile& file, uint32_t seed, MeshCache& meshes) {
   world.intrinsics.fy = in.fy();
   world.intrinsics.cx = in.cx() >= 0 ? in.cx() : 0.5 * (in.width() - 1);
   world.intrinsics.cy = in.cy() >= 0 ? in.cy() : 0.5 * (in.height() - 1);
-  const Vector3 eye = cam.has_eye() ? to_vec(cam.eye()) : Vector3(1.25, 0.0, 0.65);
-  const Vector3 target = cam.has_target() ? to_vec(cam.target()) : Vector3(0.55, 0.0, 0.0);
+  const Vector3 eye = cam.has_eye() ? to_eigen(cam.eye()) : Vector3(1.25, 0.0, 0.65);
+  const Vector3 target = cam.has_target() ? to_eigen(cam.target()) : Vector3(0.55, 0.0, 0.0);
   if ((eye - target).norm() < 0.05) config.fail("camera.eye", "camera eye and target coincide");
   world.X_BaseCamera = look_at(eye, target);  // image up towards base +z
   world.camera_fps = cam.fps();
@@ -272,8 +262,8 @@ World build_world(const SceneFile& file, uint32_t seed, MeshCache& meshes) {
   if (world.tag.family != "tag36h11") config.fail("tag.family", "the simulator renders tag36h11 only");
   world.tag.id = static_cast<int>(tag.id());
   world.tag.size = tag.size();
-  world.tag.X_WristTag_nominal = to_isometry(tag.nominal_mounting());
-  Isometry3 error = to_isometry(tag.mounting_error());
+  world.tag.X_WristTag_nominal = to_eigen(tag.nominal_mounting());
+  Isometry3 error = to_eigen(tag.mounting_error());
   if (tag.random_translation() > 0 || tag.random_rotation_deg() > 0) {
     std::normal_distribution<double> n(0.0, 1.0);
     Vector3 dt(n(builder.rng), n(builder.rng), n(builder.rng));
@@ -291,7 +281,7 @@ World build_world(const SceneFile& file, uint32_t seed, MeshCache& meshes) {
     world.robot.gripper = robot::from_proto(r.gripper().geometry());
   else
     world.robot.gripper = robot::from_proto(pb::GripperGeometry());
-  if (r.has_home_position()) world.robot.home_position = to_vec(r.home_position());
+  if (r.has_home_position()) world.robot.home_position = to_eigen(r.home_position());
   world.robot.home_yaw = r.home_yaw();
   world.robot.home_width = std::clamp(r.home_width(), world.robot.gripper.min_width, world.robot.gripper.max_width);
   world.robot.max_linear_speed = r.max_linear_speed();
@@ -299,8 +289,8 @@ World build_world(const SceneFile& file, uint32_t seed, MeshCache& meshes) {
   world.robot.max_angular_speed = r.max_angular_speed();
   world.robot.default_angular_speed = std::min(r.default_angular_speed(), r.max_angular_speed());
   world.robot.gripper_speed = r.gripper_speed();
-  if (r.has_workspace_min()) world.robot.workspace_min = to_vec(r.workspace_min());
-  if (r.has_workspace_max()) world.robot.workspace_max = to_vec(r.workspace_max());
+  if (r.has_workspace_min()) world.robot.workspace_min = to_eigen(r.workspace_min());
+  if (r.has_workspace_max()) world.robot.workspace_max = to_eigen(r.workspace_max());
   world.robot.push_compression = r.push_compression();
   world.robot.grasp_stop_compression = r.grasp_stop_compression();
   if (world.robot.gripper.X_WristTool.isApprox(Isometry3::Identity()) && !r.gripper().geometry().has_wrist_to_tool()) {
@@ -313,7 +303,7 @@ World build_world(const SceneFile& file, uint32_t seed, MeshCache& meshes) {
     config.fail("finger_sensors.c_max", "must be >= c_min");
   }
   world.depth_noise = scene.depth_noise();
-  if (scene.has_light_direction()) world.light_direction = to_vec(scene.light_direction()).normalized();
+  if (scene.has_light_direction()) world.light_direction = to_eigen(scene.light_direction()).normalized();
   return world;
 }
 
