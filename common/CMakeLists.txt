@@ -20,9 +20,10 @@ proxfusion_add_library(proxfusion_mesh
 # Ray casting (the finger sensors) and rendering are the simulator's hot paths.
 target_compile_options(proxfusion_mesh PRIVATE -O3)
 
-# The gripper and its sensors (no DDS): shared by the simulator, finger_sensing and exploration.
+# The gripper and its sensors (no DDS): shared by the simulator, finger_sensing and exploration;
+# the sensors' forward model (proximity_model.h) serves the simulator and finger_sensing.
 proxfusion_add_library(proxfusion_robot_model
-  SOURCES src/gripper_model.cpp
+  SOURCES src/gripper_model.cpp src/proximity_model.cpp
   PUBLIC_LINK proxfusion_common
   PRIVATE_LINK proxfusion_proto)
 
@@ -47,7 +48,8 @@ if(PROXFUSION_BUILD_TESTS)
     LINK proxfusion_common proxfusion_proto
     LABELS unit)
   proxfusion_add_test(mesh_test SOURCES test/mesh_test.cpp LINK proxfusion_mesh LABELS unit)
-  proxfusion_add_test(robot_model_test SOURCES test/gripper_model_test.cpp LINK proxfusion_robot_model LABELS unit)
+  proxfusion_add_test(robot_model_test SOURCES test/gripper_model_test.cpp test/proximity_model_test.cpp
+    LINK proxfusion_robot_model proxfusion_proto LABELS unit)
   proxfusion_add_test(transport_test
     SOURCES test/fake_node_test.cpp test/validate_test.cpp test/convert_test.cpp
     LINK proxfusion_transport

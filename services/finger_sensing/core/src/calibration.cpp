@@ -10,6 +10,7 @@
 
 #include "finger_sensing.pb.h"
 #include "proxfusion/common/config.h"
+#include "proxfusion/robot/proximity_model.h"
 
 namespace proxfusion::finger_sensing {
 
@@ -17,7 +18,10 @@ double equation1_cm(const SensorCalibration& cal, double count) {
   return (std::log(count - cal.c) - std::log(cal.a)) / std::log(cal.b);
 }
 
-double count_at_cm(const SensorCalibration& cal, double x_cm) { return cal.a * std::pow(cal.b, x_cm) + cal.c; }
+double count_at_cm(const SensorCalibration& cal, double x_cm) {
+  // The shared forward model on the reference surface, with the free-space law on both sides of 0.
+  return cal.c + robot::proximity_signal({cal.a, cal.b, cal.c}, 1.0, robot::SurfaceView{x_cm, 1.0, 1.0});
+}
 
 std::optional<double> distance_m(const SensorCalibration& cal, double count) {
   // Also false for NaN counts.

@@ -5,16 +5,11 @@
 
 namespace proxfusion::sim {
 
-FingerSensorModel::FingerSensorModel(const pb::FingerSensorModel& config) : config_(config) {
-  // A board keeps its sensors: the per-sensor spreads come from the board seed, not the trial.
-  std::mt19937_64 rng(config.board_seed());
-  std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  std::uniform_real_distribution<double> base(config.c_min(), config.c_max());
-  for (auto& p : parameters_) {
-    p.a = config.a() * (1.0 + config.a_spread() * unit(rng));
-    p.b = config.b() + config.b_spread() * unit(rng);
-    p.c = base(rng);
-  }
+FingerSensorModel::FingerSensorModel(const pb::FingerSensorModel& config)
+    : config_(config),
+      model_(robot::from_proto(config)),
+      // A board keeps its sensors: the per-sensor spreads come from the board seed, not the trial.
+      parameters_(robot::draw_board(model_, config.board_seed())) {
   directions_.push_back(Eigen::Vector3d::UnitZ());
   const double half = config.cone_half_angle_deg() * M_PI / 180.0;
   for (uint32_t k = 0; k < config.cone_rays(); ++k) {
@@ -30,11 +25,8 @@ double FingerSensorModel::expected_count(int sensor, const std::vector<std::opti
   double signal = 0.0;
   for (const auto& ray : rays) {
     if (!ray) continue;
-    const double x_cm = ray->distance * 100.0;
-    // Pressed into the pad: the surface still nears the emitter, but the elastomer yields
-    // little, so the effective optical distance changes more slowly.
-    const double x_eff = x_cm >= 0.0 ? x_cm : config_.contact_slope() * x_cm;
-    signal += ray->reflectivity * std::max(0.0, ray->cos_incidence) * p.a * std::pow(p.b, x_eff);
+    signal += robot::proximity_signal(p, model_.contact_slope,
+                                      robot::SurfaceView{ray->distance * 100.0, ray->reflectivity, ray->cos_incidence});
   }
   if (!rays.empty()) signal /= static_cast<double>(rays.size());
   return p.c + signal;
@@ -42,11 +34,7 @@ double FingerSensorModel::expected_count(int sensor, const std::vector<std::opti
 
 uint32_t FingerSensorModel::sample(int sensor, const std::vector<std::optional<RayReturn>>& rays,
                                    std::mt19937_64& rng) const {
-  const double expected = expected_count(sensor, rays);
-  const double sigma = config_.noise_base() + config_.noise_relative() * (expected - parameters_[sensor].c);
-  std::normal_distribution<double> noise(0.0, std::max(sigma, 0.0));
-  const double y = std::clamp(expected + noise(rng), 0.0, config_.saturation());
-  return static_cast<uint32_t>(std::lround(y));
+  return robot::draw_count(parameters_[sensor], model_, expected_count(sensor, rays), rng);
 }
 
 }  // namespace proxfusion::sim

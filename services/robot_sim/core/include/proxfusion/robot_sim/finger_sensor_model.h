@@ -1,10 +1,7 @@
 #pragma once
-// The simulated proximity/contact sensors (Patel & Correll 2016, as the paper uses them): an IR
-// emitter/receiver under a transparent elastomer pad. Count y = r cos(theta) a b^x + c + noise,
-// x = distance from the pad surface in cm, r = the surface's IR reflectivity (1 = the reference
-// surface the sensors were calibrated on), theta = incidence angle; averaged over a narrow cone.
-// Pressed into a surface by d cm the count keeps rising on a slower slope, y = r a b^(-k d) + c,
-// which makes the rate of change peak at contact whatever the reflectivity. Saturates at 65535.
+// The simulated proximity/contact sensors: the shared forward model (proxfusion/robot/
+// proximity_model.h: y = r cos(theta) a b^x + c + noise, a slower slope under contact, saturation)
+// with the scene's parameters (its truth), averaged over a narrow cone of rays per sensor.
 #include <array>
 #include <cstdint>
 #include <optional>
@@ -12,15 +9,13 @@
 #include <vector>
 
 #include "proxfusion/robot/gripper_model.h"
+#include "proxfusion/robot/proximity_model.h"
 #include "scene.pb.h"
 
 namespace proxfusion::sim {
 
-struct SensorParameters {
-  double a = 18000;  ///< counts
-  double b = 0.30;   ///< per cm
-  double c = 2000;   ///< base value, counts
-};
+/// One simulated sensor's a, b (per cm) and base value c (counts).
+using SensorParameters = robot::ProximityConstants;
 
 /// What one ray of a sensor's cone finds.
 struct RayReturn {
@@ -46,6 +41,7 @@ class FingerSensorModel {
 
  private:
   pb::FingerSensorModel config_;
+  robot::ProximityModel model_;
   std::array<SensorParameters, robot::kSensorCount> parameters_;
   std::vector<Eigen::Vector3d> directions_;
   double max_range_ = 0.06;
