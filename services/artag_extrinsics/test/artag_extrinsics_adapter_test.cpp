@@ -183,6 +183,39 @@ TEST(ArtagExtrinsicsAdapter, TheShippedConfigStatesTheNominalMountingOfEveryShip
   EXPECT_EQ(t.arm_state, topics::kArmState);
 }
 
+// The estimator's defaults live in the schema (artag_extrinsics.proto) and again in the core
+// structs; they must agree, so that the core with its defaults runs what an empty config runs.
+#define EXPECT_SAME_DEFAULT(field) EXPECT_EQ(from_schema.field, core.field) << #field
+#define EXPECT_SAME_DEFAULT_DOUBLE(field) EXPECT_DOUBLE_EQ(from_schema.field, core.field) << #field
+
+TEST(ArtagExtrinsicsConfig, CoreDefaultsAreTheSchemaDefaults) {
+  const EstimatorSettings from_schema = estimator_settings(pb::ArtagExtrinsicsConfig());
+  const EstimatorSettings core;
+  EXPECT_SAME_DEFAULT(detector.family);
+  EXPECT_SAME_DEFAULT_DOUBLE(detector.quad_decimate);
+  EXPECT_SAME_DEFAULT_DOUBLE(detector.quad_sigma);
+  EXPECT_SAME_DEFAULT(detector.refine_edges);
+  EXPECT_SAME_DEFAULT_DOUBLE(detector.decode_sharpening);
+  EXPECT_SAME_DEFAULT(detector.max_hamming);
+  EXPECT_SAME_DEFAULT(detector.threads);
+  EXPECT_SAME_DEFAULT(tag_id);
+  EXPECT_SAME_DEFAULT_DOUBLE(tag_size);
+  EXPECT_SAME_DEFAULT(window.size);
+  EXPECT_SAME_DEFAULT(window.min_frames);
+  EXPECT_SAME_DEFAULT_DOUBLE(window.outlier_k);
+  EXPECT_SAME_DEFAULT_DOUBLE(window.outlier_floor_translation_m);
+  EXPECT_SAME_DEFAULT_DOUBLE(window.outlier_floor_rotation_rad);
+  EXPECT_SAME_DEFAULT_DOUBLE(window.max_translation_spread_m);
+  EXPECT_SAME_DEFAULT_DOUBLE(window.max_rotation_spread_rad);
+  EXPECT_SAME_DEFAULT(window.joint_refinement);
+  EXPECT_SAME_DEFAULT_DOUBLE(window.max_joint_reprojection_error_px);
+  EXPECT_SAME_DEFAULT_DOUBLE(max_view_angle_rad);
+  EXPECT_SAME_DEFAULT_DOUBLE(max_reprojection_error_px);
+  EXPECT_SAME_DEFAULT_DOUBLE(min_decision_margin);
+  EXPECT_SAME_DEFAULT(arm_state_max_gap_ns);
+  EXPECT_SAME_DEFAULT(max_pending_observations);
+}
+
 TEST(ArtagExtrinsicsAdapter, AConfigWithoutTheMountingIsRefused) {
   pb::ArtagExtrinsicsConfig config;
   EXPECT_THROW(ConfigFile::parse("tag_id: 0\n", "no_mount.textproto", &config), ConfigError);
