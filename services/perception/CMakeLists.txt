@@ -51,7 +51,7 @@ endif()
 if(PROXFUSION_BUILD_TESTS)
   proxfusion_add_test(perception_core_test
     SOURCES test/segmentation_test.cpp test/recognition_test.cpp test/synthetic_scene_test.cpp test/tracker_test.cpp
-            test/handle_test.cpp
+            test/handle_test.cpp test/settings_test.cpp
     LINK perception_test_support proxfusion_proto
     LABELS unit
     DEPENDS perception_models)

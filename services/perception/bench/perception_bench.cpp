@@ -158,7 +158,7 @@ BENCHMARK_CAPTURE(BM_RecognizeObject, real_carton, -1)->Unit(benchmark::kMillise
 
 void BM_Frame(benchmark::State& state) {
   const SyntheticFrame& f = synthetic_frame();
-  Pipeline pipeline(PipelineParams{}, library());
+  Pipeline pipeline(testing::every_object_params(), library());
   StampNs stamp = 0;
   for (auto _ : state) {
     stamp += kNsPerSecond / 30;

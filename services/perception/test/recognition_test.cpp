@@ -132,7 +132,7 @@ TEST(Recognition, TheMilkCartonIsNotFoundWhereThereIsNone) {
 
 TEST(Recognition, ThePipelineLabelsTheCartonOfTheRealSceneWithTheShippedLibrary) {
   const Cloud cloud = load_pcd(kData + "milk_cartoon_all_small_clorox.pcd");
-  Pipeline pipeline(PipelineParams{}, shipped_library());
+  Pipeline pipeline(testing::every_object_params(), shipped_library());
   const FrameResult frame = pipeline.process(cloud, 0, Isometry3::Identity());
   ASSERT_TRUE(frame.ok) << frame.failure;
   const ObjectResult* carton = nullptr;

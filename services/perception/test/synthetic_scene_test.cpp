@@ -47,7 +47,7 @@ TEST(SyntheticScenes, EveryCubeIsFoundAndItsCentroidErrorIsMeasured) {
   for (uint32_t seed = 1; seed <= 4; ++seed) {
     SyntheticScene scene = testing::tabletop_scene(seed);
     const std::vector<Vector3> centres = testing::add_cubes(&scene, 5, seed, size);
-    Pipeline pipeline(PipelineParams{}, library());  // every object recognised, one frame
+    Pipeline pipeline(testing::every_object_params(), library());  // every object recognised, one frame
     const FrameResult frame = pipeline.process(testing::render(scene).cloud, 0, scene.X_WorldCamera);
     ASSERT_TRUE(frame.ok) << frame.failure;
     EXPECT_EQ(frame.objects.size(), centres.size()) << "seed " << seed;
@@ -105,7 +105,7 @@ TEST(SyntheticScenes, TheMugIsLabelledAndItsHandleFoundWhenVisibleAndNotWhenHidd
           truth_sum += object.X_WorldObject * rendered.hit_in_object[i].cast<double>();
         }
       }
-      Pipeline pipeline(PipelineParams{}, library());
+      Pipeline pipeline(testing::every_object_params(), library());
       const FrameResult frame = pipeline.process(rendered.cloud, 0, scene.X_WorldCamera);
       ASSERT_TRUE(frame.ok) << frame.failure;
       ASSERT_EQ(frame.objects.size(), 1u) << "yaw " << yaw << ": the mug, its handle merged";

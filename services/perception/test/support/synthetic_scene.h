@@ -12,6 +12,7 @@
 #include "proxfusion/mesh/depth_render.h"
 #include "proxfusion/mesh/triangle_mesh.h"
 #include "proxfusion/perception/cloud.h"
+#include "proxfusion/perception/pipeline.h"
 
 namespace proxfusion::perception::testing {
 
@@ -48,6 +49,14 @@ struct RenderedScene {
 };
 
 RenderedScene render(const SyntheticScene& scene);
+
+/// The pipeline's defaults (the schema's) without the per-frame recognition budget: every object
+/// of a frame is recognised, for tests and benchmarks that look at one frame.
+inline PipelineParams every_object_params() {
+  PipelineParams params;
+  params.max_recognitions_per_frame = 0;
+  return params;
+}
 
 /// Camera optical frame at `distance` from `target`, `elevation_deg` above the horizontal, from
 /// the direction `azimuth_deg` (about +z from +x), looking at the target, image up = world up.

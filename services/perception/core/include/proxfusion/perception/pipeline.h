@@ -21,7 +21,7 @@ struct PipelineParams {
   /// then those whose last try is oldest; a labelled object is tried again after
   /// recheck_period_s, an unlabelled one after a fifth of it (message stamps). Between tries
   /// the tracker carries labels, so a frame costs segmentation plus a few recognitions.
-  int max_recognitions_per_frame = 0;
+  int max_recognitions_per_frame = 2;
   double recheck_period_s = 1.0;
   TrackingParams tracking;
   HandleParams handle;
