@@ -8,18 +8,10 @@
 namespace proxfusion::robot {
 
 ProximityModel from_proto(const pb::FingerSensorModel& config) {
-  ProximityModel m;
-  m.a = config.a();
-  m.a_spread = config.a_spread();
-  m.b = config.b();
-  m.b_spread = config.b_spread();
-  m.c_min = config.c_min();
-  m.c_max = config.c_max();
-  m.noise_base = config.noise_base();
-  m.noise_relative = config.noise_relative();
-  m.saturation = config.saturation();
-  m.contact_slope = config.contact_slope();
-  return m;
+  // In ProximityModel's order (the getters name the fields).
+  return {config.a(),          config.a_spread(),     config.b(),          config.b_spread(),
+          config.c_min(),      config.c_max(),        config.noise_base(), config.noise_relative(),
+          config.saturation(), config.contact_slope()};
 }
 
 ProximityModel simulator_truth() { return from_proto(pb::FingerSensorModel()); }

@@ -13,12 +13,15 @@ TEST(ProximityModel, TheSimulatorsTruthIsTheSceneSchemasDefault) {
   const ProximityModel truth = simulator_truth();
   const pb::FingerSensorModel schema;
   EXPECT_EQ(truth.a, schema.a());
+  EXPECT_EQ(truth.a_spread, schema.a_spread());
   EXPECT_EQ(truth.b, schema.b());
+  EXPECT_EQ(truth.b_spread, schema.b_spread());
   EXPECT_EQ(truth.c_min, schema.c_min());
   EXPECT_EQ(truth.c_max, schema.c_max());
   EXPECT_EQ(truth.noise_base, schema.noise_base());
-  EXPECT_EQ(truth.contact_slope, schema.contact_slope());
+  EXPECT_EQ(truth.noise_relative, schema.noise_relative());
   EXPECT_EQ(truth.saturation, schema.saturation());
+  EXPECT_EQ(truth.contact_slope, schema.contact_slope());
 }
 
 TEST(ProximityModel, TheTwoNamedParameterSetsDifferOnlyWhereTheyAreMeantTo) {
