@@ -1,6 +1,8 @@
 # Shared libraries of every service. Layers, from the bottom:
-#   proxfusion_common     logging, config loading, geometry/time, executor, diagnostics, signals
-#                         (no DDS, no IDL types)
+#   proxfusion_common     logging, config loading, geometry/time, executor, diagnostics, signals,
+#                         Protobuf geometry <-> Eigen (proto_geometry.h) (no DDS, no IDL types)
+#   proxfusion_mesh       triangle meshes: OBJ reader, primitives, ray casting, z-buffer depth
+#                         rendering, surface sampling (Eigen only; the simulator and perception)
 #   proxfusion_transport  the typed Node interface, the in-process fake, IDL <-> Eigen conversions
 #                         and message validation (IDL types, no Fast DDS headers)
 #   proxfusion_dds        the Fast DDS Node and the shared service main()
@@ -8,13 +10,20 @@
 
 proxfusion_add_library(proxfusion_common
   SOURCES src/log.cpp src/config.cpp src/geometry.cpp src/executor.cpp src/diagnostics.cpp src/stop_signal.cpp
-          src/shm_cleanup.cpp src/filesystem.cpp src/durable_store.cpp
+          src/shm_cleanup.cpp src/filesystem.cpp src/durable_store.cpp src/proto_geometry.cpp
   PUBLIC_LINK Eigen3::Eigen Threads::Threads
   PRIVATE_LINK proxfusion_proto)
 
-# The gripper and its sensors (no DDS): shared by the simulator, finger_sensing and exploration.
+proxfusion_add_library(proxfusion_mesh
+  SOURCES src/mesh/triangle_mesh.cpp src/mesh/ray_cast.cpp src/mesh/depth_render.cpp
+  PUBLIC_LINK proxfusion_common)
+# Ray casting (the finger sensors) and rendering are the simulator's hot paths.
+target_compile_options(proxfusion_mesh PRIVATE -O3)
+
+# The gripper and its sensors (no DDS): shared by the simulator, finger_sensing and exploration;
+# the sensors' forward model (proximity_model.h) serves the simulator and finger_sensing.
 proxfusion_add_library(proxfusion_robot_model
-  SOURCES src/gripper_model.cpp
+  SOURCES src/gripper_model.cpp src/proximity_model.cpp
   PUBLIC_LINK proxfusion_common
   PRIVATE_LINK proxfusion_proto)
 
@@ -36,9 +45,12 @@ if(PROXFUSION_BUILD_TESTS)
   proxfusion_add_test(common_core_test
     SOURCES test/config_test.cpp test/executor_test.cpp test/geometry_test.cpp test/time_series_test.cpp
             test/diagnostics_test.cpp test/shm_cleanup_test.cpp test/durable_store_test.cpp
+            test/proto_geometry_test.cpp
     LINK proxfusion_common proxfusion_proto
     LABELS unit)
-  proxfusion_add_test(robot_model_test SOURCES test/gripper_model_test.cpp LINK proxfusion_robot_model LABELS unit)
+  proxfusion_add_test(mesh_test SOURCES test/mesh_test.cpp LINK proxfusion_mesh LABELS unit)
+  proxfusion_add_test(robot_model_test SOURCES test/gripper_model_test.cpp test/proximity_model_test.cpp
+    LINK proxfusion_robot_model proxfusion_proto LABELS unit)
   proxfusion_add_test(transport_test
     SOURCES test/fake_node_test.cpp test/validate_test.cpp test/convert_test.cpp test/goal_protocol_test.cpp
     LINK proxfusion_transport

@@ -33,8 +33,9 @@ std::shared_ptr<const ModelLibrary> library() {
   return lib;
 }
 
-const TriangleMesh& mug_mesh() {
-  static const TriangleMesh mesh = load_obj(std::string(PROXFUSION_SHARED_DATA_DIR) + "/ycb/025_mug/mug_visual.obj");
+const mesh::TriangleMesh& mug_mesh() {
+  static const mesh::TriangleMesh mesh =
+      mesh::load_obj(std::string(PROXFUSION_SHARED_DATA_DIR) + "/ycb/025_mug/mug_visual.obj");
   return mesh;
 }
 
@@ -157,7 +158,7 @@ BENCHMARK_CAPTURE(BM_RecognizeObject, real_carton, -1)->Unit(benchmark::kMillise
 
 void BM_Frame(benchmark::State& state) {
   const SyntheticFrame& f = synthetic_frame();
-  Pipeline pipeline(PipelineParams{}, library());
+  Pipeline pipeline(testing::every_object_params(), library());
   StampNs stamp = 0;
   for (auto _ : state) {
     stamp += kNsPerSecond / 30;
