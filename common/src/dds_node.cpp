@@ -1,6 +1,7 @@
 #include "proxfusion/transport/dds_node.h"
 
 #include <fastdds/rtps/common/SerializedPayload.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
@@ -12,6 +13,14 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <sys/file.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cstdlib>
@@ -47,6 +56,83 @@ std::string guid_key(const eprosima::fastrtps::rtps::GUID_t& guid) {
   std::ostringstream out;
   out << guid;
   return out.str();
+}
+
+// Fast DDS 2.9 (Debian 12) shared-memory restart hazard: a participant killed hard leaves its
+// shared-memory port ("/dev/shm/fastrtps_port<N>") behind; a successor that gets the same port
+// number finds it dead and recreates it, while peers that had the old one open keep writing into
+// the unlinked segment, and the successor hears nothing from them. The port number follows from
+// the participant id, which Fast DDS picks per process (so a restarted service, and every
+// container, starts from 0). Here a participant whose transports include shared memory gets an
+// explicit id whose ports are neither held by a live participant nor left by a dead one: a dead
+// participant's lock files stay until `proxfusion shm-clean --ports` (run when the system is
+// down), so a restarted one never reuses its port. The choice is serialized across processes (and
+// containers sharing /dev/shm) by a lock file held until the participant exists.
+bool uses_shared_memory(const dds::DomainParticipantQos& qos) {
+  if (qos.transport().use_builtin_transports) return true;  // builtin: UDPv4 + SHM
+  for (const auto& transport : qos.transport().user_transports) {
+    if (std::dynamic_pointer_cast<eprosima::fastdds::rtps::SharedMemTransportDescriptor>(transport)) return true;
+  }
+  return false;
+}
+
+// A port a participant holds, or held when it died: Fast DDS keeps a lock file ("_el"
+// exclusive, "_sl" shared) beside the port while its listener lives and removes it on a clean
+// close; one left behind by a crash stays until `proxfusion shm-clean --ports`. Ports closed
+// cleanly (no lock file) are reused safely: their segment stays as it is.
+bool shm_port_held_or_abandoned(const std::string& dir, uint32_t port) {
+  const std::string base = dir + "/fastrtps_port" + std::to_string(port);
+  struct stat st {};
+  return ::stat((base + "_el").c_str(), &st) == 0 || ::stat((base + "_sl").c_str(), &st) == 0;
+}
+
+bool udp_port_free(uint32_t port) {
+  const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) return true;  // cannot tell: let Fast DDS find out
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_addr.s_addr = htonl(INADDR_ANY);
+  address.sin_port = htons(static_cast<uint16_t>(port));
+  const bool free = ::bind(fd, reinterpret_cast<const sockaddr*>(&address), sizeof(address)) == 0;
+  ::close(fd);
+  return free;
+}
+
+class ParticipantIdLock {
+ public:
+  explicit ParticipantIdLock(const std::string& dir) {
+    fd_ = ::open((dir + "/proxfusion_participant_ids.lock").c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+    if (fd_ >= 0 && ::flock(fd_, LOCK_EX) != 0) {
+      ::close(fd_);
+      fd_ = -1;
+    }
+  }
+  ~ParticipantIdLock() {
+    if (fd_ >= 0) ::close(fd_);  // releases the lock
+  }
+  ParticipantIdLock(const ParticipantIdLock&) = delete;
+  ParticipantIdLock& operator=(const ParticipantIdLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
+// The lowest participant id whose unicast ports (metatraffic and user) are free, or -1
+// (Fast DDS's automatic choice) when every id of the domain's range was.
+int32_t fresh_participant_id(uint32_t domain, const dds::DomainParticipantQos& qos, const std::string& dir) {
+  const auto& port = qos.wire_protocol().port;
+  const uint32_t first = port.portBase + port.domainIDGain * domain;
+  const uint32_t highest_offset = std::max(port.offsetd1, port.offsetd3);
+  for (int32_t id = 0;; ++id) {
+    const uint32_t meta = first + port.offsetd1 + port.participantIDGain * static_cast<uint32_t>(id);
+    const uint32_t user = first + port.offsetd3 + port.participantIDGain * static_cast<uint32_t>(id);
+    if (highest_offset + port.participantIDGain * static_cast<uint32_t>(id) >= port.domainIDGain || user > 65535) {
+      return -1;
+    }
+    if (shm_port_held_or_abandoned(dir, meta) || shm_port_held_or_abandoned(dir, user)) continue;
+    if (!udp_port_free(meta) || !udp_port_free(user)) continue;
+    return id;
+  }
 }
 
 }  // namespace
@@ -245,7 +331,23 @@ DdsNode::DdsNode(const DdsOptions& options, Executor& executor, Diagnostics& dia
         (options.profiles_file.empty() ? std::string("(no profiles file)") : options.profiles_file));
   }
   if (!options.participant_name.empty()) qos.name(options.participant_name);
+  std::unique_ptr<ParticipantIdLock> id_lock;
+  const std::string shm_dir = "/dev/shm";
+  struct stat shm_stat {};
+  if (qos.wire_protocol().participant_id < 0 && uses_shared_memory(qos) && ::stat(shm_dir.c_str(), &shm_stat) == 0) {
+    id_lock = std::make_unique<ParticipantIdLock>(shm_dir);
+    const int32_t id = fresh_participant_id(options.domain_id, qos, shm_dir);
+    if (id >= 0) {
+      qos.wire_protocol().participant_id = id;
+      if (options.log_peers) PF_LOG(Info) << "DDS participant id " << id << " (its shared-memory ports are free)";
+    } else {
+      PF_LOG(Warn) << "every DDS participant id of domain " << options.domain_id
+                   << " has its shared-memory ports in use or left by a crash in " << shm_dir
+                   << " (run `proxfusion shm-clean --ports` while the system is down); Fast DDS picks one";
+    }
+  }
   impl_->participant = factory->create_participant(options.domain_id, qos, impl_.get(), dds::StatusMask::none());
+  id_lock.reset();
   if (!impl_->participant) {
     throw std::runtime_error("cannot create DDS participant on domain " + std::to_string(options.domain_id));
   }
