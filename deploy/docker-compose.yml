@@ -1,63 +1,125 @@
 # The whole system on the simulated robot, one container per service.
-#   docker compose -f deploy/docker-compose.yml up --build
-# Host networking and IPC: DDS discovers by multicast on the host's network (other robots and
-# ROS 2 machines on the LAN see the topics; profile "lan") and processes on one host exchange
-# samples through shared memory. For networks without multicast see
-# docker-compose.discovery.yml. Scale a camera chain by adding services with their own config
-# (camera id and topic names); restart one service with `docker compose restart calibration`:
-# state persists in the `proxfusion-state` volume. The shared data folder (YCB meshes, PCL clouds)
-# is taken from ../shared/data beside the repository (PROXFUSION_SHARED_DATA overrides it) and
-# built into the images. Needs Docker Compose 2.17+ (build contexts).
-# Restarts: after a crash (measured; a clean restart was not tested), Fast DDS 2.9's shared
-# memory can keep the restarted service from hearing the services that publish to it (see the
-# README, "Bad input and faults"): restart those too, or run without shared memory with
-# PROXFUSION_DDS_PROFILE=loopback (one host, UDP only; nothing reaches other machines).
+#   ./tools/compose-demo.sh                       everything: images, up, Table I, reports, down
+#   ./tools/docker-images.sh                      the images only (base image, staging, build)
+#   docker-compose -f deploy/docker-compose.yml up -d
+# Written for docker-compose 1.29 (the Compose Specification: no `version:` key; depends_on with
+# conditions) and Docker Engine 20.10; it works with `docker compose` v2 too. The images build
+# from the staging folder tools/docker-images.sh fills (release binaries from the host build):
+# run that script first, `docker-compose build` alone does not build the C++.
+#
+# Networking: the services share one network namespace and one IPC namespace, those of the `dds`
+# container (like the containers of a Kubernetes pod): DDS inside sees one host, so shared memory
+# works between services (and Fast DDS uses it: it only uses shared memory with participants of
+# the same host, which it recognises by their IP addresses), and UDP goes over the project's
+# bridge network `dds`, which is internal (no route off this machine). Other containers on that
+# network are "other robots on the LAN" (multicast discovery over the bridge, UDP data).
+# On a real robot, add docker-compose.host.yml (host network and IPC: the LAN sees the topics).
+#
+# DDS profile: PROXFUSION_DDS_PROFILE (default lan: shared memory + UDP multicast; loopback: UDP
+# on 127.0.0.1 only; local: shared memory only), domain PROXFUSION_DOMAIN_ID (default 0).
+# Restarts: every service is `restart: unless-stopped` and its state survives in the
+# `proxfusion-state` volume. A service killed hard (kill -9 of its process, or `docker kill`
+# followed by `docker start`; see the note on docker kill in the README) comes back and is heard
+# again with every profile: a participant using shared memory takes a participant id whose
+# shared-memory ports no participant used before (common/src/dds_node.cpp), which avoids the Fast
+# DDS 2.9 restart hazard. Measured: README, "Containers".
+#
+# Health: the image's HEALTHCHECK runs `proxfusion-probe health SERVICE --max-age 5` (a heartbeat over
+# DDS, fresh, OK or WARN); `depends_on` waits for health, not for start.
+#
+# Scaling (README, "Scaling"): robot_sim, calibration, exploration and coordinator are one
+# instance each (they own state or a device; a second one would act twice). camera_capture,
+# artag_extrinsics and perception form one chain per camera, configured by name (instance and
+# topic names), not by --scale. `--scale perception=2` starts two perception replicas that both
+# process every frame and publish the same topic: it is not a throughput gain.
+
 x-service: &service
-  network_mode: host
-  ipc: host
+  network_mode: "service:dds"
+  ipc: "service:dds"
   restart: unless-stopped
+  stop_grace_period: 10s
   environment:
     PROXFUSION_DOMAIN_ID: "${PROXFUSION_DOMAIN_ID:-0}"
     PROXFUSION_DDS_PARTICIPANT_PROFILE: "${PROXFUSION_DDS_PROFILE:-lan}"
   volumes:
     - proxfusion-state:/var/lib/proxfusion
+    - "${PROXFUSION_SHARED_DATA_DIR:-../../shared/data}:/opt/proxfusion/shared-data:ro"
+
+x-build: &build
+  context: ../build/docker-context
+  dockerfile: Dockerfile
 
 services:
+  # The namespaces the services share, and their janitor: every 5 s it frees the shared-memory
+  # segments (64 MiB each) that participants killed hard left in the shared /dev/shm (never the
+  # ports: see common/src/dds_node.cpp). The services' restarts never restart it.
+  dds:
+    build: { <<: *build, target: cli }
+    image: proxfusion/cli
+    entrypoint: ["sh", "-c", "while :; do proxfusion-probe shm-clean >/dev/null; sleep 5; done"]
+    init: true
+    ipc: shareable
+    restart: unless-stopped
+    networks: [dds]
+    # /dev/shm of the shared IPC namespace: 64 MiB per participant (allocated when it starts).
+    shm_size: "2gb"
+
   robot_sim:
     <<: *service
-    build: { context: .., dockerfile: docker/Dockerfile, additional_contexts: { shared: "${PROXFUSION_SHARED_DATA:-../../shared/data}" }, target: robot_sim }
+    build: { <<: *build, target: robot_sim }
     image: proxfusion/robot_sim
+    depends_on: [dds]
   camera_capture:
     <<: *service
-    build: { context: .., dockerfile: docker/Dockerfile, additional_contexts: { shared: "${PROXFUSION_SHARED_DATA:-../../shared/data}" }, target: camera_capture }
+    build: { <<: *build, target: camera_capture }
     image: proxfusion/camera_capture
+    depends_on:
+      robot_sim: { condition: service_healthy }
   artag_extrinsics:
     <<: *service
-    build: { context: .., dockerfile: docker/Dockerfile, additional_contexts: { shared: "${PROXFUSION_SHARED_DATA:-../../shared/data}" }, target: artag_extrinsics }
+    build: { <<: *build, target: artag_extrinsics }
     image: proxfusion/artag_extrinsics
+    depends_on:
+      camera_capture: { condition: service_healthy }
   perception:
     <<: *service
-    build: { context: .., dockerfile: docker/Dockerfile, additional_contexts: { shared: "${PROXFUSION_SHARED_DATA:-../../shared/data}" }, target: perception }
+    build: { <<: *build, target: perception }
     image: proxfusion/perception
+    depends_on:
+      camera_capture: { condition: service_healthy }
   finger_sensing:
     <<: *service
-    build: { context: .., dockerfile: docker/Dockerfile, additional_contexts: { shared: "${PROXFUSION_SHARED_DATA:-../../shared/data}" }, target: finger_sensing }
+    build: { <<: *build, target: finger_sensing }
     image: proxfusion/finger_sensing
+    depends_on:
+      robot_sim: { condition: service_healthy }
   calibration:
     <<: *service
-    build: { context: .., dockerfile: docker/Dockerfile, additional_contexts: { shared: "${PROXFUSION_SHARED_DATA:-../../shared/data}" }, target: calibration }
+    build: { <<: *build, target: calibration }
     image: proxfusion/calibration
+    depends_on: [dds]
   exploration:
     <<: *service
-    build: { context: .., dockerfile: docker/Dockerfile, additional_contexts: { shared: "${PROXFUSION_SHARED_DATA:-../../shared/data}" }, target: exploration }
+    build: { <<: *build, target: exploration }
     image: proxfusion/exploration
+    depends_on:
+      finger_sensing: { condition: service_healthy }
   coordinator:
     <<: *service
-    build: { context: .., dockerfile: docker/Dockerfile, additional_contexts: { shared: "${PROXFUSION_SHARED_DATA:-../../shared/data}" }, target: coordinator }
+    build: { <<: *build, target: coordinator }
     image: proxfusion/coordinator
-    # The experiment ends; do not run it again in a loop.
+    # The experiment ends (exit 0) and is not run again; a crash restarts it, and it resumes
+    # with the first unfinished seed from its persisted progress.
     restart: on-failure
-    depends_on: [robot_sim, camera_capture, artag_extrinsics, perception, finger_sensing, calibration, exploration]
+    depends_on:
+      calibration: { condition: service_healthy }
+      exploration: { condition: service_healthy }
+      perception: { condition: service_healthy }
+      artag_extrinsics: { condition: service_healthy }
+
+networks:
+  dds:
+    internal: true
 
 volumes:
   proxfusion-state:

@@ -1,87 +1,86 @@
-# syntax=docker/dockerfile:1
 # One image per service, all built from this file: `docker build --target <service> ...`
-# (deploy/docker-compose.yml builds every target). The build stage installs what
-# tools/setup.sh installs and builds the release binaries; each service image is the runtime
-# libraries plus its one executable, the shipped configs and the DDS profiles.
+# (deploy/docker-compose.yml builds every target). No registry is needed and nothing is installed
+# during the build (the build needs no network):
+#   - the base image, proxfusion/base:bookworm, is Debian 12 with the services' runtime
+#     libraries, made on this machine by tools/docker-base.sh (debootstrap + docker import);
+#   - the build context is the staging folder tools/docker-images.sh fills from the host's
+#     release build (build/bin, the model library in build/share), deploy/ and idl/.
+# Every image shares the runtime layers (configs, profiles, IDL, the proxfusion CLI used by the
+# health checks) and adds its one executable.
+# Works with the classic builder (docker-compose 1.29) and with BuildKit.
 
-FROM debian:12 AS build
-WORKDIR /src/proxfusion
-COPY tools/setup.sh tools/setup.sh
-RUN ./tools/setup.sh
-COPY . .
-# The shared data (YCB meshes, PCL clouds) sits beside the repository, as in a checkout; the
-# compose file passes it as the build context named "shared".
-COPY --from=shared . /src/shared/data
-RUN cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release \
-      -DPROXFUSION_BUILD_TESTS=OFF -DPROXFUSION_BUILD_BENCHMARKS=OFF \
-      -DPROXFUSION_SHARED_DATA_DIR=/src/shared/data \
- && cmake --build /build --parallel
-
-FROM debian:12 AS runtime
-RUN apt-get update \
- && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
-      libfastrtps2.9 libfastcdr1 libprotobuf32 libapriltag3 libopenni2-0 fastdds-tools \
-      libpcl-common1.13 libpcl-io1.13 libpcl-kdtree1.13 libpcl-search1.13 libpcl-filters1.13 \
-      libpcl-features1.13 libpcl-sample-consensus1.13 libpcl-segmentation1.13 \
-      libpcl-recognition1.13 libpcl-registration1.13 libpcl-octree1.13 \
-      libopencv-core406 libopencv-imgproc406 libopencv-imgcodecs406 libopencv-calib3d406 \
- && rm -rf /var/lib/apt/lists/*
-COPY --from=build /src/proxfusion/deploy /opt/proxfusion/deploy
-COPY --from=build /src/proxfusion/idl /opt/proxfusion/idl
-COPY --from=build /src/shared/data /opt/proxfusion/shared-data
-COPY --from=build /build/bin/proxfusion /usr/local/bin/proxfusion
-# Persisted state (calibration, experiment progress) lives in a volume mounted here; the YCB
-# meshes and other shared data in /opt/proxfusion/shared-data (see deploy/docker-compose.yml).
+ARG BASE_IMAGE=proxfusion/base:bookworm
+FROM ${BASE_IMAGE} AS runtime
+COPY deploy /opt/proxfusion/deploy
+COPY idl /opt/proxfusion/idl
+COPY bin/proxfusion bin/proxfusion-probe /usr/local/bin/
+# Persisted state (calibration, experiment progress) and reports live in a volume mounted at
+# /var/lib/proxfusion; the shared data (YCB meshes, PCL clouds) is mounted read-only at
+# /opt/proxfusion/shared-data by the compose file (only the mug and basket scenes need it).
 ENV PROXFUSION_DDS_PROFILES=/opt/proxfusion/deploy/dds/profiles.xml \
     PROXFUSION_STATE_DIR=/var/lib/proxfusion \
     PROXFUSION_REPORT_DIR=/var/lib/proxfusion/reports \
     PROXFUSION_SHARED_DATA=/opt/proxfusion/shared-data \
     PROXFUSION_IDL_PATH=/opt/proxfusion/idl/ros2:/opt/proxfusion/idl/proxfusion
+RUN mkdir -p /var/lib/proxfusion/reports /opt/proxfusion/shared-data
 WORKDIR /var/lib/proxfusion
-VOLUME /var/lib/proxfusion
 
+# The health check of every service: a heartbeat of the service over DDS (so DDS is up and
+# the service's participant is heard), stamped at most 5 s ago (its executor is not wedged), whose
+# health is OK or WARN (the service's own verdict on its inputs). The domain and profile come
+# from the container's environment, as for the service. The check gives up after 8 s, before
+# the engine's timeout would kill it (a killed participant leaves its shared memory behind).
+# proxfusion-probe is `proxfusion health` without PCL, OpenCV and VTK: it starts in well under a
+# second where `proxfusion` takes 10-20 s (tools/cli/probe_main.cpp).
 FROM runtime AS robot_sim
-COPY --from=build /build/bin/robot_sim /usr/local/bin/
-HEALTHCHECK --interval=10s --timeout=8s --start-period=10s CMD ["proxfusion", "health", "robot_sim"]
+COPY bin/robot_sim /usr/local/bin/
+HEALTHCHECK --interval=5s --timeout=15s --start-period=60s --retries=5 CMD ["proxfusion-probe", "health", "robot_sim", "--max-age", "5", "--timeout", "8"]
 ENTRYPOINT ["robot_sim", "--config", "/opt/proxfusion/deploy/config/robot_sim.textproto"]
 
 FROM runtime AS camera_capture
-COPY --from=build /build/bin/camera_capture /usr/local/bin/
-HEALTHCHECK --interval=10s --timeout=8s --start-period=10s CMD ["proxfusion", "health", "camera_capture"]
+COPY bin/camera_capture /usr/local/bin/
+HEALTHCHECK --interval=5s --timeout=15s --start-period=60s --retries=5 CMD ["proxfusion-probe", "health", "camera_capture", "--max-age", "5", "--timeout", "8"]
 ENTRYPOINT ["camera_capture", "--config", "/opt/proxfusion/deploy/config/camera_capture.textproto"]
 
 FROM runtime AS artag_extrinsics
-COPY --from=build /build/bin/artag_extrinsics /usr/local/bin/
-HEALTHCHECK --interval=10s --timeout=8s --start-period=10s CMD ["proxfusion", "health", "artag_extrinsics"]
+COPY bin/artag_extrinsics /usr/local/bin/
+HEALTHCHECK --interval=5s --timeout=15s --start-period=60s --retries=5 CMD ["proxfusion-probe", "health", "artag_extrinsics", "--max-age", "5", "--timeout", "8"]
 ENTRYPOINT ["artag_extrinsics", "--config", "/opt/proxfusion/deploy/config/artag_extrinsics.textproto"]
 
 FROM runtime AS perception
-COPY --from=build /build/bin/perception /usr/local/bin/
+COPY bin/perception /usr/local/bin/
 # Where deploy/config/perception.textproto looks for the model library (../../build/share/...).
-COPY --from=build /build/share/proxfusion /opt/proxfusion/build/share/proxfusion
-HEALTHCHECK --interval=10s --timeout=8s --start-period=20s CMD ["proxfusion", "health", "perception"]
+COPY share/proxfusion /opt/proxfusion/build/share/proxfusion
+HEALTHCHECK --interval=5s --timeout=15s --start-period=60s --retries=5 CMD ["proxfusion-probe", "health", "perception", "--max-age", "5", "--timeout", "8"]
 ENTRYPOINT ["perception", "--config", "/opt/proxfusion/deploy/config/perception.textproto"]
 
 FROM runtime AS finger_sensing
-COPY --from=build /build/bin/finger_sensing /usr/local/bin/
-HEALTHCHECK --interval=10s --timeout=8s --start-period=10s CMD ["proxfusion", "health", "finger_sensing"]
+COPY bin/finger_sensing /usr/local/bin/
+HEALTHCHECK --interval=5s --timeout=15s --start-period=60s --retries=5 CMD ["proxfusion-probe", "health", "finger_sensing", "--max-age", "5", "--timeout", "8"]
 ENTRYPOINT ["finger_sensing", "--config", "/opt/proxfusion/deploy/config/finger_sensing.textproto"]
 
 FROM runtime AS calibration
-COPY --from=build /build/bin/calibration /usr/local/bin/
-HEALTHCHECK --interval=10s --timeout=8s --start-period=10s CMD ["proxfusion", "health", "calibration"]
+COPY bin/calibration /usr/local/bin/
+HEALTHCHECK --interval=5s --timeout=15s --start-period=60s --retries=5 CMD ["proxfusion-probe", "health", "calibration", "--max-age", "5", "--timeout", "8"]
 ENTRYPOINT ["calibration", "--config", "/opt/proxfusion/deploy/config/calibration.textproto"]
 
 FROM runtime AS exploration
-COPY --from=build /build/bin/exploration /usr/local/bin/
-HEALTHCHECK --interval=10s --timeout=8s --start-period=10s CMD ["proxfusion", "health", "exploration"]
+COPY bin/exploration /usr/local/bin/
+HEALTHCHECK --interval=5s --timeout=15s --start-period=60s --retries=5 CMD ["proxfusion-probe", "health", "exploration", "--max-age", "5", "--timeout", "8"]
 ENTRYPOINT ["exploration", "--config", "/opt/proxfusion/deploy/config/exploration.textproto"]
 
 FROM runtime AS coordinator
-COPY --from=build /build/bin/coordinator /usr/local/bin/
-HEALTHCHECK --interval=10s --timeout=8s --start-period=10s CMD ["proxfusion", "health", "coordinator"]
+COPY bin/coordinator /usr/local/bin/
+HEALTHCHECK --interval=5s --timeout=15s --start-period=60s --retries=5 CMD ["proxfusion-probe", "health", "coordinator", "--max-age", "5", "--timeout", "8"]
 ENTRYPOINT ["coordinator", "--config", "/opt/proxfusion/deploy/config/coordinator.textproto"]
 
-# The command line tools alone, e.g. `docker run --net host proxfusion-cli topics --profile lan`.
+# The command line tools alone, e.g. a subscriber on another network:
+#   docker run --rm --network NET proxfusion/cli echo rt/camera/color/camera_info --profile lan
 FROM runtime AS cli
 ENTRYPOINT ["proxfusion"]
+
+# Fast DDS's discovery server (from Debian's fastdds-tools), for networks without multicast:
+# deploy/docker-compose.discovery.yml.
+FROM runtime AS discovery_server
+COPY bin/fast-discovery-server /usr/local/bin/
+ENTRYPOINT ["fast-discovery-server", "-i", "0", "-l", "0.0.0.0", "-p", "11811"]

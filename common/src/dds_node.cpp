@@ -331,6 +331,16 @@ DdsNode::DdsNode(const DdsOptions& options, Executor& executor, Diagnostics& dia
         (options.profiles_file.empty() ? std::string("(no profiles file)") : options.profiles_file));
   }
   if (!options.participant_name.empty()) qos.name(options.participant_name);
+  if (options.shm_segment_size > 0) {
+    for (auto& transport : qos.transport().user_transports) {
+      auto shm = std::dynamic_pointer_cast<eprosima::fastdds::rtps::SharedMemTransportDescriptor>(transport);
+      if (!shm) continue;
+      // A copy: the profile's descriptor is shared with every participant made from it.
+      auto small = std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>(*shm);
+      small->segment_size(std::max(options.shm_segment_size, shm->max_message_size() + (1u << 20)));
+      transport = small;
+    }
+  }
   std::unique_ptr<ParticipantIdLock> id_lock;
   const std::string shm_dir = "/dev/shm";
   struct stat shm_stat {};

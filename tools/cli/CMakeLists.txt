@@ -12,3 +12,11 @@ target_compile_definitions(proxfusion PRIVATE
   PROXFUSION_DEFAULT_MODEL_SPEC="${PROXFUSION_SOURCE_DIR}/deploy/config/perception_models.textproto"
   PROXFUSION_DEFAULT_MODEL_LIBRARY="${PERCEPTION_MODELS_FILE}"
   PROXFUSION_DEFAULT_SHARED_DATA_DIR="${PROXFUSION_SHARED_DATA_DIR}")
+
+# Health checks and the shared-memory janitor of the containers, without PCL/OpenCV/VTK
+# (probe_main.cpp says why).
+proxfusion_add_service(proxfusion-probe
+  SOURCES probe_main.cpp cli_common.cpp cmd_health.cpp cmd_shm_clean.cpp
+  LINK proxfusion_dds)
+target_compile_definitions(proxfusion-probe PRIVATE
+  PROXFUSION_DEFAULT_PROFILES_FILE="${PROXFUSION_SOURCE_DIR}/deploy/dds/profiles.xml")

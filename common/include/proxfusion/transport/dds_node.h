@@ -17,6 +17,10 @@ struct DdsOptions {
   std::string participant_profile;  ///< e.g. "lan", "loopback"
   std::string participant_name;     ///< shown to other participants, e.g. "perception/cam0"
   bool log_peers = true;            ///< log peers discovered and dropped (services); off for tools
+  /// When not 0, the shared-memory segment of this participant (which holds what it writes) is
+  /// this size instead of the profile's (64 MiB, allocated in /dev/shm at creation): for tools
+  /// that write next to nothing, such as the health checks that containers run every few seconds.
+  uint32_t shm_segment_size = 0;
 };
 
 /// Applies the environment overrides PROXFUSION_DOMAIN_ID, PROXFUSION_DDS_PROFILES and
