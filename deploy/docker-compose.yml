@@ -24,8 +24,10 @@
 # shared-memory ports no participant used before (common/src/dds_node.cpp), which avoids the Fast
 # DDS 2.9 restart hazard. Measured: README, "Containers".
 #
-# Health: the image's HEALTHCHECK runs `proxfusion-probe health SERVICE --max-age 5` (a heartbeat over
-# DDS, fresh, OK or WARN); `depends_on` waits for health, not for start.
+# Health: the image's HEALTHCHECK runs `proxfusion-probe health SERVICE --max-age 5`: the
+# service's latest heartbeat, as heard over DDS by the health monitor (service `dds`), is at most
+# 5 s old (the service's executor runs) and says OK or WARN (the service's verdict on its inputs);
+# `depends_on` waits for health, not for start.
 #
 # Scaling (README, "Scaling"): robot_sim, calibration, exploration and coordinator are one
 # instance each (they own state or a device; a second one would act twice). camera_capture,
@@ -38,11 +40,13 @@ x-service: &service
   ipc: "service:dds"
   restart: unless-stopped
   stop_grace_period: 10s
-  environment:
+  environment: &environment
     PROXFUSION_DOMAIN_ID: "${PROXFUSION_DOMAIN_ID:-0}"
     PROXFUSION_DDS_PARTICIPANT_PROFILE: "${PROXFUSION_DDS_PROFILE:-lan}"
+    PROXFUSION_HEALTH_DIR: /run/proxfusion/health
   volumes:
     - proxfusion-state:/var/lib/proxfusion
+    - proxfusion-health:/run/proxfusion/health
     - "${PROXFUSION_SHARED_DATA_DIR:-../../shared/data}:/opt/proxfusion/shared-data:ro"
 
 x-build: &build
@@ -50,17 +54,29 @@ x-build: &build
   dockerfile: Dockerfile
 
 services:
-  # The namespaces the services share, and their janitor: every 5 s it frees the shared-memory
-  # segments (64 MiB each) that participants killed hard left in the shared /dev/shm (never the
-  # ports: see common/src/dds_node.cpp). The services' restarts never restart it.
+  # The namespaces the services share, and two helpers that live as long as the system:
+  #  - the health monitor, one DDS participant that hears every service's heartbeat and keeps it
+  #    in /run/proxfusion/health, where the health checks read it (a check that joined the domain
+  #    itself every 5 s would wear out Fast DDS 2.9's shared-memory ports: tools/cli/cmd_health.cpp);
+  #  - the janitor: every 5 s it frees the shared-memory segments (64 MiB each) that participants
+  #    killed hard left in the shared /dev/shm (never the ports: see common/src/dds_node.cpp).
+  # The services' restarts never restart it.
   dds:
     build: { <<: *build, target: cli }
     image: proxfusion/cli
-    entrypoint: ["sh", "-c", "while :; do proxfusion-probe shm-clean >/dev/null; sleep 5; done"]
+    entrypoint:
+      - sh
+      - -c
+      - >-
+        (while :; do proxfusion-probe monitor --dir /run/proxfusion/health; sleep 1; done) &
+        while :; do proxfusion-probe shm-clean >/dev/null; sleep 5; done
     init: true
     ipc: shareable
     restart: unless-stopped
     networks: [dds]
+    environment: *environment
+    volumes:
+      - proxfusion-health:/run/proxfusion/health
     # /dev/shm of the shared IPC namespace: 64 MiB per participant (allocated when it starts).
     shm_size: "2gb"
 
@@ -123,3 +139,6 @@ networks:
 
 volumes:
   proxfusion-state:
+  # The monitor's heartbeat files: memory only.
+  proxfusion-health:
+    driver_opts: { type: tmpfs, device: tmpfs }

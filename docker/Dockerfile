@@ -31,7 +31,9 @@ WORKDIR /var/lib/proxfusion
 # from the container's environment, as for the service. The check gives up after 8 s, before
 # the engine's timeout would kill it (a killed participant leaves its shared memory behind).
 # proxfusion-probe is `proxfusion health` without PCL, OpenCV and VTK: it starts in well under a
-# second where `proxfusion` takes 10-20 s (tools/cli/probe_main.cpp).
+# second where `proxfusion` takes 10-20 s (tools/cli/probe_main.cpp). With PROXFUSION_HEALTH_DIR
+# set (deploy/docker-compose.yml does) it reads the heartbeat the compose file's health monitor
+# heard over DDS instead of joining the domain for every check.
 FROM runtime AS robot_sim
 COPY bin/robot_sim /usr/local/bin/
 HEALTHCHECK --interval=5s --timeout=15s --start-period=60s --retries=5 CMD ["proxfusion-probe", "health", "robot_sim", "--max-age", "5", "--timeout", "8"]

@@ -3,8 +3,8 @@
 
     tools/compare-table1.py REFERENCE.json RUN.json
 
-Passes (exit 0) when the run has as many seeds and rows as the reference, no object disturbed
-and no collision, and every row's mean offset lies within the reference's bounds: its mean plus or
+Passes (exit 0) when the run has as many seeds and rows as the reference, no seed failed, no
+object disturbed and no collision, and every row's mean offset lies within the reference's bounds: its mean plus or
 minus max(2 sd, 0.1 cm). Prints one line per row.
 """
 import json
@@ -29,6 +29,10 @@ def main():
     for key in ("objects_disturbed", "collisions"):
         if run.get(key, 0):
             print(f"{key}: {run[key]}")
+            ok = False
+    for r in run.get("runs", []):
+        if r.get("failure"):
+            print(f"seed {r.get('seed')}: failed: {r['failure']} (the table has the other seeds only)")
             ok = False
     rows_ref = {r.get("cubes_verified", 0): r for r in ref.get("rows", [])}
     rows_run = {r.get("cubes_verified", 0): r for r in run.get("rows", [])}

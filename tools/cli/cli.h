@@ -22,6 +22,7 @@ int run_topics(Args args);
 int run_echo(Args args);
 int run_sim_render(Args args);
 int run_health(Args args);
+int run_health_monitor(Args args);
 int run_arm(Args args);
 int run_sim_finger_samples(Args args);
 /// Detects AprilTags in an image file (artag_extrinsics' detector); see cmd_detect_tags.cpp.

@@ -5,6 +5,7 @@
 // fuse-overlayfs, longer than a health check may take.
 //   proxfusion-probe health SERVICE [--instance NAME] [--timeout S] [--max-age S] [DDS options]
 //   proxfusion-probe shm-clean [--ports]
+//   proxfusion-probe monitor --dir DIR [DDS options]   (keeps the heartbeats in files for health)
 #include <algorithm>
 #include <iostream>
 #include <string>
@@ -22,10 +23,11 @@ int main(int argc, char** argv) {
   try {
     if (name == "health") return proxfusion::cli::run_health(args);
     if (name == "shm-clean") return proxfusion::cli::run_shm_clean(args);
+    if (name == "monitor") return proxfusion::cli::run_health_monitor(args);
   } catch (const std::exception& error) {
     std::cerr << "proxfusion-probe " << name << ": " << error.what() << "\n";
     return 1;
   }
-  std::cerr << "usage: proxfusion-probe health SERVICE [options] | shm-clean [--ports]\n";
+  std::cerr << "usage: proxfusion-probe health SERVICE [options] | shm-clean [--ports] | monitor --dir DIR\n";
   return 2;
 }
