@@ -1,20 +1,23 @@
-# Overlay for networks without multicast (container bridges, clusters): a Fast DDS discovery
-# server, and every service as its client (Fast DDS reads ROS_DISCOVERY_SERVER).
-#   docker compose -f deploy/docker-compose.yml -f deploy/docker-compose.discovery.yml up --build
-# Peers outside the compose project (ROS 2 machines) set ROS_DISCOVERY_SERVER to the same
-# address to see the topics.
+# Overlay for networks without multicast: a Fast DDS discovery server (Debian's
+# fast-discovery-server, image target discovery_server, built by tools/docker-images.sh) in the
+# services' network namespace, and every service as its client (Fast DDS reads
+# ROS_DISCOVERY_SERVER and turns the participant into a discovery client).
+#   docker-compose -f deploy/docker-compose.yml -f deploy/docker-compose.discovery.yml up -d
+# Peers elsewhere (another network, ROS 2 machines) set ROS_DISCOVERY_SERVER to an address of
+# the `dds` container they can reach, port 11811.
+# Written for docker-compose 1.29; not run on the development machine yet (issue 15: not done).
 x-client: &client
   environment:
-    ROS_DISCOVERY_SERVER: "${PROXFUSION_DISCOVERY_SERVER:-127.0.0.1:11811}"
-    PROXFUSION_DDS_PARTICIPANT_PROFILE: "lan"
+    ROS_DISCOVERY_SERVER: "127.0.0.1:11811"
 
 services:
   discovery_server:
-    image: proxfusion/robot_sim
-    network_mode: host
+    image: proxfusion/discovery_server
+    network_mode: "service:dds"
+    ipc: "service:dds"
     restart: unless-stopped
-    # fastdds (the Fast DDS CLI) runs a server with id 0 on UDP port 11811.
-    entrypoint: ["fastdds", "discovery", "--server-id", "0", "--port", "11811"]
+    depends_on: [dds]
+  dds: *client  # the health monitor
   robot_sim: *client
   camera_capture: *client
   artag_extrinsics: *client
