@@ -64,9 +64,8 @@ std::string guid_key(const eprosima::fastrtps::rtps::GUID_t& guid) {
 // the unlinked segment, and the successor hears nothing from them. The port number follows from
 // the participant id, which Fast DDS picks per process (so a restarted service, and every
 // container, starts from 0). Here a participant whose transports include shared memory gets an
-// explicit id whose ports are neither held by a live participant nor left by a dead one: a dead
-// participant's lock files stay until `proxfusion shm-clean --ports` (run when the system is
-// down), so a restarted one never reuses its port. The choice is serialized across processes (and
+// explicit id whose ports no participant of this IPC namespace had before, so a restarted one
+// never reuses a port its peers may still have open. The choice is serialized across processes (and
 // containers sharing /dev/shm) by a lock file held until the participant exists.
 bool uses_shared_memory(const dds::DomainParticipantQos& qos) {
   if (qos.transport().use_builtin_transports) return true;  // builtin: UDPv4 + SHM
@@ -76,14 +75,18 @@ bool uses_shared_memory(const dds::DomainParticipantQos& qos) {
   return false;
 }
 
-// A port a participant holds, or held when it died: Fast DDS keeps a lock file ("_el"
-// exclusive, "_sl" shared) beside the port while its listener lives and removes it on a clean
-// close; one left behind by a crash stays until `proxfusion shm-clean --ports`. Ports closed
-// cleanly (no lock file) are reused safely: their segment stays as it is.
-bool shm_port_held_or_abandoned(const std::string& dir, uint32_t port) {
+// A port some participant of this IPC namespace had: its file stays after a crash (with the
+// lock file "_el"/"_sl") and after a clean close too (without). Neither may be taken again:
+// peers that had the old port open keep writing into it once it is recreated. Measured in
+// compose: a coordinator that exited and came back on its own cleanly closed port did not hear
+// calibration; per-check health participants reusing each other's ports stopped hearing services.
+// `proxfusion shm-clean --ports` (system down) or a new IPC namespace (every compose `up`)
+// gives the ids back.
+bool shm_port_taken_before(const std::string& dir, uint32_t port) {
   const std::string base = dir + "/fastrtps_port" + std::to_string(port);
   struct stat st {};
-  return ::stat((base + "_el").c_str(), &st) == 0 || ::stat((base + "_sl").c_str(), &st) == 0;
+  return ::stat(base.c_str(), &st) == 0 || ::stat((base + "_el").c_str(), &st) == 0 ||
+         ::stat((base + "_sl").c_str(), &st) == 0;
 }
 
 bool udp_port_free(uint32_t port) {
@@ -129,7 +132,7 @@ int32_t fresh_participant_id(uint32_t domain, const dds::DomainParticipantQos& q
     if (highest_offset + port.participantIDGain * static_cast<uint32_t>(id) >= port.domainIDGain || user > 65535) {
       return -1;
     }
-    if (shm_port_held_or_abandoned(dir, meta) || shm_port_held_or_abandoned(dir, user)) continue;
+    if (shm_port_taken_before(dir, meta) || shm_port_taken_before(dir, user)) continue;
     if (!udp_port_free(meta) || !udp_port_free(user)) continue;
     return id;
   }
@@ -349,10 +352,12 @@ DdsNode::DdsNode(const DdsOptions& options, Executor& executor, Diagnostics& dia
     const int32_t id = fresh_participant_id(options.domain_id, qos, shm_dir);
     if (id >= 0) {
       qos.wire_protocol().participant_id = id;
-      if (options.log_peers) PF_LOG(Info) << "DDS participant id " << id << " (its shared-memory ports are free)";
+      if (options.log_peers) {
+        PF_LOG(Info) << "DDS participant id " << id << " (shared-memory ports never used here)";
+      }
     } else {
       PF_LOG(Warn) << "every DDS participant id of domain " << options.domain_id
-                   << " has its shared-memory ports in use or left by a crash in " << shm_dir
+                   << " has had its shared-memory ports in " << shm_dir
                    << " (run `proxfusion shm-clean --ports` while the system is down); Fast DDS picks one";
     }
   }

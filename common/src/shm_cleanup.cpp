@@ -52,7 +52,23 @@ ShmCleanup clean_dead_fastdds_shm(bool ports, const std::string& dir) {
   // lock file "_el" (exclusive) or "_sl" (shared), and a port mutex "sem.fastrtps_port<n>_mutex".
   static const std::regex segment_lock("^fastrtps_[0-9a-z]{16}_(el|sl)$");
   static const std::regex port_lock("^fastrtps_port[0-9]{1,5}_(el|sl)$");
-  for (const std::string& name : list(dir)) {
+  static const std::regex port_file("^fastrtps_port[0-9]{1,5}$");
+  const std::vector<std::string> names = list(dir);
+  for (const std::string& name : names) {
+    // A port without a lock file was closed by its listener; senders may still have it open, so
+    // while a system runs it must stay (common/src/dds_node.cpp never hands its number out
+    // again); with --ports (nothing runs) it goes too.
+    if (!ports || !std::regex_match(name, port_file)) continue;
+    struct stat st {};
+    const std::string base = dir + "/" + name;
+    if (::stat((base + "_el").c_str(), &st) == 0 || ::stat((base + "_sl").c_str(), &st) == 0) continue;
+    size_t bytes = 0;
+    if (!unlink_counting(base, bytes)) continue;
+    unlink_counting(dir + "/sem." + name + "_mutex", bytes);
+    result.ports_removed += 1;
+    result.bytes_freed += bytes;
+  }
+  for (const std::string& name : names) {
     const bool is_segment = std::regex_match(name, segment_lock);
     const bool is_port = !is_segment && std::regex_match(name, port_lock);
     if (!is_segment && !is_port) continue;

@@ -64,5 +64,16 @@ TEST(ShmCleanup, AMissingDirectoryIsNothingToClean) {
   EXPECT_EQ(none.segments_removed + none.ports_removed + none.segments_in_use + none.ports_in_use, 0u);
 }
 
+TEST(ShmCleanup, PortsClosedCleanlyGoOnlyWithPorts) {
+  ShmDir dir;
+  dir.touch("fastrtps_port7413");  // closed by its listener: no lock file
+  dir.touch("sem.fastrtps_port7413_mutex");
+  EXPECT_EQ(clean_dead_fastdds_shm(false, dir.path.string()).ports_removed, 0u);
+  EXPECT_TRUE(dir.has("fastrtps_port7413"));
+  EXPECT_EQ(clean_dead_fastdds_shm(true, dir.path.string()).ports_removed, 1u);
+  EXPECT_FALSE(dir.has("fastrtps_port7413"));
+  EXPECT_FALSE(dir.has("sem.fastrtps_port7413_mutex"));
+}
+
 }  // namespace
 }  // namespace proxfusion
