@@ -16,9 +16,9 @@
                one restart in three in scene_calibration_test; fixed upstream by Fast DDS PR
                3639, not in 2.9.1). Large samples need socket buffers of 4 MiB
                (net.core.rmem_max; tools/setup.sh raises it).
-    Shared memory (lan, local) is faster for clouds but has that restart hazard: after a
-    service crashes, restart the services that publish to it too, or use loopback-style
-    transports.
+    Shared memory (lan, local) is faster for clouds. The restart hazard is avoided by the
+    services themselves: common/src/dds_node.cpp gives a participant with shared memory a
+    participant id whose ports no participant had before (README, "Containers").
     local      one machine, shared memory only, whole clouds in one message (no 64 KB
                fragments): the lowest latency for large samples, invisible to UDP-only peers.
     Discovery server: for networks without multicast, keep "lan" and set
