@@ -39,12 +39,18 @@ cp docker/Dockerfile "$CONTEXT/Dockerfile"
 # Fast DDS's discovery server (deploy/docker-compose.discovery.yml): the one executable of
 # Debian's fastdds-tools (the rest is a Python front end the image does not need), fetched once
 # from the host's apt mirror.
+# Optional: without it (no mirror), the discovery_server image is not built.
+discovery=1
 if [ ! -x "$CONTEXT/bin/fast-discovery-server" ]; then
   debs="$BUILD_DIR/docker-debs"
   mkdir -p "$debs"
-  (cd "$debs" && ls fastdds-tools_*.deb >/dev/null 2>&1 || apt-get download fastdds-tools >/dev/null)
-  rm -rf "$debs/x" && dpkg-deb -x "$(ls "$debs"/fastdds-tools_*.deb | head -n1)" "$debs/x"
-  cp "$(readlink -f "$debs/x/usr/bin/fast-discovery-server")" "$CONTEXT/bin/fast-discovery-server"
+  if (cd "$debs" && { ls fastdds-tools_*.deb >/dev/null 2>&1 || apt-get download fastdds-tools >/dev/null 2>&1; }); then
+    rm -rf "$debs/x" && dpkg-deb -x "$(ls "$debs"/fastdds-tools_*.deb | head -n1)" "$debs/x"
+    cp "$(readlink -f "$debs/x/usr/bin/fast-discovery-server")" "$CONTEXT/bin/fast-discovery-server"
+  else
+    echo "docker-images: cannot fetch fastdds-tools: no discovery_server image" >&2
+    discovery=0
+  fi
 fi
 echo "docker-images: context $CONTEXT ($(du -sh "$CONTEXT" | cut -f1))"
 
@@ -55,7 +61,7 @@ if ! "${COMPOSE[@]}" build "$@" >"$log" 2>&1; then
   exit 1
 fi
 # Not a service of the compose file: the discovery server (docker-compose.discovery.yml).
-for target in discovery_server; do
-  docker build -q --target "$target" -t "proxfusion/$target" "$CONTEXT" >/dev/null
-done
+if [ "$discovery" = 1 ]; then
+  docker build -q --target discovery_server -t proxfusion/discovery_server "$CONTEXT" >/dev/null 2>>"$log"
+fi
 docker image ls --format '{{.Repository}}:{{.Tag}} {{.Size}}' | grep '^proxfusion/' | sort
