@@ -6,6 +6,7 @@
 #include "proxfusion/calibration/correction.h"
 #include "proxfusion/common/durable_store.h"
 #include "proxfusion/common/log.h"
+#include "proxfusion/common/proto_geometry.h"
 #include "proxfusion/msgs/convert.h"
 #include "proxfusion/transport/goal_protocol.h"
 #include "proxfusion/transport/qos.h"
@@ -20,13 +21,6 @@ namespace {
 
 bool finite(const geometry_msgs::msg::Point& p) {
   return std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z());
-}
-
-Vector3 from_vec(const pb::Vec3& v) { return {v.x(), v.y(), v.z()}; }
-void to_vec(const Vector3& v, pb::Vec3* out) {
-  out->set_x(v.x());
-  out->set_y(v.y());
-  out->set_z(v.z());
 }
 
 uint8_t to_msg(UpdateType type) { return static_cast<uint8_t>(type); }
@@ -80,14 +74,11 @@ struct CalibrationService::Impl {
         break;
     }
     for (const auto& p : state.pair()) {
-      pairs.push_back({p.object_id(), from_vec(p.vision_centroid_camera()), from_vec(p.touch_centroid_base())});
+      pairs.push_back({p.object_id(), pb::to_eigen(p.vision_centroid_camera()), pb::to_eigen(p.touch_centroid_base())});
     }
     revision = state.revision();
     if (state.has_raw_extrinsics()) {
-      const auto& pose = state.raw_extrinsics();
-      X_BaseCamera_raw = make_pose(
-          from_vec(pose.translation()),
-          Quaternion(pose.quaternion().w(), pose.quaternion().x(), pose.quaternion().y(), pose.quaternion().z()));
+      X_BaseCamera_raw = pb::to_eigen(state.raw_extrinsics());
       raw_stamp = state.raw_extrinsics_stamp_ns();
       have_raw = true;
     }
@@ -99,18 +90,12 @@ struct CalibrationService::Impl {
     for (const auto& p : pairs) {
       auto* out = state.add_pair();
       out->set_object_id(p.object_id);
-      to_vec(p.p_CameraObject, out->mutable_vision_centroid_camera());
-      to_vec(p.p_BaseObject, out->mutable_touch_centroid_base());
+      pb::to_proto(p.p_CameraObject, out->mutable_vision_centroid_camera());
+      pb::to_proto(p.p_BaseObject, out->mutable_touch_centroid_base());
     }
     state.set_revision(revision);
     if (have_raw) {
-      to_vec(X_BaseCamera_raw.translation(), state.mutable_raw_extrinsics()->mutable_translation());
-      const Quaternion q(X_BaseCamera_raw.linear());
-      auto* quat = state.mutable_raw_extrinsics()->mutable_quaternion();
-      quat->set_w(q.w());
-      quat->set_x(q.x());
-      quat->set_y(q.y());
-      quat->set_z(q.z());
+      pb::to_proto(X_BaseCamera_raw, state.mutable_raw_extrinsics());
       state.set_raw_extrinsics_stamp_ns(raw_stamp);
     }
     try {

@@ -8,6 +8,7 @@
 #include <random>
 
 #include "proxfusion/common/log.h"
+#include "proxfusion/common/proto_geometry.h"
 #include "proxfusion/coordinator/cube_selection.h"
 
 namespace proxfusion::coordinator {
@@ -15,8 +16,6 @@ namespace proxfusion::coordinator {
 namespace {
 
 constexpr const char* kExperiment = "scene_calibration";
-
-Vector3 to_vector(const pb::Vec3& v) { return {v.x(), v.y(), v.z()}; }
 
 bool is_cube_label(const std::string& label, const pb::SceneCalibrationExperiment& e) {
   if (e.cube_labels().empty()) return label == "cube";
@@ -81,11 +80,11 @@ pb::SeedRun run_scene_calibration_seed(Lab& lab, const pb::SceneCalibrationExper
   lab.clear_calibration();
 
   progress("extrinsics", 0, "showing the wrist tag to the camera");
-  const StampNs at_tag_pose = lab.move_arm(to_vector(e.tag_pose_position()), e.tag_pose_yaw());
+  const StampNs at_tag_pose = lab.move_arm(pb::to_eigen(e.tag_pose_position()), e.tag_pose_yaw());
   const auto [X_raw, raw_stamp] = lab.settled_extrinsics(at_tag_pose, e.extrinsics_frames());
 
   progress("vision", 0, "arm out of view; measuring the cubes");
-  const StampNs at_home = lab.move_arm(to_vector(e.home_position()), e.home_yaw());
+  const StampNs at_home = lab.move_arm(pb::to_eigen(e.home_position()), e.home_yaw());
   std::optional<TablePlane> table;
   const std::vector<VisionFrame> frames = lab.vision(at_home, raw_stamp, e.vision_frames(), &table);
   std::vector<VisionCube> vision = select_cubes(frames, table, e);
@@ -167,7 +166,7 @@ pb::SeedRun run_scene_calibration_seed(Lab& lab, const pb::SceneCalibrationExper
     add_row(verified, update_name(state.update), X_current);
   }
   // The arm back out of the way, ready for the next seed; then the truth of that moment.
-  const StampNs back_home = lab.move_arm(to_vector(e.home_position()), e.home_yaw());
+  const StampNs back_home = lab.move_arm(pb::to_eigen(e.home_position()), e.home_yaw());
   const GroundTruth after = lab.ground_truth(back_home);
   uint32_t disturbed = 0;
   for (const auto& o : after.objects) disturbed += o.disturbed ? 1 : 0;
