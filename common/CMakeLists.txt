@@ -8,7 +8,7 @@
 
 proxfusion_add_library(proxfusion_common
   SOURCES src/log.cpp src/config.cpp src/geometry.cpp src/executor.cpp src/diagnostics.cpp src/stop_signal.cpp
-          src/shm_cleanup.cpp
+          src/shm_cleanup.cpp src/pcd_header.cpp
   PUBLIC_LINK Eigen3::Eigen Threads::Threads
   PRIVATE_LINK proxfusion_proto)
 
@@ -35,7 +35,7 @@ target_compile_definitions(proxfusion_idlcodec PRIVATE PROXFUSION_IDL_DIRS="${id
 if(PROXFUSION_BUILD_TESTS)
   proxfusion_add_test(common_core_test
     SOURCES test/config_test.cpp test/executor_test.cpp test/geometry_test.cpp test/time_series_test.cpp
-            test/diagnostics_test.cpp test/shm_cleanup_test.cpp
+            test/diagnostics_test.cpp test/shm_cleanup_test.cpp test/pcd_header_test.cpp
     LINK proxfusion_common proxfusion_proto
     LABELS unit)
   proxfusion_add_test(robot_model_test SOURCES test/gripper_model_test.cpp LINK proxfusion_robot_model LABELS unit)

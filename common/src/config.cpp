@@ -129,7 +129,7 @@ void check_rules(const gp::Message& msg, const std::string& prefix, const Fail& 
                                                 : (field->cpp_type() == gp::FieldDescriptor::CPPTYPE_STRING &&
                                                    r->GetString(msg, field).empty());
         if (empty)
-          fail(r->HasField(msg, field) || field->is_repeated() ? path : prefix,
+          fail(field->is_repeated() || r->HasField(msg, field) ? path : prefix,
                "field '" + path + "' must not be empty");
       }
       if (is_numeric(field)) {

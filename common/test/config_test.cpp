@@ -5,6 +5,7 @@
 #include <fstream>
 
 #include "common.pb.h"
+#include "perception.pb.h"
 
 namespace proxfusion {
 namespace {
@@ -44,6 +45,18 @@ TEST(ConfigFile, NonEmptyRuleRejectsEmptyString) {
   const std::string error = error_of("instance: \"\"\n");
   EXPECT_NE(error.find("test.textproto:1:"), std::string::npos) << error;
   EXPECT_NE(error.find("'instance' must not be empty"), std::string::npos) << error;
+}
+
+TEST(ConfigFile, NonEmptyRuleRejectsAnEmptyListWithAMessage) {
+  pb::ModelLibrarySpec spec;  // `model`: a repeated field that must not be empty
+  std::string error;
+  try {
+    ConfigFile::parse("", "models.textproto", &spec);
+  } catch (const ConfigError& e) {
+    error = e.what();
+  }
+  EXPECT_NE(error.find("models.textproto"), std::string::npos) << error;
+  EXPECT_NE(error.find("'model' must not be empty"), std::string::npos) << error;
 }
 
 TEST(ConfigFile, SyntaxErrorNamesLine) {

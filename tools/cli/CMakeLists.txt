@@ -12,3 +12,20 @@ target_compile_definitions(proxfusion PRIVATE
   PROXFUSION_DEFAULT_MODEL_SPEC="${PROXFUSION_SOURCE_DIR}/deploy/config/perception_models.textproto"
   PROXFUSION_DEFAULT_MODEL_LIBRARY="${PERCEPTION_MODELS_FILE}"
   PROXFUSION_DEFAULT_SHARED_DATA_DIR="${PROXFUSION_SHARED_DATA_DIR}")
+
+# Bad input at every command (issue 16): one executable, one ctest per command (cli_<Suite>),
+# labels cli and unit.
+if(PROXFUSION_BUILD_TESTS)
+  add_executable(cli_bad_input_test test/cli_bad_input_test.cpp)
+  target_link_libraries(cli_bad_input_test PRIVATE proxfusion_warnings GTest::gtest GTest::gtest_main)
+  target_compile_definitions(cli_bad_input_test PRIVATE
+    PROXFUSION_SOURCE_DIR="${PROXFUSION_SOURCE_DIR}"
+    PROXFUSION_SHARED_DATA_DIR="${PROXFUSION_SHARED_DATA_DIR}"
+    PROXFUSION_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+  add_dependencies(cli_bad_input_test proxfusion)
+  foreach(suite Main Segment Recognize DetectTags FingerCalibrate SimFingerSamples SimRender BuildModels ShmClean
+                Topics Echo Health Arm)
+    add_test(NAME cli_${suite} COMMAND cli_bad_input_test --gtest_filter=${suite}.*)
+    set_tests_properties(cli_${suite} PROPERTIES TIMEOUT 120 LABELS "cli;unit")
+  endforeach()
+endif()

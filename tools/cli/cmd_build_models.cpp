@@ -15,16 +15,19 @@
 
 namespace proxfusion::cli {
 
+namespace {
+
+constexpr const char* kUsage =
+    "usage: proxfusion build-models [--spec MODELS.textproto] [--out LIBRARY.pb] [--data-dir DIR]\n"
+    "  builds perception's model library from its recipe (default: the shipped one, into the build tree)\n";
+
 int run_build_models(Args args) {
   const std::string spec_path = take_option(args, "--spec", PROXFUSION_DEFAULT_MODEL_SPEC);
   const std::string out_path = take_option(args, "--out", PROXFUSION_DEFAULT_MODEL_LIBRARY);
   const char* env_data = std::getenv("PROXFUSION_SHARED_DATA");
   const std::string data_dir =
       take_option(args, "--data-dir", env_data && *env_data ? env_data : PROXFUSION_DEFAULT_SHARED_DATA_DIR);
-  if (!args.empty()) {
-    std::cerr << "usage: proxfusion build-models [--spec MODELS.textproto] [--out LIBRARY.pb] [--data-dir DIR]\n";
-    return 2;
-  }
+  expect_positional(args, 0, "");
   pb::ModelLibrarySpec spec;
   ConfigFile::load(spec_path, &spec);  // throws naming file, line and field
   const auto start = std::chrono::steady_clock::now();
@@ -41,5 +44,10 @@ int run_build_models(Args args) {
   std::cout << "wrote " << out_path << " (" << library.models.size() << " models, " << seconds << " s)\n";
   return 0;
 }
+
+}  // namespace
+
+const Command kBuildModelsCommand = {"build-models", "build perception's model library from its recipe", kUsage,
+                                     run_build_models};
 
 }  // namespace proxfusion::cli

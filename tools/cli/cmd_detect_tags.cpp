@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <memory>
 #include <opencv2/imgcodecs.hpp>
 #include <optional>
 #include <stdexcept>
@@ -23,19 +24,11 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: proxfusion detect-tags IMAGE [--camera-info FILE | --fx F --fy F --cx C --cy C] [--tag-size M]\n"
-    "                              [--family F] [--quad-decimate D] [--no-refine-edges] [--threads N] [--json]\n";
+    "                              [--family F] [--quad-decimate D] [--no-refine-edges] [--threads N] [--json]\n"
+    "  AprilTag detections of one image file (ids, corners in pixels, decision margin); their poses in the\n"
+    "  camera's optical frame with intrinsics and a tag size (m)\n";
 
-double number(const std::string& name, const std::string& text) {
-  try {
-    size_t used = 0;
-    const double value = std::stod(text, &used);
-    if (used == text.size()) return value;
-  } catch (const std::exception&) {
-  }
-  throw std::invalid_argument(name + " needs a number (got '" + text + "')");
-}
-
-}  // namespace
+constexpr double kMaxPixels = 1e6;  // focal lengths and principal points, px
 
 int run_detect_tags(Args args) {
   const bool json = take_flag(args, "--json");
@@ -46,37 +39,42 @@ int run_detect_tags(Args args) {
   const std::string tag_size_text = take_option(args, "--tag-size", "");
   artag_extrinsics::DetectorSettings settings;
   settings.family = take_option(args, "--family", settings.family);
-  settings.quad_decimate =
-      number("--quad-decimate", take_option(args, "--quad-decimate", std::to_string(settings.quad_decimate)));
-  settings.threads = static_cast<int>(number("--threads", take_option(args, "--threads", "1")));
+  const std::string decimate_text = take_option(args, "--quad-decimate", "");
+  if (!decimate_text.empty()) settings.quad_decimate = to_number("--quad-decimate", decimate_text, 1.0, 8.0);
+  settings.threads = static_cast<int>(to_integer("--threads", take_option(args, "--threads", "1"), 1, 64));
   settings.refine_edges = !no_refine;
-  if (args.size() != 1 || args[0].rfind("--", 0) == 0) {
-    std::cerr << kUsage;
-    return 2;
-  }
+  expect_positional(args, 1, "IMAGE");
   const std::string image_path = args[0];
 
   std::optional<artag_extrinsics::PinholeCamera> camera;
   const int given = !fx.empty() + !fy.empty() + !cx.empty() + !cy.empty();
-  if (!info_file.empty() && given > 0)
-    throw std::invalid_argument("give --camera-info or --fx --fy --cx --cy, not both");
-  if (given > 0 && given < 4) throw std::invalid_argument("--fx, --fy, --cx and --cy go together");
+  if (!info_file.empty() && given > 0) throw UsageError("give --camera-info or --fx --fy --cx --cy, not both");
+  if (given > 0 && given < 4) throw UsageError("--fx, --fy, --cx and --cy go together");
+  const double tag_size = tag_size_text.empty() ? 0.0 : to_number("--tag-size", tag_size_text, 1e-4, 10.0);
   if (given == 4) {
-    camera = artag_extrinsics::PinholeCamera{
-        number("--fx", fx), number("--fy", fy), number("--cx", cx), number("--cy", cy), {}};
-    if (!(camera->fx > 0.0) || !(camera->fy > 0.0)) throw std::invalid_argument("--fx and --fy must be positive");
-  } else if (!info_file.empty()) {
+    camera = artag_extrinsics::PinholeCamera{to_number("--fx", fx, 1e-3, kMaxPixels),
+                                             to_number("--fy", fy, 1e-3, kMaxPixels),
+                                             to_number("--cx", cx, -kMaxPixels, kMaxPixels),
+                                             to_number("--cy", cy, -kMaxPixels, kMaxPixels),
+                                             {}};
+  }
+  std::unique_ptr<artag_extrinsics::TagDetector> detector;
+  try {
+    detector = std::make_unique<artag_extrinsics::TagDetector>(settings);
+  } catch (const std::invalid_argument& error) {
+    throw UsageError(error.what());  // an unknown --family
+  }
+  if (!info_file.empty()) {
+    check_readable_file(info_file);
     const camera_capture::Intrinsics k = camera_capture::read_camera_info_json(info_file);
     camera = artag_extrinsics::PinholeCamera{k.fx, k.fy, k.cx, k.cy, k.d};
   }
-  const double tag_size = tag_size_text.empty() ? 0.0 : number("--tag-size", tag_size_text);
-  if (!tag_size_text.empty() && !(tag_size > 0.0)) throw std::invalid_argument("--tag-size must be positive (m)");
 
+  check_readable_file(image_path);
   const cv::Mat gray = cv::imread(image_path, cv::IMREAD_GRAYSCALE);
-  if (gray.empty()) throw std::runtime_error(image_path + ": cannot read as an image");
-  artag_extrinsics::TagDetector detector(settings);
+  if (gray.empty()) throw std::runtime_error(image_path + ": cannot read as an image (not one, or damaged)");
   const auto start = std::chrono::steady_clock::now();
-  const std::vector<artag_extrinsics::TagDetection> detections = detector.detect(gray);
+  const std::vector<artag_extrinsics::TagDetection> detections = detector->detect(gray);
   const double detect_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
 
   pb::DetectTagsReport report;
@@ -148,5 +146,11 @@ int run_detect_tags(Args args) {
   }
   return 0;
 }
+
+}  // namespace
+
+const Command kDetectTagsCommand = {"detect-tags",
+                                    "detect AprilTags in an image file (ids, corners, margin, pose with intrinsics)",
+                                    kUsage, run_detect_tags};
 
 }  // namespace proxfusion::cli

@@ -9,16 +9,21 @@
 
 namespace proxfusion::cli {
 
+namespace {
+
+constexpr const char* kUsage =
+    "usage: proxfusion echo TOPIC [--count N] [--timeout SECONDS] [--max-items K] [--domain N] [--profile NAME]\n"
+    "                       [--profiles FILE]\n"
+    "  prints the samples of TOPIC as text (--count 0: until Ctrl-C); --timeout: how long to wait for a writer\n";
+
 int run_echo(Args args) {
-  const long count = std::stol(take_option(args, "--count", "0"));
-  const double timeout_s = std::stod(take_option(args, "--timeout", "5"));
-  const size_t max_items = std::stoul(take_option(args, "--max-items", "16"));
+  const long count = static_cast<long>(to_integer("--count", take_option(args, "--count", "0"), 0, 1000000000));
+  const std::string timeout_text = take_option(args, "--timeout", "5");
+  const std::chrono::milliseconds timeout = to_duration("--timeout", timeout_text);
+  const size_t max_items =
+      static_cast<size_t>(to_integer("--max-items", take_option(args, "--max-items", "16"), 0, 100000000));
   DdsOptions options = take_dds_options(args, "proxfusion-cli/echo");
-  if (args.size() != 1) {
-    std::cerr << "usage: proxfusion echo TOPIC [--count N] [--timeout SECONDS] [--max-items K] [--domain N] "
-                 "[--profile NAME]\n";
-    return 2;
-  }
+  expect_positional(args, 1, "TOPIC");
   const std::string topic = args[0];
   const idlcodec::Schema schema = idlcodec::load_project_schema();
   Executor executor;
@@ -37,16 +42,16 @@ int run_echo(Args args) {
         }
         return false;
       },
-      std::chrono::milliseconds(static_cast<int64_t>(timeout_s * 1000)));
+      timeout);
   if (!seen) {
-    std::cerr << "no writer of " << topic << " seen on domain " << options.domain_id << " within " << timeout_s
-              << " s\n";
+    std::cerr << "proxfusion echo: no writer of " << topic << " seen on domain " << options.domain_id << " within "
+              << timeout_text << " s\n";
     return 1;
   }
   const idl::TypeInfo* type = idl::find_type_by_dds_name(found.type);
   const idlcodec::StructDef* def = schema.find_by_dds_name(found.type);
   if (!type || !def) {
-    std::cerr << topic << " carries " << found.type << ", which is not a proxfusion IDL type\n";
+    std::cerr << "proxfusion echo: " << topic << " carries " << found.type << ", which is not a proxfusion IDL type\n";
     return 1;
   }
   long printed = 0;
@@ -66,5 +71,9 @@ int run_echo(Args args) {
   executor.spin();
   return 0;
 }
+
+}  // namespace
+
+const Command kEchoCommand = {"echo", "print the samples of a topic as text", kUsage, run_echo};
 
 }  // namespace proxfusion::cli

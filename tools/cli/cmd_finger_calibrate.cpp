@@ -39,28 +39,34 @@ std::string utc_now() {
   return text;
 }
 
-}  // namespace
+constexpr const char* kUsage =
+    "usage: proxfusion finger-calibrate SAMPLES --out FILE [--fit-base] [--surface NAME] [--note TEXT]...\n"
+    "         [--noise-floor-sigmas K] [--min-noise-floor N] [--default-noise-floor N]\n"
+    "  fits Equation 1 per sensor, writes FILE and prints the fit as JSON; exit 1 (nothing written) when a\n"
+    "  sensor cannot be fitted. SAMPLES: CSV 'sensor,distance_m,count', distance_m 'base' for readings with\n"
+    "  nothing in front\n";
+
+// A noise floor option in counts (the board's counts are 16-bit).
+double counts_option(Args& args, const std::string& name, double fallback) {
+  const std::string text = take_option(args, name, "");
+  return text.empty() ? fallback : to_number(name, text, 0.0, 65535.0);
+}
 
 int run_finger_calibrate(Args args) {
   const std::string out_path = take_option(args, "--out", "");
   fs::FitOptions options;
   options.fit_base = take_flag(args, "--fit-base");
   const std::string surface = take_option(args, "--surface", "reference");
-  options.noise_floor_sigmas =
-      std::stod(take_option(args, "--noise-floor-sigmas", std::to_string(options.noise_floor_sigmas)));
-  options.min_noise_floor = std::stod(take_option(args, "--min-noise-floor", std::to_string(options.min_noise_floor)));
-  options.default_noise_floor =
-      std::stod(take_option(args, "--default-noise-floor", std::to_string(options.default_noise_floor)));
+  const std::string sigmas = take_option(args, "--noise-floor-sigmas", "");
+  if (!sigmas.empty()) options.noise_floor_sigmas = to_number("--noise-floor-sigmas", sigmas, 0.0, 100.0);
+  options.min_noise_floor = counts_option(args, "--min-noise-floor", options.min_noise_floor);
+  options.default_noise_floor = counts_option(args, "--default-noise-floor", options.default_noise_floor);
   std::vector<std::string> notes;
-  for (std::string note; !(note = take_option(args, "--note", "")).empty();) notes.push_back("# " + note);
-  if (args.size() != 1 || out_path.empty()) {
-    std::cerr
-        << "usage: proxfusion finger-calibrate SAMPLES --out FILE [--fit-base] [--surface NAME] [--note TEXT]...\n"
-           "         [--noise-floor-sigmas K] [--min-noise-floor N] [--default-noise-floor N]\n"
-           "SAMPLES: CSV 'sensor,distance_m,count', distance_m 'base' for readings with nothing in front\n";
-    return 2;
-  }
+  for (const std::string& note : take_repeated_option(args, "--note")) notes.push_back("# " + note);
+  expect_positional(args, 1, "SAMPLES");
+  if (out_path.empty()) throw UsageError("--out FILE is required");
   const std::string samples_path = args[0];
+  check_readable_file(samples_path);
   const std::vector<fs::CalibrationSample> samples = fs::read_samples_file(samples_path);
 
   std::map<int, std::vector<std::pair<double, double>>> distance_samples;
@@ -138,5 +144,11 @@ int run_finger_calibrate(Args args) {
   if (!all_ok) std::cerr << "proxfusion finger-calibrate: some sensors could not be fitted; nothing written\n";
   return all_ok ? 0 : 1;
 }
+
+}  // namespace
+
+const Command kFingerCalibrateCommand = {"finger-calibrate",
+                                         "fit the finger sensors' Equation 1 constants from distance/count samples",
+                                         kUsage, run_finger_calibrate};
 
 }  // namespace proxfusion::cli

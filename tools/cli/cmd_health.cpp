@@ -11,15 +11,19 @@
 
 namespace proxfusion::cli {
 
+namespace {
+
+constexpr const char* kUsage =
+    "usage: proxfusion health SERVICE [--instance NAME] [--timeout SECONDS] [--domain N] [--profile NAME]\n"
+    "                         [--profiles FILE]\n"
+    "  the service's latest heartbeat; exit 0 when it says OK or WARN, 1 when ERROR or none in time\n";
+
 int run_health(Args args) {
   const std::string instance = take_option(args, "--instance", "");
-  const double timeout_s = std::stod(take_option(args, "--timeout", "5"));
+  const std::string timeout_text = take_option(args, "--timeout", "5");
+  const std::chrono::milliseconds timeout = to_duration("--timeout", timeout_text);
   DdsOptions options = take_dds_options(args, "proxfusion-cli/health");
-  if (args.size() != 1) {
-    std::cerr
-        << "usage: proxfusion health SERVICE [--instance NAME] [--timeout SECONDS] [--domain N] [--profile NAME]\n";
-    return 2;
-  }
+  expect_positional(args, 1, "SERVICE");
   const std::string service = args[0];
   Executor executor;
   Diagnostics diagnostics;
@@ -31,10 +35,9 @@ int run_health(Args args) {
         if (!instance.empty() && d.instance() != service + "/" + instance) return;
         found = d;
       });
-  executor.spin_until([&] { return found.has_value(); },
-                      std::chrono::milliseconds(static_cast<int64_t>(timeout_s * 1000)));
+  executor.spin_until([&] { return found.has_value(); }, timeout);
   if (!found) {
-    std::cout << service << ": no heartbeat on domain " << options.domain_id << " within " << timeout_s << " s\n";
+    std::cout << service << ": no heartbeat on domain " << options.domain_id << " within " << timeout_text << " s\n";
     return 1;
   }
   static const char* names[] = {"STARTING", "OK", "WARN", "ERROR", "STOPPING"};
@@ -48,5 +51,9 @@ int run_health(Args args) {
              ? 0
              : 1;
 }
+
+}  // namespace
+
+const Command kHealthCommand = {"health", "check a service's heartbeat (exit 0 when OK or WARN)", kUsage, run_health};
 
 }  // namespace proxfusion::cli

@@ -34,26 +34,30 @@ std::string stem(const std::string& path) {
   const size_t dot = name.find_last_of('.');
   return dot == std::string::npos ? name : name.substr(0, dot);
 }
-}  // namespace
+
+constexpr const char* kUsage =
+    "usage: proxfusion recognize --model MODEL.pcd --scene SCENE.pcd [--json] [--config perception.textproto]\n"
+    "                            [--scene-spacing M] [--min-confidence F]\n"
+    "  instances of one PCD model in a PCD scene, with their poses; exit 3 when there is none\n";
 
 int run_recognize(Args args) {
   const bool json = take_flag(args, "--json");
   const std::string model_path = take_option(args, "--model", "");
   const std::string scene_path = take_option(args, "--scene", "");
   const std::string config_path = take_option(args, "--config", "");
-  const std::string spacing = take_option(args, "--scene-spacing", "0.02");
+  // Below 2 mm the scene's keypoints outnumber its points on a Kinect-like cloud; above 0.5 m
+  // there are none.
+  const double spacing = to_number("--scene-spacing", take_option(args, "--scene-spacing", "0.02"), 0.002, 0.5);
   const std::string min_confidence = take_option(args, "--min-confidence", "");
-  if (!args.empty() || model_path.empty() || scene_path.empty()) {
-    std::cerr
-        << "usage: proxfusion recognize --model MODEL.pcd --scene SCENE.pcd [--json] [--config perception.textproto] "
-           "[--scene-spacing M] [--min-confidence F]\n";
-    return 2;
-  }
+  expect_positional(args, 0, "");
+  if (model_path.empty()) throw UsageError("--model MODEL.pcd is required");
+  if (scene_path.empty()) throw UsageError("--scene SCENE.pcd is required");
+  const double confidence = min_confidence.empty() ? -1.0 : to_number("--min-confidence", min_confidence, 0.0, 1.0);
   pb::PerceptionConfig config;
   if (!config_path.empty()) ConfigFile::load(config_path, &config);
   perception::RecognitionParams params = perception::pipeline_params(config).recognition;
-  params.scene_keypoint_spacing_m = std::stod(spacing);
-  if (!min_confidence.empty()) params.min_scene_confidence = std::stod(min_confidence);
+  params.scene_keypoint_spacing_m = spacing;
+  if (confidence >= 0.0) params.min_scene_confidence = confidence;
 
   const auto start = std::chrono::steady_clock::now();
   const pb::ModelLibrarySpec defaults;  // the recipe's feature parameters
@@ -63,15 +67,15 @@ int run_recognize(Args args) {
   library->features.descriptor_radius_m = defaults.descriptor_radius_m();
   library->dense_spacing = defaults.dense_spacing_m();
   Eigen::Vector3f origin = Eigen::Vector3f::Zero();
-  const perception::Cloud model_cloud = perception::load_pcd(model_path, &origin);
-  library->models.push_back(
-      perception::build_view_model(stem(model_path), finite_points(model_cloud), origin, *library));
+  const perception::Points model_points = finite_points(perception::load_pcd(model_path, &origin));
+  if (model_points.empty()) throw std::runtime_error(model_path + ": no finite points to build a model from");
   Eigen::Vector3f scene_origin = Eigen::Vector3f::Zero();
-  const perception::Cloud scene_cloud = perception::load_pcd(scene_path, &scene_origin);
+  const perception::Points scene_points = finite_points(perception::load_pcd(scene_path, &scene_origin));
+  if (scene_points.empty()) throw std::runtime_error(scene_path + ": no finite points to search");
+  library->models.push_back(perception::build_view_model(stem(model_path), model_points, origin, *library));
   perception::Recognizer recognizer(library, params);
   perception::RecognitionStats stats;
-  const std::vector<perception::Instance> instances =
-      recognizer.find_instances(finite_points(scene_cloud), scene_origin, &stats);
+  const std::vector<perception::Instance> instances = recognizer.find_instances(scene_points, scene_origin, &stats);
 
   pb::RecognizeReport report;
   report.set_model(model_path);
@@ -103,5 +107,10 @@ int run_recognize(Args args) {
   }
   return instances.empty() ? 3 : 0;
 }
+
+}  // namespace
+
+const Command kRecognizeCommand = {"recognize", "instances of a PCD model in a PCD scene, with their poses", kUsage,
+                                   run_recognize};
 
 }  // namespace proxfusion::cli

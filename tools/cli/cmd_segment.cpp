@@ -18,16 +18,20 @@
 
 namespace proxfusion::cli {
 
+namespace {
+
+constexpr const char* kUsage =
+    "usage: proxfusion segment CLOUD.pcd [--json] [--config perception.textproto] [--models LIBRARY.pb]\n"
+    "                          [--no-recognition]\n"
+    "  table plane and objects of one PCD cloud, in the cloud's own frame; exit 3 when no table is found\n";
+
 int run_segment(Args args) {
   const bool json = take_flag(args, "--json");
   const bool no_recognition = take_flag(args, "--no-recognition");
   const std::string config_path = take_option(args, "--config", "");
   std::string models_path = take_option(args, "--models", "");
-  if (args.size() != 1) {
-    std::cerr << "usage: proxfusion segment CLOUD.pcd [--json] [--config perception.textproto] [--models LIBRARY.pb] "
-                 "[--no-recognition]\n";
-    return 2;
-  }
+  expect_positional(args, 1, "CLOUD.pcd");
+  const perception::Cloud cloud = perception::load_pcd(args[0]);
   pb::PerceptionConfig config;  // schema defaults unless a file is given
   if (!config_path.empty()) ConfigFile::load(config_path, &config);
   perception::PipelineParams params = perception::pipeline_params(config);
@@ -47,7 +51,6 @@ int run_segment(Args args) {
   }
   params.recognition_enabled = static_cast<bool>(library);
   params.max_recognitions_per_frame = 0;  // one frame: recognise every object
-  const perception::Cloud cloud = perception::load_pcd(args[0]);
   perception::Pipeline pipeline(params, library);
   const perception::FrameResult frame = pipeline.process(cloud, 0, Isometry3::Identity());
 
@@ -84,5 +87,10 @@ int run_segment(Args args) {
   }
   return frame.segmentation.plane_found ? 0 : 3;
 }
+
+}  // namespace
+
+const Command kSegmentCommand = {"segment", "table plane and objects of a PCD cloud (perception's pipeline)", kUsage,
+                                 run_segment};
 
 }  // namespace proxfusion::cli

@@ -4,6 +4,8 @@
 // reflectivity (1 = the reference surface), as `proxfusion finger-calibrate` reads them
 // (sensor,distance_m,count), plus readings with nothing in front (sensor,base,count): the
 // simulator's counterpart of moving a calibration surface to known distances from each sensor.
+#include <cerrno>
+#include <cstring>
 #include <fstream>
 #include <iostream>
 
@@ -12,21 +14,25 @@
 
 namespace proxfusion::cli {
 
+namespace {
+
+constexpr const char* kUsage =
+    "usage: proxfusion sim-finger-samples --out FILE [--scene NAME] [--reflectivity R] [--repeats N]\n"
+    "                                     [--max-distance M] [--step M] [--base N]\n"
+    "  simulated finger readings in front of a plate at known distances (m), for finger-calibrate\n";
+
 int run_sim_finger_samples(Args args) {
   const std::string out_path = take_option(args, "--out", "");
   std::string scene = take_option(args, "--scene", "cubes");
-  const double reflectivity = std::stod(take_option(args, "--reflectivity", "1.0"));
-  const int repeats = std::stoi(take_option(args, "--repeats", "5"));
-  const double max_distance = std::stod(take_option(args, "--max-distance", "0.06"));
-  const double step = std::stod(take_option(args, "--step", "0.0025"));
-  const int base_readings = std::stoi(take_option(args, "--base", "10"));
-  if (!args.empty() || out_path.empty()) {
-    std::cerr << "usage: proxfusion sim-finger-samples --out FILE [--scene NAME] [--reflectivity R] [--repeats N]\n"
-                 "                                  [--max-distance M] [--step M] [--base N]\n";
-    return 2;
-  }
-  if (scene.find('/') == std::string::npos)
-    scene = std::string(PROXFUSION_SOURCE_DIR) + "/deploy/scenes/" + scene + ".textproto";
+  const double reflectivity = to_number("--reflectivity", take_option(args, "--reflectivity", "1.0"), 0.0, 10.0);
+  const int repeats = static_cast<int>(to_integer("--repeats", take_option(args, "--repeats", "5"), 1, 1000));
+  const double max_distance = to_number("--max-distance", take_option(args, "--max-distance", "0.06"), 0.0025, 1.0);
+  // The plate steps from 2.5 mm to --max-distance: at most 10000 distances per sensor.
+  const double step = to_number("--step", take_option(args, "--step", "0.0025"), 1e-4, 1.0);
+  const int base_readings = static_cast<int>(to_integer("--base", take_option(args, "--base", "10"), 0, 100000));
+  expect_positional(args, 0, "");
+  if (out_path.empty()) throw UsageError("--out FILE is required");
+  scene = resolve_scene(scene);
   sim::MeshCache meshes;
   sim::World world = sim::build_world(sim::load_scene_file(scene), 1, meshes);
   world.objects.clear();  // an empty table: nothing but the plate in front of the sensors
@@ -44,10 +50,7 @@ int run_sim_finger_samples(Args args) {
   for (int k = 0; k < 100000 && simulation.in_motion(); ++k) simulation.step(0.002);
 
   std::ofstream out(out_path);
-  if (!out) {
-    std::cerr << "cannot write " << out_path << "\n";
-    return 1;
-  }
+  if (!out) throw std::runtime_error(out_path + ": cannot write (" + std::strerror(errno) + ")");
   out << "# Simulated finger sensor readings (robot_sim, scene " << world.scene_name << ", board seed "
       << world.finger_sensors.board_seed() << ") in front of a flat plate of reflectivity " << reflectivity << ",\n"
       << "# written by proxfusion sim-finger-samples.\n"
@@ -78,8 +81,16 @@ int run_sim_finger_samples(Args args) {
       for (int r = 0; r < repeats; ++r) out << i << "," << d << "," << simulation.sample_fingers()[i] << "\n";
     }
   }
+  out.flush();
+  if (!out) throw std::runtime_error(out_path + ": write failed");
   std::cout << "wrote " << out_path << "\n";
   return 0;
 }
+
+}  // namespace
+
+const Command kSimFingerSamplesCommand = {"sim-finger-samples",
+                                          "simulated finger readings at known distances, for finger-calibrate", kUsage,
+                                          run_sim_finger_samples};
 
 }  // namespace proxfusion::cli

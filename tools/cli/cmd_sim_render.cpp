@@ -2,6 +2,9 @@
 // Renders one frame of a simulated scene into DIR: color.png, depth.png (16-bit mm),
 // camera_info.json and ground_truth.json. SCENE is a scene file or the name of one in
 // deploy/scenes. The arm is where the scene puts it, or at --tool (metres, radians).
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <iostream>
 #include <sstream>
 
@@ -10,38 +13,40 @@
 
 namespace proxfusion::cli {
 
+namespace {
+
+constexpr const char* kUsage =
+    "usage: proxfusion sim-render SCENE --out DIR [--seed N] [--tool X,Y,Z,YAW] [--width M] [--no-noise]\n"
+    "  one simulated RGB-D frame of SCENE (a scene file or a name in deploy/scenes) into DIR: color.png,\n"
+    "  depth.png (16-bit mm), camera_info.json, ground_truth.json; --tool in m and rad, --width in m\n";
+
 int run_sim_render(Args args) {
   const std::string out = take_option(args, "--out", "");
   const std::string seed_text = take_option(args, "--seed", "");
   const std::string tool = take_option(args, "--tool", "");
-  const std::string width = take_option(args, "--width", "");
+  const std::string width_text = take_option(args, "--width", "");
   const bool no_noise = take_flag(args, "--no-noise");
-  if (args.size() != 1 || out.empty()) {
-    std::cerr
-        << "usage: proxfusion sim-render SCENE --out DIR [--seed N] [--tool X,Y,Z,YAW] [--width M] [--no-noise]\n";
-    return 2;
+  expect_positional(args, 1, "SCENE");
+  if (out.empty()) throw UsageError("--out DIR is required");
+  const int64_t seed_option = seed_text.empty() ? -1 : to_integer("--seed", seed_text, 0, UINT32_MAX);
+  const double width = width_text.empty() ? 0.0 : to_number("--width", width_text, 0.0, 1.0);
+  const std::vector<double> v = tool.empty() ? std::vector<double>{} : to_numbers("--tool", tool, 4);
+  for (size_t i = 0; i < std::min<size_t>(v.size(), 3); ++i) {
+    if (std::abs(v[i]) > 10.0) throw UsageError("--tool X,Y,Z are metres in the base frame (got '" + tool + "')");
   }
-  std::string scene = args[0];
-  if (scene.find('/') == std::string::npos && scene.find(".textproto") == std::string::npos) {
-    scene = std::string(PROXFUSION_SOURCE_DIR) + "/deploy/scenes/" + scene + ".textproto";
-  }
-  try {
+  const std::string scene = resolve_scene(args[0]);
+  {
     const sim::SceneFile file = sim::load_scene_file(scene);
-    const uint32_t seed = seed_text.empty() ? file.scene->seed() : static_cast<uint32_t>(std::stoul(seed_text));
+    const uint32_t seed = seed_option < 0 ? file.scene->seed() : static_cast<uint32_t>(seed_option);
     sim::MeshCache meshes;
     sim::Simulation simulation(sim::build_world(file, seed, meshes), 0);
-    if (!width.empty()) {
+    if (!width_text.empty()) {
       sim::GripperCommandInput g;
       g.id = 1;
-      g.width = std::stod(width);
+      g.width = width;
       simulation.command_gripper(g);
     }
-    if (!tool.empty()) {
-      std::stringstream in(tool);
-      std::string part;
-      std::vector<double> v;
-      while (std::getline(in, part, ',')) v.push_back(std::stod(part));
-      if (v.size() != 4) throw std::invalid_argument("--tool takes X,Y,Z,YAW");
+    if (!v.empty()) {
       sim::ArmCommandInput a;
       a.id = 1;
       a.X_BaseTool_target = robot::tool_pose_pointing_down(Vector3(v[0], v[1], v[2]), v[3]);
@@ -60,11 +65,13 @@ int run_sim_render(Args args) {
     sim::write_render_files(simulation, out, options);
     std::cout << "wrote " << out << "/{color.png,depth.png,camera_info.json,ground_truth.json} (scene "
               << simulation.world().scene_name << ", seed " << seed << ")\n";
-  } catch (const std::exception& error) {
-    std::cerr << "proxfusion sim-render: " << error.what() << "\n";
-    return 2;
   }
   return 0;
 }
+
+}  // namespace
+
+const Command kSimRenderCommand = {"sim-render", "render one simulated RGB-D frame of a scene to files", kUsage,
+                                   run_sim_render};
 
 }  // namespace proxfusion::cli

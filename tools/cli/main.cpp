@@ -1,4 +1,6 @@
-// proxfusion: the command line of the system. `proxfusion help` lists the commands.
+// proxfusion: the command line of the system. `proxfusion help` lists the commands,
+// `proxfusion COMMAND --help` shows one's usage. Exit codes: cli.h.
+#include <cstdlib>
 #include <iostream>
 #include <string>
 
@@ -8,35 +10,30 @@
 
 namespace {
 
-struct Command {
-  const char* name;
-  const char* summary;
-  int (*run)(proxfusion::cli::Args);
+using proxfusion::cli::Command;
+
+const Command* const kCommands[] = {
+    &proxfusion::cli::kTopicsCommand,      &proxfusion::cli::kEchoCommand,
+    &proxfusion::cli::kDetectTagsCommand,  &proxfusion::cli::kArmCommand,
+    &proxfusion::cli::kHealthCommand,      &proxfusion::cli::kSimFingerSamplesCommand,
+    &proxfusion::cli::kSimRenderCommand,   &proxfusion::cli::kFingerCalibrateCommand,
+    &proxfusion::cli::kBuildModelsCommand, &proxfusion::cli::kSegmentCommand,
+    &proxfusion::cli::kRecognizeCommand,   &proxfusion::cli::kShmCleanCommand,
 };
 
-const Command kCommands[] = {
-    {"topics", "list the topics seen on the DDS domain, with their types", proxfusion::cli::run_topics},
-    {"echo", "print the samples of a topic as text", proxfusion::cli::run_echo},
-    {"detect-tags", "detect AprilTags in an image file (ids, corners, margin, pose with intrinsics)",
-     proxfusion::cli::run_detect_tags},
-    {"arm", "move the tool to X,Y,Z,YAW (base frame) and wait for the arm", proxfusion::cli::run_arm},
-    {"health", "check a service's heartbeat (exit 0 when OK or WARN)", proxfusion::cli::run_health},
-    {"sim-finger-samples", "simulated finger readings at known distances, for finger-calibrate",
-     proxfusion::cli::run_sim_finger_samples},
-    {"sim-render", "render one simulated RGB-D frame of a scene to files", proxfusion::cli::run_sim_render},
-    {"finger-calibrate", "fit the finger sensors' Equation 1 constants from distance/count samples",
-     proxfusion::cli::run_finger_calibrate},
-    {"build-models", "build perception's model library from its recipe", proxfusion::cli::run_build_models},
-    {"segment", "table plane and objects of a PCD cloud (perception's pipeline)", proxfusion::cli::run_segment},
-    {"recognize", "instances of a PCD model in a PCD scene, with their poses", proxfusion::cli::run_recognize},
-    {"shm-clean", "free the shared memory crashed DDS participants left in /dev/shm", proxfusion::cli::run_shm_clean},
-};
+const Command* find(const std::string& name) {
+  for (const Command* command : kCommands) {
+    if (name == command->name) return command;
+  }
+  return nullptr;
+}
 
-int help() {
-  std::cout << "usage: proxfusion COMMAND [ARGS]\n\ncommands:\n";
-  for (const Command& command : kCommands) std::cout << "  " << command.name << "\t" << command.summary << "\n";
-  std::cout << "\nDDS commands take --domain N, --profile NAME (lan, loopback) and --profiles FILE.\n";
-  return 0;
+void help(std::ostream& out) {
+  out << "usage: proxfusion COMMAND [ARGS]   (proxfusion COMMAND --help: its usage)\n\ncommands:\n";
+  for (const Command* command : kCommands) out << "  " << command->name << "\t" << command->summary << "\n";
+  out << "\nDDS commands take --domain N, --profile NAME (lan, loopback, local) and --profiles FILE.\n"
+         "Exit codes: 0 done, 1 a file or peer failed (named in the message), 2 a wrong argument,\n"
+         "3 nothing found (segment: no table, recognize: no instance).\n";
 }
 
 }  // namespace
@@ -44,19 +41,27 @@ int help() {
 int main(int argc, char** argv) {
   proxfusion::StopSignal stop_signal;
   proxfusion::log::set_program_name("proxfusion");
-  if (argc < 2 || std::string(argv[1]) == "help" || std::string(argv[1]) == "--help") return help();
-  const std::string name = argv[1];
-  proxfusion::cli::Args args(argv + 2, argv + argc);
-  for (const Command& command : kCommands) {
-    if (name != command.name) continue;
-    stop_signal.on_stop([] { std::_Exit(130); });  // commands are short-lived: Ctrl-C ends them now
-    try {
-      return command.run(args);
-    } catch (const std::exception& error) {
-      std::cerr << "proxfusion " << name << ": " << error.what() << "\n";
-      return 1;
+  const std::string name = argc < 2 ? "" : argv[1];
+  if (name == "help" || name == "--help" || name == "-h") {
+    if (argc == 3) {
+      const Command* command = find(argv[2]);
+      if (!command) {
+        std::cerr << "proxfusion help: unknown command '" << argv[2] << "'\n";
+        help(std::cerr);
+        return 2;
+      }
+      std::cout << command->usage;
+      return 0;
     }
+    help(std::cout);
+    return 0;
   }
-  std::cerr << "proxfusion: unknown command '" << name << "' (try: proxfusion help)\n";
-  return 2;
+  const Command* command = find(name);
+  if (!command) {
+    help(std::cerr);
+    std::cerr << "proxfusion: " << (name.empty() ? "missing COMMAND" : "unknown command '" + name + "'") << "\n";
+    return 2;
+  }
+  stop_signal.on_stop([] { std::_Exit(130); });  // commands are short-lived: Ctrl-C ends them now
+  return proxfusion::cli::run_command(*command, proxfusion::cli::Args(argv + 2, argv + argc));
 }

@@ -7,6 +7,7 @@
 #include <condition_variable>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 #include <mutex>
 #include <opencv2/imgcodecs.hpp>
 
@@ -128,6 +129,24 @@ TEST(ReplayFolder, PcdFilesArePointsOnlyFramesAndStayOrganized) {
   const SourceFrame frame = folder.load(0);
   EXPECT_FALSE(frame.has_images());
   EXPECT_EQ(frame.points.width, 640u);
+}
+
+TEST(ReplayFolder, AnEmptyOrTruncatedPcdFileIsAnErrorNamingIt) {
+  TempFolder dir;
+  const std::string empty = dir.path() + "/empty.pcd", truncated = dir.path() + "/truncated.pcd";
+  std::ofstream(empty, std::ios::binary).flush();
+  std::ifstream src(std::string(PROXFUSION_SHARED_DATA_DIR) + "/pcl/milk_cartoon_all_small_clorox.pcd",
+                    std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(src)), std::istreambuf_iterator<char>());
+  std::ofstream(truncated, std::ios::binary) << bytes.substr(0, 5000);
+  for (const std::string& path : {empty, truncated}) {
+    try {
+      read_pcd_xyzrgb(path);
+      ADD_FAILURE() << path << " was read";
+    } catch (const std::runtime_error& error) {
+      EXPECT_NE(std::string(error.what()).find(path), std::string::npos) << error.what();
+    }
+  }
 }
 
 TEST(ReplayFolder, AFolderWithoutFramesOrWithInconsistentFilesIsAnError) {

@@ -8,6 +8,7 @@
 
 #include "proxfusion/camera_capture/point_cloud.h"
 #include "proxfusion/camera_capture/replay.h"
+#include "proxfusion/common/pcd_header.h"
 
 namespace proxfusion::camera_capture {
 
@@ -23,6 +24,7 @@ const pcl::PCLPointField* find_field(const pcl::PCLPointCloud2& cloud, const std
 }  // namespace
 
 PackedCloud read_pcd_xyzrgb(const std::string& path) {
+  check_pcd_file(path);  // PCL's reader trusts the header and the file's length
   pcl::PCLPointCloud2 cloud;
   pcl::PCDReader reader;
   if (reader.read(path, cloud) < 0) throw std::runtime_error(path + ": cannot read as a PCD file");

@@ -2,6 +2,7 @@
 #include "proxfusion/perception/pcd_io.h"
 
 #include <pcl/PCLPointCloud2.h>
+#include <pcl/exceptions.h>
 #include <pcl/io/pcd_io.h>
 #include <pcl/point_types.h>
 
@@ -13,29 +14,38 @@ namespace proxfusion::perception {
 namespace {
 int find_field(const pcl::PCLPointCloud2& blob, const std::string& name, uint8_t datatype) {
   for (const pcl::PCLPointField& field : blob.fields) {
-    if (field.name == name && field.datatype == datatype) return static_cast<int>(field.offset);
+    if (field.name == name && field.datatype == datatype && field.offset + 4 <= blob.point_step)
+      return static_cast<int>(field.offset);
   }
   return -1;
 }
 }  // namespace
 
 Cloud load_pcd(const std::string& path, Eigen::Vector3f* sensor_origin) {
+  // PCL's reader trusts the header and the file's length: check both first.
+  const PcdHeader header = proxfusion::check_pcd_file(path);
   pcl::PCLPointCloud2 blob;
   Eigen::Vector4f origin;
   Eigen::Quaternionf orientation;
   pcl::PCDReader reader;
   int version = 0;
-  if (reader.read(path, blob, origin, orientation, version) < 0)
-    throw std::runtime_error("cannot read PCD file '" + path + "'");
+  try {
+    if (reader.read(path, blob, origin, orientation, version) < 0)
+      throw std::runtime_error("PCD file '" + path + "': PCL cannot read it (see its message above)");
+  } catch (const pcl::PCLException& error) {
+    throw std::runtime_error("PCD file '" + path + "': " + error.detailedMessage());
+  }
+  if (blob.width != header.width || blob.height != header.height || blob.point_step != header.point_step)
+    throw std::runtime_error("PCD file '" + path + "': PCL read another layout than its header says");
   const int x = find_field(blob, "x", pcl::PCLPointField::FLOAT32);
   const int y = find_field(blob, "y", pcl::PCLPointField::FLOAT32);
   const int z = find_field(blob, "z", pcl::PCLPointField::FLOAT32);
-  if (x < 0 || y < 0 || z < 0) throw std::runtime_error("PCD file '" + path + "' has no FLOAT32 x, y and z");
+  if (x < 0 || y < 0 || z < 0) throw std::runtime_error("PCD file '" + path + "': has no FLOAT32 x, y and z");
   int rgb = find_field(blob, "rgb", pcl::PCLPointField::FLOAT32);
   if (rgb < 0) rgb = find_field(blob, "rgb", pcl::PCLPointField::UINT32);
   if (rgb < 0) rgb = find_field(blob, "rgba", pcl::PCLPointField::UINT32);
   const size_t count = static_cast<size_t>(blob.width) * blob.height;
-  if (blob.data.size() < count * blob.point_step) throw std::runtime_error("PCD file '" + path + "' is truncated");
+  if (blob.data.size() < count * blob.point_step) throw std::runtime_error("PCD file '" + path + "': is truncated");
   Cloud cloud;
   cloud.width = blob.width;
   cloud.height = blob.height;
