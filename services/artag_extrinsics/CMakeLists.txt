@@ -55,7 +55,7 @@ if(PROXFUSION_BUILD_TESTS)
   # The `proxfusion detect-tags` command (tools/cli/cmd_detect_tags.cpp), run as a process.
   proxfusion_add_test(detect_tags_cli_test
     SOURCES test/detect_tags_cli_test.cpp
-    LINK artag_extrinsics_testing proxfusion_proto opencv_imgcodecs opencv_imgproc
+    LINK artag_extrinsics_testing proxfusion_proto proxfusion_cli_json opencv_imgcodecs opencv_imgproc
     LABELS unit DEPENDS proxfusion)
 endif()
 

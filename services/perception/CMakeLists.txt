@@ -67,7 +67,7 @@ if(PROXFUSION_BUILD_TESTS)
   # The CLI's perception commands, run as processes.
   proxfusion_add_test(perception_cli_test
     SOURCES test/cli_test.cpp
-    LINK perception_core proxfusion_proto
+    LINK perception_core proxfusion_proto proxfusion_cli_json
     LABELS integration
     DEPENDS proxfusion perception_models)
   target_compile_definitions(perception_cli_test PRIVATE PERCEPTION_MODELS_FILE="${PERCEPTION_MODELS_FILE}")

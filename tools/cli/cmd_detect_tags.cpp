@@ -3,8 +3,6 @@
 // Runs the detector of artag_extrinsics on one image file and prints every detection: id, the
 // four corners in pixels (libapriltag's order and pixel convention), the decision margin and,
 // with intrinsics and a tag size, the tag pose in the camera's optical frame.
-#include <google/protobuf/util/json_util.h>
-
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -15,6 +13,7 @@
 
 #include "artag_extrinsics.pb.h"
 #include "cli.h"
+#include "json_print.h"
 #include "proxfusion/artag_extrinsics/tag_pose.h"
 #include "proxfusion/camera_capture/replay.h"
 
@@ -88,7 +87,7 @@ int run_detect_tags(Args args) {
   report.mutable_detector()->set_quad_sigma(settings.quad_sigma);
   report.mutable_detector()->set_decode_sharpening(settings.decode_sharpening);
   report.mutable_detector()->set_max_hamming(static_cast<uint32_t>(settings.max_hamming));
-  report.set_tag_size(tag_size);
+  if (tag_size > 0.0) report.set_tag_size(tag_size);
   report.set_detect_ms(detect_ms);
   for (const auto& d : detections) {
     pb::DetectedTagReport* out = report.add_detections();
@@ -122,13 +121,7 @@ int run_detect_tags(Args args) {
   }
 
   if (json) {
-    google::protobuf::util::JsonPrintOptions options;
-    options.add_whitespace = true;
-    options.always_print_primitive_fields = true;
-    std::string text;
-    const auto status = google::protobuf::util::MessageToJsonString(report, &text, options);
-    if (!status.ok()) throw std::runtime_error("JSON: " + status.ToString());
-    std::cout << text;
+    std::cout << to_json(report);
     return 0;
   }
   std::printf("%s: %dx%d, %d tag(s) of %s in %.1f ms\n", image_path.c_str(), gray.cols, gray.rows,

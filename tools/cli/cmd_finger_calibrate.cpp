@@ -4,8 +4,6 @@
 // sensors from a samples file of readings at known distances, writes the calibration file
 // (FingerCalibrationFile) and prints a FingerCalibrateReport as JSON with the fit residuals.
 // Exit 0 when every sensor was fitted and the file written; 1 otherwise (nothing is written).
-#include <google/protobuf/util/json_util.h>
-
 #include <ctime>
 #include <fstream>
 #include <iostream>
@@ -13,6 +11,7 @@
 
 #include "cli.h"
 #include "finger_sensing.pb.h"
+#include "json_print.h"
 #include "proxfusion/finger_sensing/calibration.h"
 #include "proxfusion/finger_sensing/fit.h"
 
@@ -134,13 +133,7 @@ int run_finger_calibrate(Args args) {
     fs::save_calibration_file(calibration, out_path, header);
   }
   report.set_ok(all_ok);
-  std::string json;
-  google::protobuf::util::JsonPrintOptions print;
-  print.add_whitespace = true;
-  print.always_print_primitive_fields = true;
-  print.preserve_proto_field_names = true;
-  (void)google::protobuf::util::MessageToJsonString(report, &json, print);
-  std::cout << json;
+  std::cout << to_json(report);
   if (!all_ok) std::cerr << "proxfusion finger-calibrate: some sensors could not be fitted; nothing written\n";
   return all_ok ? 0 : 1;
 }

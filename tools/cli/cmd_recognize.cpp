@@ -3,12 +3,11 @@
 // Finds the instances of one PCD model in a whole PCD scene, in the scene's own frame: each with
 // its pose (translation, quaternion) and the correspondences supporting it. The model is
 // described like a library model (the recipe's feature defaults), the scene at --scene-spacing.
-#include <google/protobuf/util/json_util.h>
-
 #include <chrono>
 #include <iostream>
 
 #include "cli.h"
+#include "json_print.h"
 #include "perception.pb.h"
 #include "proxfusion/common/config.h"
 #include "proxfusion/perception/pcd_io.h"
@@ -87,12 +86,7 @@ int run_recognize(Args args) {
     perception::fill_instance_report(instance, report.add_instance());
   report.set_milliseconds(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
   if (json) {
-    google::protobuf::util::JsonPrintOptions options;
-    options.add_whitespace = true;
-    options.preserve_proto_field_names = true;
-    std::string text;
-    if (!google::protobuf::util::MessageToJsonString(report, &text, options).ok()) return 1;
-    std::cout << text;
+    std::cout << to_json(report);
   } else {
     std::cout << report.model_keypoints() << " model keypoints, " << report.scene_keypoints() << " scene keypoints, "
               << report.correspondences() << " correspondences, " << instances.size() << " instance(s), "

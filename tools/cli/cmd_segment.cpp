@@ -3,12 +3,11 @@
 // Runs perception's pipeline on one PCD cloud, in the cloud's own frame: the table plane
 // (coefficients, inlier count) and every object (centroid, points, axis-aligned extent, label and
 // confidence when recognised, handle result for models with a handle).
-#include <google/protobuf/util/json_util.h>
-
 #include <fstream>
 #include <iostream>
 
 #include "cli.h"
+#include "json_print.h"
 #include "perception.pb.h"
 #include "proxfusion/common/config.h"
 #include "proxfusion/perception/pcd_io.h"
@@ -60,12 +59,7 @@ int run_segment(Args args) {
   report.set_height(cloud.height);
   perception::fill_segment_report(frame, &report);
   if (json) {
-    google::protobuf::util::JsonPrintOptions options;
-    options.add_whitespace = true;
-    options.preserve_proto_field_names = true;
-    std::string text;
-    if (!google::protobuf::util::MessageToJsonString(report, &text, options).ok()) return 1;
-    std::cout << text;
+    std::cout << to_json(report);
   } else {
     std::cout << args[0] << ": " << cloud.width << " x " << cloud.height << ", " << report.finite_points()
               << " finite points, " << frame.timings.total_ms << " ms\n";

@@ -1,6 +1,5 @@
 // `proxfusion detect-tags` as a user runs it: the real binary, its JSON parsed back into the
 // report message.
-#include <google/protobuf/util/json_util.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -10,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "artag_extrinsics.pb.h"
+#include "json_print.h"
 #include "proxfusion/artag_extrinsics/testing/tag_render.h"
 
 namespace proxfusion::artag_extrinsics {
@@ -30,7 +30,8 @@ int run(const std::string& arguments, std::string* out) {
 
 pb::DetectTagsReport parse(const std::string& json) {
   pb::DetectTagsReport report;
-  EXPECT_TRUE(google::protobuf::util::JsonStringToMessage(json, &report).ok()) << json;
+  std::string error;
+  EXPECT_TRUE(cli::from_json(json, &report, &error)) << error << "\n" << json;
   return report;
 }
 

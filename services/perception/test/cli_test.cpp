@@ -1,12 +1,13 @@
 // The perception commands of the `proxfusion` CLI, run as a user runs them; their JSON is read
 // back through the report messages it was written from.
-#include <google/protobuf/util/json_util.h>
 #include <gtest/gtest.h>
 
 #include <array>
+#include <cctype>
 #include <cstdio>
 #include <fstream>
 
+#include "json_print.h"
 #include "perception.pb.h"
 #include "proxfusion/perception/model_library.h"
 
@@ -36,7 +37,8 @@ CommandResult run(const std::string& arguments) {
 template <class Message>
 Message parse(const std::string& json) {
   Message message;
-  EXPECT_TRUE(google::protobuf::util::JsonStringToMessage(json, &message).ok()) << json.substr(0, 400);
+  std::string error;
+  EXPECT_TRUE(cli::from_json(json, &message, &error)) << error << "\n" << json.substr(0, 400);
   return message;
 }
 
@@ -44,6 +46,11 @@ TEST(Cli, SegmentPrintsThePlaneAndEveryObjectAsJson) {
   const CommandResult r =
       run("segment " + kData + "milk_cartoon_all_small_clorox.pcd --json --models " + PERCEPTION_MODELS_FILE);
   ASSERT_EQ(r.status, 0) << r.out;
+  // For people and jq: a plural list, counts as numbers.
+  EXPECT_NE(r.out.find("\"objects\": ["), std::string::npos) << r.out.substr(0, 400);
+  const size_t count = r.out.find("\"finite_points\": ");
+  ASSERT_NE(count, std::string::npos) << r.out.substr(0, 400);
+  EXPECT_TRUE(std::isdigit(static_cast<unsigned char>(r.out[count + 17]))) << r.out.substr(count, 40);
   const auto report = parse<pb::SegmentReport>(r.out);
   EXPECT_TRUE(report.plane_found());
   ASSERT_EQ(report.plane().coefficients_size(), 4);
@@ -68,6 +75,7 @@ TEST(Cli, RecognizePrintsEachInstanceWithItsPoseAndSupport) {
   const CommandResult r =
       run("recognize --model " + kData + "milk.pcd --scene " + kData + "milk_cartoon_all_small_clorox.pcd --json");
   ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("\"instances\": ["), std::string::npos) << r.out.substr(0, 400);
   const auto report = parse<pb::RecognizeReport>(r.out);
   ASSERT_EQ(report.instance_size(), 1);
   const pb::InstanceReport& milk = report.instance(0);
