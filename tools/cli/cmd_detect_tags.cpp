@@ -23,25 +23,46 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: proxfusion detect-tags IMAGE [--camera-info FILE | --fx F --fy F --cx C --cy C] [--tag-size M]\n"
-    "                              [--family F] [--quad-decimate D] [--no-refine-edges] [--threads N] [--json]\n"
+    "                              [--settings photo|frame] [--family F] [--quad-decimate D]\n"
+    "                              [--refine-edges | --no-refine-edges] [--threads N] [--json]\n"
     "  AprilTag detections of one image file (ids, corners in pixels, decision margin); their poses in the\n"
-    "  camera's optical frame with intrinsics and a tag size (m)\n";
+    "  camera's optical frame with intrinsics and a tag size (m).\n"
+    "  --settings photo (default): quad_decimate 1, refine_edges off, the settings of the library's own\n"
+    "  regression test: every tag it finds in a still photo. --settings frame: the artag_extrinsics\n"
+    "  service's frame-rate defaults (quad_decimate 1.5, refine_edges on; 4 ms instead of 20 ms per\n"
+    "  640x480 frame, but small tags of a photo are missed). --quad-decimate and --[no-]refine-edges\n"
+    "  override either.\n";
+
+// The settings a still photo is detected with: the library test's (libapriltag test/test_detection.c)
+// find 47 of the 47 tags of the reference photos of /work/shared/data/apriltag; the service's
+// frame-rate defaults (quad_decimate 1.5) find 41.
+artag_extrinsics::DetectorSettings photo_settings() {
+  artag_extrinsics::DetectorSettings settings;
+  settings.quad_decimate = 1.0;
+  settings.refine_edges = false;
+  return settings;
+}
 
 constexpr double kMaxPixels = 1e6;  // focal lengths and principal points, px
 
 int run_detect_tags(Args args) {
   const bool json = take_flag(args, "--json");
   const bool no_refine = take_flag(args, "--no-refine-edges");
+  const bool refine = take_flag(args, "--refine-edges");
+  if (refine && no_refine) throw UsageError("give --refine-edges or --no-refine-edges, not both");
+  const std::string preset = take_option(args, "--settings", "photo");
+  if (preset != "photo" && preset != "frame") throw UsageError("--settings is photo or frame (got '" + preset + "')");
   const std::string info_file = take_option(args, "--camera-info", "");
   const std::string fx = take_option(args, "--fx", ""), fy = take_option(args, "--fy", "");
   const std::string cx = take_option(args, "--cx", ""), cy = take_option(args, "--cy", "");
   const std::string tag_size_text = take_option(args, "--tag-size", "");
-  artag_extrinsics::DetectorSettings settings;
+  artag_extrinsics::DetectorSettings settings =
+      preset == "photo" ? photo_settings() : artag_extrinsics::DetectorSettings{};
   settings.family = take_option(args, "--family", settings.family);
   const std::string decimate_text = take_option(args, "--quad-decimate", "");
   if (!decimate_text.empty()) settings.quad_decimate = to_number("--quad-decimate", decimate_text, 1.0, 8.0);
   settings.threads = static_cast<int>(to_integer("--threads", take_option(args, "--threads", "1"), 1, 64));
-  settings.refine_edges = !no_refine;
+  if (refine || no_refine) settings.refine_edges = refine;
   expect_positional(args, 1, "IMAGE");
   const std::string image_path = args[0];
 
@@ -126,6 +147,11 @@ int run_detect_tags(Args args) {
   }
   std::printf("%s: %dx%d, %d tag(s) of %s in %.1f ms\n", image_path.c_str(), gray.cols, gray.rows,
               report.detections_size(), settings.family.c_str(), detect_ms);
+  std::printf("settings: %s, quad_decimate %g, refine_edges %s%s\n", preset.c_str(), settings.quad_decimate,
+              settings.refine_edges ? "on" : "off",
+              preset == "photo"
+                  ? " (a still photo at full resolution; the service's frame-rate defaults: --settings frame)"
+                  : " (the service's frame-rate defaults; small tags of a photo may be missed)");
   for (const auto& d : report.detections()) {
     std::printf("id %d  margin %.1f  corners", d.id(), d.decision_margin());
     for (const auto& c : d.corners()) std::printf(" (%.2f %.2f)", c.x(), c.y());

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <utility>
 
 #include "artag_extrinsics.pb.h"
 #include "json_print.h"
@@ -86,6 +87,31 @@ TEST(DetectTagsCli, GivesThePoseWithIntrinsicsFromACameraInfoFileAndATagSize) {
   EXPECT_NE(out.find("id 0"), std::string::npos) << out;
   EXPECT_NE(out.find(" t ("), std::string::npos) << out;
   std::system(("rm -rf '" + dir + "'").c_str());
+}
+
+// A still photo: by default every tag the library's own test finds (47 of 47 in the three
+// reference photos); the service's frame-rate settings, asked for, find fewer.
+TEST(DetectTagsCli, FindsEveryTagOfTheReferencePhotosWithItsPhotoSettings) {
+  const std::string dir = std::string(PROXFUSION_SHARED_DATA_DIR) + "/apriltag/";
+  const std::pair<const char*, int> photos[] = {
+      {"33369213973_9d9bb4cc96_c", 12}, {"34085369442_304b6bafd9_c", 25}, {"34139872896_defdb2f8d9_c", 10}};
+  int frame_total = 0;
+  for (const auto& [name, expected] : photos) {
+    std::string out;
+    ASSERT_EQ(run(dir + name + ".jpg --json", &out), 0);
+    const pb::DetectTagsReport report = parse(out);
+    EXPECT_EQ(report.detections_size(), expected) << name;
+    EXPECT_DOUBLE_EQ(report.detector().quad_decimate(), 1.0);
+    EXPECT_FALSE(report.detector().refine_edges());
+    ASSERT_EQ(run(dir + name + ".jpg --settings frame --json", &out), 0);
+    const pb::DetectTagsReport frame = parse(out);
+    EXPECT_DOUBLE_EQ(frame.detector().quad_decimate(), 1.5);
+    frame_total += frame.detections_size();
+  }
+  EXPECT_LT(frame_total, 47);
+  std::string out;
+  ASSERT_EQ(run(dir + photos[0].first + ".jpg", &out), 0);
+  EXPECT_NE(out.find("settings: photo, quad_decimate 1, refine_edges off"), std::string::npos) << out;
 }
 
 TEST(DetectTagsCli, RefusesHalfGivenIntrinsicsAnUnknownFamilyAndAMissingImage) {
