@@ -7,10 +7,17 @@
 #
 # Warnings come from one interface target, `proxfusion_warnings`; generated code does not use it.
 
+# Third-party headers come in as system headers (imported targets, SYSTEM include folders,
+# generated code), so these warnings are the project's own. PROXFUSION_WARNINGS_AS_ERRORS makes
+# them errors; tools/test.sh turns it on when CI is set (a clean build prints none).
 add_library(proxfusion_warnings INTERFACE)
 target_compile_options(proxfusion_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wnon-virtual-dtor -Woverloaded-virtual -Wcast-align
   -Wno-unused-parameter)
+option(PROXFUSION_WARNINGS_AS_ERRORS "Make the project's own compiler warnings errors (CI)" OFF)
+if(PROXFUSION_WARNINGS_AS_ERRORS)
+  target_compile_options(proxfusion_warnings INTERFACE -Werror)
+endif()
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
 

@@ -48,8 +48,9 @@ proxfusion_generate_type_registry(
   SOURCE_VAR registry_source)
 
 add_library(proxfusion_idl STATIC ${idl_generated} ${registry_source} src/type_registry.cpp)
-target_include_directories(proxfusion_idl PUBLIC
-  "${idl_out}" "${CMAKE_BINARY_DIR}/generated/idl_registry" "${CMAKE_CURRENT_SOURCE_DIR}/include")
+# Generated headers are included as system headers: the project's warnings are about its own code.
+target_include_directories(proxfusion_idl SYSTEM PUBLIC "${idl_out}" "${CMAKE_BINARY_DIR}/generated/idl_registry")
+target_include_directories(proxfusion_idl PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(proxfusion_idl PUBLIC fastcdr fastrtps)
 set_target_properties(proxfusion_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # Generated code is not ours to warn about.
@@ -79,11 +80,11 @@ endforeach()
 # can link all objects, not only those a static archive would pull in.
 add_library(proxfusion_proto_objects OBJECT ${proto_sources})
 target_link_libraries(proxfusion_proto_objects PUBLIC protobuf::libprotobuf)
-target_include_directories(proxfusion_proto_objects PUBLIC "${proto_out}")
+target_include_directories(proxfusion_proto_objects SYSTEM PUBLIC "${proto_out}")
 set_target_properties(proxfusion_proto_objects PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_compile_options(proxfusion_proto_objects PRIVATE -w)
 add_library(proxfusion_proto STATIC $<TARGET_OBJECTS:proxfusion_proto_objects>)
 target_link_libraries(proxfusion_proto PUBLIC protobuf::libprotobuf)
-target_include_directories(proxfusion_proto PUBLIC "${proto_out}")
+target_include_directories(proxfusion_proto SYSTEM PUBLIC "${proto_out}")
 # Where the .proto files are, for tools that print schemas.
 set(PROXFUSION_PROTO_DIR "${CMAKE_CURRENT_SOURCE_DIR}/proto" CACHE INTERNAL "Protobuf schema folder")

@@ -5,6 +5,11 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./tools/setup.sh
-./tools/build.sh
+if [ -n "${CI:-}" ]; then
+  # In CI a warning of the project's own code fails the build (a clean build has none).
+  ./tools/build.sh -DPROXFUSION_WARNINGS_AS_ERRORS=ON
+else
+  ./tools/build.sh
+fi
 BUILD_DIR="${BUILD_DIR:-build}"
 ctest --test-dir "$BUILD_DIR" --output-on-failure --timeout 600 "$@"

@@ -18,9 +18,9 @@ proxfusion_add_library(camera_capture_core
   PUBLIC_LINK proxfusion_common opencv_core
   PRIVATE_LINK opencv_imgproc opencv_imgcodecs proxfusion_proto pcl_io pcl_common
   PUBLIC_INCLUDE "${CMAKE_CURRENT_SOURCE_DIR}/core/include")
-target_include_directories(camera_capture_core PRIVATE ${PCL_INCLUDE_DIRS})
+target_include_directories(camera_capture_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 if(camera_capture_has_openni2)
-  target_include_directories(camera_capture_core PRIVATE "${OPENNI2_INCLUDE_DIR}")
+  target_include_directories(camera_capture_core SYSTEM PRIVATE "${OPENNI2_INCLUDE_DIR}")
   target_link_libraries(camera_capture_core PRIVATE "${OPENNI2_LIBRARY}")
   target_compile_definitions(camera_capture_core PUBLIC PROXFUSION_HAVE_OPENNI2=1)
 endif()

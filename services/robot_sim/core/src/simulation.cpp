@@ -465,7 +465,7 @@ std::vector<std::optional<RayReturn>> Simulation::cast_sensor(int sensor) const 
     plane(world_.table.top_z, world_.table.reflectivity, true);
     plane(world_.table.floor_z, 0.5, false);
     // The other finger (the inner sensors see its pad when nothing is between).
-    Vector3 n;
+    Vector3 n = Vector3::UnitZ();  // set by ray_box when it hits
     const auto t = ray_box(boxes[1 - own].X_BaseFinger, boxes[1 - own].half, origin, d, &n);
     if (t && *t < best) {
       best = *t;
