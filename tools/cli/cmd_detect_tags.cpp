@@ -3,17 +3,17 @@
 // Runs the detector of artag_extrinsics on one image file and prints every detection: id, the
 // four corners in pixels (libapriltag's order and pixel convention), the decision margin and,
 // with intrinsics and a tag size, the tag pose in the camera's optical frame.
-#include <google/protobuf/util/json_util.h>
-
 #include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <memory>
 #include <opencv2/imgcodecs.hpp>
 #include <optional>
 #include <stdexcept>
 
 #include "artag_extrinsics.pb.h"
 #include "cli.h"
+#include "json_print.h"
 #include "proxfusion/artag_extrinsics/tag_pose.h"
 #include "proxfusion/camera_capture/replay.h"
 #include "proxfusion/common/proto_geometry.h"
@@ -24,60 +24,78 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: proxfusion detect-tags IMAGE [--camera-info FILE | --fx F --fy F --cx C --cy C] [--tag-size M]\n"
-    "                              [--family F] [--quad-decimate D] [--no-refine-edges] [--threads N] [--json]\n";
+    "                              [--settings photo|frame] [--family F] [--quad-decimate D]\n"
+    "                              [--refine-edges | --no-refine-edges] [--threads N] [--json]\n"
+    "  AprilTag detections of one image file (ids, corners in pixels, decision margin); their poses in the\n"
+    "  camera's optical frame with intrinsics and a tag size (m).\n"
+    "  --settings photo (default): quad_decimate 1, refine_edges off, the settings of the library's own\n"
+    "  regression test: every tag it finds in a still photo. --settings frame: the artag_extrinsics\n"
+    "  service's frame-rate defaults (quad_decimate 1.5, refine_edges on; 4 ms instead of 20 ms per\n"
+    "  640x480 frame, but small tags of a photo are missed). --quad-decimate and --[no-]refine-edges\n"
+    "  override either.\n";
 
-double number(const std::string& name, const std::string& text) {
-  try {
-    size_t used = 0;
-    const double value = std::stod(text, &used);
-    if (used == text.size()) return value;
-  } catch (const std::exception&) {
-  }
-  throw std::invalid_argument(name + " needs a number (got '" + text + "')");
+// The settings a still photo is detected with: the library test's (libapriltag test/test_detection.c)
+// find 47 of the 47 tags of the reference photos of /work/shared/data/apriltag; the service's
+// frame-rate defaults (quad_decimate 1.5) find 41.
+artag_extrinsics::DetectorSettings photo_settings() {
+  artag_extrinsics::DetectorSettings settings;
+  settings.quad_decimate = 1.0;
+  settings.refine_edges = false;
+  return settings;
 }
 
-}  // namespace
+constexpr double kMaxPixels = 1e6;  // focal lengths and principal points, px
 
 int run_detect_tags(Args args) {
   const bool json = take_flag(args, "--json");
   const bool no_refine = take_flag(args, "--no-refine-edges");
+  const bool refine = take_flag(args, "--refine-edges");
+  if (refine && no_refine) throw UsageError("give --refine-edges or --no-refine-edges, not both");
+  const std::string preset = take_option(args, "--settings", "photo");
+  if (preset != "photo" && preset != "frame") throw UsageError("--settings is photo or frame (got '" + preset + "')");
   const std::string info_file = take_option(args, "--camera-info", "");
   const std::string fx = take_option(args, "--fx", ""), fy = take_option(args, "--fy", "");
   const std::string cx = take_option(args, "--cx", ""), cy = take_option(args, "--cy", "");
   const std::string tag_size_text = take_option(args, "--tag-size", "");
-  artag_extrinsics::DetectorSettings settings;
+  artag_extrinsics::DetectorSettings settings =
+      preset == "photo" ? photo_settings() : artag_extrinsics::DetectorSettings{};
   settings.family = take_option(args, "--family", settings.family);
-  settings.quad_decimate =
-      number("--quad-decimate", take_option(args, "--quad-decimate", std::to_string(settings.quad_decimate)));
-  settings.threads = static_cast<int>(number("--threads", take_option(args, "--threads", "1")));
-  settings.refine_edges = !no_refine;
-  if (args.size() != 1 || args[0].rfind("--", 0) == 0) {
-    std::cerr << kUsage;
-    return 2;
-  }
+  const std::string decimate_text = take_option(args, "--quad-decimate", "");
+  if (!decimate_text.empty()) settings.quad_decimate = to_number("--quad-decimate", decimate_text, 1.0, 8.0);
+  settings.threads = static_cast<int>(to_integer("--threads", take_option(args, "--threads", "1"), 1, 64));
+  if (refine || no_refine) settings.refine_edges = refine;
+  expect_positional(args, 1, "IMAGE");
   const std::string image_path = args[0];
 
   std::optional<artag_extrinsics::PinholeCamera> camera;
   const int given = !fx.empty() + !fy.empty() + !cx.empty() + !cy.empty();
-  if (!info_file.empty() && given > 0)
-    throw std::invalid_argument("give --camera-info or --fx --fy --cx --cy, not both");
-  if (given > 0 && given < 4) throw std::invalid_argument("--fx, --fy, --cx and --cy go together");
+  if (!info_file.empty() && given > 0) throw UsageError("give --camera-info or --fx --fy --cx --cy, not both");
+  if (given > 0 && given < 4) throw UsageError("--fx, --fy, --cx and --cy go together");
+  const double tag_size = tag_size_text.empty() ? 0.0 : to_number("--tag-size", tag_size_text, 1e-4, 10.0);
   if (given == 4) {
-    camera = artag_extrinsics::PinholeCamera{
-        number("--fx", fx), number("--fy", fy), number("--cx", cx), number("--cy", cy), {}};
-    if (!(camera->fx > 0.0) || !(camera->fy > 0.0)) throw std::invalid_argument("--fx and --fy must be positive");
-  } else if (!info_file.empty()) {
+    camera = artag_extrinsics::PinholeCamera{to_number("--fx", fx, 1e-3, kMaxPixels),
+                                             to_number("--fy", fy, 1e-3, kMaxPixels),
+                                             to_number("--cx", cx, -kMaxPixels, kMaxPixels),
+                                             to_number("--cy", cy, -kMaxPixels, kMaxPixels),
+                                             {}};
+  }
+  std::unique_ptr<artag_extrinsics::TagDetector> detector;
+  try {
+    detector = std::make_unique<artag_extrinsics::TagDetector>(settings);
+  } catch (const std::invalid_argument& error) {
+    throw UsageError(error.what());  // an unknown --family
+  }
+  if (!info_file.empty()) {
+    check_readable_file(info_file);
     const camera_capture::Intrinsics k = camera_capture::read_camera_info_json(info_file);
     camera = artag_extrinsics::PinholeCamera{k.fx, k.fy, k.cx, k.cy, k.d};
   }
-  const double tag_size = tag_size_text.empty() ? 0.0 : number("--tag-size", tag_size_text);
-  if (!tag_size_text.empty() && !(tag_size > 0.0)) throw std::invalid_argument("--tag-size must be positive (m)");
 
+  check_readable_file(image_path);
   const cv::Mat gray = cv::imread(image_path, cv::IMREAD_GRAYSCALE);
-  if (gray.empty()) throw std::runtime_error(image_path + ": cannot read as an image");
-  artag_extrinsics::TagDetector detector(settings);
+  if (gray.empty()) throw std::runtime_error(image_path + ": cannot read as an image (not one, or damaged)");
   const auto start = std::chrono::steady_clock::now();
-  const std::vector<artag_extrinsics::TagDetection> detections = detector.detect(gray);
+  const std::vector<artag_extrinsics::TagDetection> detections = detector->detect(gray);
   const double detect_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
 
   pb::DetectTagsReport report;
@@ -91,7 +109,7 @@ int run_detect_tags(Args args) {
   report.mutable_detector()->set_quad_sigma(settings.quad_sigma);
   report.mutable_detector()->set_decode_sharpening(settings.decode_sharpening);
   report.mutable_detector()->set_max_hamming(static_cast<uint32_t>(settings.max_hamming));
-  report.set_tag_size(tag_size);
+  if (tag_size > 0.0) report.set_tag_size(tag_size);
   report.set_detect_ms(detect_ms);
   for (const auto& d : detections) {
     pb::DetectedTagReport* out = report.add_detections();
@@ -117,17 +135,16 @@ int run_detect_tags(Args args) {
   }
 
   if (json) {
-    google::protobuf::util::JsonPrintOptions options;
-    options.add_whitespace = true;
-    options.always_print_primitive_fields = true;
-    std::string text;
-    const auto status = google::protobuf::util::MessageToJsonString(report, &text, options);
-    if (!status.ok()) throw std::runtime_error("JSON: " + status.ToString());
-    std::cout << text;
+    std::cout << to_json(report);
     return 0;
   }
   std::printf("%s: %dx%d, %d tag(s) of %s in %.1f ms\n", image_path.c_str(), gray.cols, gray.rows,
               report.detections_size(), settings.family.c_str(), detect_ms);
+  std::printf("settings: %s, quad_decimate %g, refine_edges %s%s\n", preset.c_str(), settings.quad_decimate,
+              settings.refine_edges ? "on" : "off",
+              preset == "photo"
+                  ? " (a still photo at full resolution; the service's frame-rate defaults: --settings frame)"
+                  : " (the service's frame-rate defaults; small tags of a photo may be missed)");
   for (const auto& d : report.detections()) {
     std::printf("id %d  margin %.1f  corners", d.id(), d.decision_margin());
     for (const auto& c : d.corners()) std::printf(" (%.2f %.2f)", c.x(), c.y());
@@ -141,5 +158,11 @@ int run_detect_tags(Args args) {
   }
   return 0;
 }
+
+}  // namespace
+
+const Command kDetectTagsCommand = {"detect-tags",
+                                    "detect AprilTags in an image file (ids, corners, margin, pose with intrinsics)",
+                                    kUsage, run_detect_tags};
 
 }  // namespace proxfusion::cli

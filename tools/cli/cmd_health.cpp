@@ -76,6 +76,12 @@ int health_from_dir(const std::string& dir, const std::string& service, const st
   return 1;
 }
 
+constexpr const char* kUsage =
+    "usage: proxfusion health SERVICE [--instance NAME] [--timeout SECONDS] [--max-age SECONDS] [--dir DIR]\n"
+    "                         [--domain N] [--profile NAME] [--profiles FILE]\n"
+    "  the service's latest heartbeat; exit 0 when it says OK or WARN, 1 when ERROR, stale (older than\n"
+    "  --max-age) or none in time; --dir (or PROXFUSION_HEALTH_DIR) reads a health monitor's files\n";
+
 }  // namespace
 
 // proxfusion-probe monitor --dir DIR [DDS options]: one long-lived participant that hears every
@@ -109,8 +115,9 @@ int run_health_monitor(Args args) {
 
 int run_health(Args args) {
   const std::string instance = take_option(args, "--instance", "");
-  const double timeout_s = std::stod(take_option(args, "--timeout", "5"));
-  const double max_age_s = std::stod(take_option(args, "--max-age", "0"));
+  const std::string timeout_text = take_option(args, "--timeout", "5");
+  const std::chrono::milliseconds timeout = to_duration("--timeout", timeout_text);
+  const double max_age_s = to_number("--max-age", take_option(args, "--max-age", "0"), 0.0, 86400.0);
   const char* dir_env = std::getenv("PROXFUSION_HEALTH_DIR");
   const std::string dir = take_option(args, "--dir", dir_env ? dir_env : "");
   if (!dir.empty() && args.size() == 1) {
@@ -120,13 +127,7 @@ int run_health(Args args) {
     }
   }
   DdsOptions options = take_dds_options(args, "proxfusion-cli/health");
-
-  if (args.size() != 1) {
-    std::cerr
-        << "usage: proxfusion health SERVICE [--instance NAME] [--timeout SECONDS] [--max-age SECONDS] [--domain N]"
-           " [--profile NAME]\n";
-    return 2;
-  }
+  expect_positional(args, 1, "SERVICE");
   const std::string service = args[0];
   Executor executor;
   Diagnostics diagnostics;
@@ -145,11 +146,10 @@ int run_health(Args args) {
         }
         found = d;
       });
-  executor.spin_until([&] { return found.has_value(); },
-                      std::chrono::milliseconds(static_cast<int64_t>(timeout_s * 1000)));
+  executor.spin_until([&] { return found.has_value(); }, timeout);
   if (!found) {
     std::cout << service << ": no " << (stale_seen ? "fresh " : "") << "heartbeat on domain " << options.domain_id
-              << " within " << timeout_s << " s" << (stale_seen ? " (only stale ones: the service is wedged)" : "")
+              << " within " << timeout_text << " s" << (stale_seen ? " (only stale ones: the service is wedged)" : "")
               << "\n";
     return 1;
   }
@@ -160,5 +160,7 @@ int run_health(Args args) {
   for (const auto& c : found->counters()) std::cout << "  " << c.name() << ": " << c.value() << "\n";
   return healthy(health) ? 0 : 1;
 }
+
+const Command kHealthCommand = {"health", "check a service's heartbeat (exit 0 when OK or WARN)", kUsage, run_health};
 
 }  // namespace proxfusion::cli

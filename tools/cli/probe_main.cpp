@@ -21,8 +21,8 @@ int main(int argc, char** argv) {
   proxfusion::cli::Args args(argv + std::min(argc, 2), argv + argc);
   stop_signal.on_stop([] { std::_Exit(130); });
   try {
-    if (name == "health") return proxfusion::cli::run_health(args);
-    if (name == "shm-clean") return proxfusion::cli::run_shm_clean(args);
+    if (name == "health") return proxfusion::cli::run_command(proxfusion::cli::kHealthCommand, args);
+    if (name == "shm-clean") return proxfusion::cli::run_command(proxfusion::cli::kShmCleanCommand, args);
     if (name == "monitor") return proxfusion::cli::run_health_monitor(args);
   } catch (const std::exception& error) {
     std::cerr << "proxfusion-probe " << name << ": " << error.what() << "\n";
