@@ -40,8 +40,8 @@ if(PROXFUSION_BUILD_TESTS)
     LINK camera_capture_core opencv_imgcodecs opencv_imgproc
     LABELS unit)
   proxfusion_add_test(camera_capture_adapter_test
-    SOURCES test/camera_capture_adapter_test.cpp
-    LINK camera_capture_adapter opencv_imgcodecs
+    SOURCES test/camera_capture_adapter_test.cpp test/settings_defaults_test.cpp
+    LINK camera_capture_adapter opencv_imgcodecs proxfusion_proto
     LABELS unit)
   proxfusion_add_test(camera_capture_service_test
     SOURCES test/camera_capture_service_test.cpp

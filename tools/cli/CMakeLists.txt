@@ -25,6 +25,7 @@ proxfusion_add_service(proxfusion-probe
   SOURCES probe_main.cpp cli_common.cpp cmd_health.cpp cmd_shm_clean.cpp
   LINK proxfusion_dds)
 target_compile_definitions(proxfusion-probe PRIVATE
+  PROXFUSION_SOURCE_DIR="${PROXFUSION_SOURCE_DIR}"
   PROXFUSION_DEFAULT_PROFILES_FILE="${PROXFUSION_SOURCE_DIR}/deploy/dds/profiles.xml")
 
 # Bad input at every command (issue 16): one executable, one ctest per command (cli_<Suite>),
