@@ -124,9 +124,11 @@ services:
     <<: *service
     build: { <<: *build, target: coordinator }
     image: proxfusion/coordinator
-    # The experiment ends (exit 0) and is not run again; a crash restarts it, and it resumes
-    # with the first unfinished seed from its persisted progress.
+    # The experiment ends (exit 0, also with failed seeds: coordinator.compose.textproto) and is
+    # not run again; a crash restarts it, and it resumes with the seed it was on from its
+    # persisted progress.
     restart: on-failure
+    command: ["--override", "/opt/proxfusion/deploy/config/coordinator.compose.textproto"]
     depends_on:
       calibration: { condition: service_healthy }
       exploration: { condition: service_healthy }
