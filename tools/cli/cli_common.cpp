@@ -192,7 +192,7 @@ std::string resolve_scene(const std::string& scene) {
 
 DdsOptions take_dds_options(Args& args, const std::string& participant_name) {
   DdsOptions options;
-  options.log_peers = false;  // a command's output is its answer
+  options.log_peers = false;            // a command's output is its answer
   options.shm_segment_size = 4u << 20;  // commands write little (see DdsOptions)
   options.participant_profile = "loopback";
 #ifdef PROXFUSION_DEFAULT_PROFILES_FILE

@@ -30,7 +30,8 @@ bool healthy(uint8_t health) {
 }
 
 StampNs stamp_of(const proxfusion_msgs::msg::ServiceDiagnostics& d) {
-  return static_cast<StampNs>(d.header().stamp().sec()) * 1000000000 + static_cast<StampNs>(d.header().stamp().nanosec());
+  return static_cast<StampNs>(d.header().stamp().sec()) * 1000000000 +
+         static_cast<StampNs>(d.header().stamp().nanosec());
 }
 
 // One file per instance in the monitor's folder: "service@instance" (the '/' of the instance
@@ -53,7 +54,8 @@ int health_from_dir(const std::string& dir, const std::string& service, const st
   } else if (DIR* d = opendir(dir.c_str())) {
     while (const dirent* entry = readdir(d)) {
       const std::string name = entry->d_name;
-      if (name.rfind(service + "@", 0) == 0 && name.find(".tmp") == std::string::npos) files.push_back(dir + "/" + name);
+      if (name.rfind(service + "@", 0) == 0 && name.find(".tmp") == std::string::npos)
+        files.push_back(dir + "/" + name);
     }
     closedir(d);
   }
