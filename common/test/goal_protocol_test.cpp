@@ -362,6 +362,12 @@ TEST(GoalProtocol, ARestartedClientIsANewClientAndCancelsItsPredecessorsGoal) {
   Party second_life(bus);
   Client successor(second_life.node, kTopics, client_options());
   EXPECT_NE(successor.session(), predecessor_session);
+  // Before it acts, the successor waits until the predecessor's goal has gone quiet: the
+  // server's keepalive feedback shows it, the successor cancels it, and it ends.
+  const auto settle_start = std::chrono::steady_clock::now();
+  ASSERT_TRUE(successor.settle_predecessors(0.3, 5.0));
+  EXPECT_EQ(gate.stopped, GoalStop::kCancelled) << "settled only once the old goal was stopped";
+  EXPECT_LT(std::chrono::steady_clock::now() - settle_start, 3s);
   const Outcome o = successor.call(goal_with(2), 10.0);
   ASSERT_TRUE(o.succeeded()) << o.message;
   EXPECT_EQ(o.result->pair_count(), 2u) << "the successor got its own goal's result";

@@ -118,6 +118,9 @@ class GoalServer {
     bool on_worker_thread = true;
     size_t replay_depth = 256;  ///< results remembered for repeated goals
     size_t queue_depth = 64;    ///< goals and cancels held for the executor
+    /// While a goal runs, EXECUTING feedback at least this often (s; <= 0: only the handler's),
+    /// so that a client, a restarted one included, learns of a running goal within a period.
+    double keepalive_period_s = 0.5;
   };
 
   GoalServer(Node& node, const GoalTopics& topics, Handlers handlers, Options options)
@@ -174,7 +177,7 @@ class GoalServer {
     std::atomic<bool> running{false};
     std::string active_goal;  // executor thread only
     std::shared_ptr<std::atomic<GoalStop>> stop = std::make_shared<std::atomic<GoalStop>>(GoalStop::kNone);
-    Executor::TimerId watchdog = 0;
+    Executor::TimerId watchdog = 0, keepalive = 0;
     std::thread worker;
     std::mutex mutex;  // guards shutting_down against the worker's last post
     bool shutting_down = false;
@@ -267,6 +270,17 @@ class GoalServer {
         request_stop(*s, GoalStop::kTimedOut);
       });
     }
+    if (s.options.keepalive_period_s > 0.0) {
+      s.keepalive = s.node.executor().every(std::chrono::nanoseconds(from_seconds(s.options.keepalive_period_s)),
+                                            [weak, id] {
+                                              auto s = weak.lock();
+                                              if (!s || !s->running || s->active_goal != id) return;
+                                              Feedback alive;
+                                              alive.goal_id(id);
+                                              alive.status(goal_status::EXECUTING);
+                                              s->feedback_pub.publish(alive);
+                                            });
+    }
     s.worker = std::thread([weak, shared_state = &s, goal] {
       Context context(goal.goal_id(), shared_state->feedback_pub, shared_state->stop);
       Result result = run(*shared_state, goal, context);
@@ -277,6 +291,7 @@ class GoalServer {
         auto s = weak.lock();
         if (!s) return;
         s->node.executor().cancel(s->watchdog);
+        s->node.executor().cancel(s->keepalive);
         remember_and_publish(*s, result);
         s->running = false;
       });
@@ -452,6 +467,29 @@ class GoalClient {
     return outcome;
   }
 
+  /// Blocks until no goal of an earlier session of this client has shown a sign of life for
+  /// `quiet_s` seconds (each one seen is cancelled), at most `timeout_s`. A restarted client calls
+  /// it before it moves anything, so that its predecessor's goal, still running on the server,
+  /// cannot act on the world the new run sets up. Returns false on timeout. Throws
+  /// GoalClientStopped when stopped.
+  bool settle_predecessors(double quiet_s, double timeout_s) {
+    State& s = *state_;
+    const auto start = std::chrono::steady_clock::now();
+    const auto quiet = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(quiet_s));
+    const auto deadline = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                      std::chrono::duration<double>(timeout_s));
+    std::unique_lock<std::mutex> lock(s.mutex);
+    while (true) {
+      if (s.stopped) throw GoalClientStopped();
+      const auto now = std::chrono::steady_clock::now();
+      const auto last = std::max(start, s.last_predecessor_sign);
+      if (now - last >= quiet) return true;
+      if (now >= deadline) return false;
+      s.changed.wait_until(lock, std::min(deadline, last + quiet));
+    }
+  }
+
   /// Asks the server to stop a goal of ours.
   void cancel(const std::string& goal_id) {
     Cancel cancel;
@@ -500,6 +538,7 @@ class GoalClient {
     std::set<std::string> heard;  // ids the server gave feedback on
     std::set<std::string> cancelled_predecessors;
     int predecessors_cancelled = 0;
+    std::chrono::steady_clock::time_point last_predecessor_sign{};
     std::optional<Incarnation> incarnation;
     int server_restarts = 0;
     bool stopped = false;
@@ -516,6 +555,7 @@ class GoalClient {
       s.update([&] {
         first = s.cancelled_predecessors.insert(feedback.goal_id()).second;
         if (first) ++s.predecessors_cancelled;
+        s.last_predecessor_sign = std::chrono::steady_clock::now();
       });
       if (first) {
         PF_LOG(Warn) << "cancelling goal " << feedback.goal_id() << " of an earlier run of " << s.options.client_name;

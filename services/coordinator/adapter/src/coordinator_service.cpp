@@ -126,6 +126,17 @@ class DdsLab : public Lab {
 
   // ---------------------------------------------------------------------------- Lab
   GroundTruth reset_scene(uint32_t seed) override {
+    // A goal an earlier run of the coordinator left running (it was killed mid-goal) must end
+    // before the scene is reset under it: it is cancelled on its first sign of life (the server
+    // sends one every half second while a goal runs), and this waits until it has gone quiet.
+    try {
+      if (!exploration_.settle_predecessors(2.0, e_.goal_timeout_s())) {
+        throw LabError("an earlier run's exploration goal did not stop within " +
+                       std::to_string(static_cast<int>(e_.goal_timeout_s())) + " s");
+      }
+    } catch (const GoalClientStopped&) {
+      throw LabStopped();
+    }
     uint32_t previous_trial = 0;
     {
       std::lock_guard<std::mutex> lock(board_.mutex());
