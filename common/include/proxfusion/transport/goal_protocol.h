@@ -271,15 +271,15 @@ class GoalServer {
       });
     }
     if (s.options.keepalive_period_s > 0.0) {
-      s.keepalive = s.node.executor().every(std::chrono::nanoseconds(from_seconds(s.options.keepalive_period_s)),
-                                            [weak, id] {
-                                              auto s = weak.lock();
-                                              if (!s || !s->running || s->active_goal != id) return;
-                                              Feedback alive;
-                                              alive.goal_id(id);
-                                              alive.status(goal_status::EXECUTING);
-                                              s->feedback_pub.publish(alive);
-                                            });
+      s.keepalive =
+          s.node.executor().every(std::chrono::nanoseconds(from_seconds(s.options.keepalive_period_s)), [weak, id] {
+            auto s = weak.lock();
+            if (!s || !s->running || s->active_goal != id) return;
+            Feedback alive;
+            alive.goal_id(id);
+            alive.status(goal_status::EXECUTING);
+            s->feedback_pub.publish(alive);
+          });
     }
     s.worker = std::thread([weak, shared_state = &s, goal] {
       Context context(goal.goal_id(), shared_state->feedback_pub, shared_state->stop);
@@ -475,8 +475,8 @@ class GoalClient {
   bool settle_predecessors(double quiet_s, double timeout_s) {
     State& s = *state_;
     const auto start = std::chrono::steady_clock::now();
-    const auto quiet = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-        std::chrono::duration<double>(quiet_s));
+    const auto quiet =
+        std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(quiet_s));
     const auto deadline = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                       std::chrono::duration<double>(timeout_s));
     std::unique_lock<std::mutex> lock(s.mutex);
