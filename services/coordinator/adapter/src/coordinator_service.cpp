@@ -72,7 +72,6 @@ class DdsLab : public Lab {
  public:
   DdsLab(ServiceContext& context, const pb::CoordinatorConfig& config)
       : context_(context),
-        config_(config),
         e_(config.scene_calibration()),
         calibration_(context.node,
                      GoalTopics{config.topics().calibration_goal(), config.topics().calibration_feedback(),
@@ -371,7 +370,6 @@ class DdsLab : public Lab {
   }
 
   ServiceContext& context_;
-  const pb::CoordinatorConfig& config_;
   const pb::SceneCalibrationExperiment& e_;
   CalibrationClient calibration_;
   ExplorationClient exploration_;
