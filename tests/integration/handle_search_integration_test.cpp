@@ -18,8 +18,7 @@ namespace {
 using namespace std::chrono_literals;
 namespace ids = proxfusion_msgs::msg;
 
-// The mug scene's gripper (deploy/scenes/mug.textproto), for the services that model the hand.
-const char* kMugGripper = "gripper { finger_length: 0.11 min_width: 0.09 max_width: 0.17 }\n";
+
 
 struct MugChain {
   testing::TestSystem system;
@@ -32,8 +31,8 @@ struct MugChain {
     system.start_service("robot_sim", "robot_sim", "robot_sim.textproto",
                          "camera_enabled: false\nseed: " + std::to_string(seed) + "\nscene: \"" +
                              testing::source_dir() + "/deploy/scenes/mug.textproto\"\n");
-    system.start_service("finger_sensing", "finger_sensing", "finger_sensing.textproto", kMugGripper);
-    system.start_service("exploration", "exploration", "exploration.textproto", kMugGripper);
+    system.start_service("finger_sensing", "finger_sensing", "finger_sensing.textproto");
+    system.start_service("exploration", "exploration", "exploration.textproto");
     auto& node = system.node();
     truth_sub = node.subscribe<ids::SimGroundTruth>("rt/sim/ground_truth", qos::kLatched,
                                                     [this](const ids::SimGroundTruth& t) { truth = t; });

@@ -9,6 +9,7 @@
 
 #include <csignal>
 #include <fstream>
+#include <mutex>
 #include <sstream>
 
 #include "proxfusion/testing/test_system.h"
@@ -23,6 +24,8 @@ namespace ids = proxfusion_msgs::msg;
 
 struct Experiment {
   testing::TestSystem system;
+  // Filled on the DDS listener thread, read on the test's: every access holds `mutex`.
+  mutable std::mutex mutex;
   std::vector<ids::ExperimentProgress> progress;
   std::vector<ids::ExplorationFeedback> exploration_feedback;
   Subscription progress_sub, feedback_sub;
@@ -39,11 +42,18 @@ struct Experiment {
     start_calibration();
     system.start_service("exploration", "exploration", "exploration.textproto");
     progress_sub = system.node().subscribe<ids::ExperimentProgress>(
-        "rt/experiment/progress", qos::kLatched, [this](const ids::ExperimentProgress& p) { progress.push_back(p); },
+        "rt/experiment/progress", qos::kLatched, [this](const ids::ExperimentProgress& p) {
+          std::lock_guard<std::mutex> lock(mutex);
+          progress.push_back(p);
+        },
         SubscribeOptions{1024});
     feedback_sub = system.node().subscribe<ids::ExplorationFeedback>(
         "rt/exploration/feedback", qos::kCommand,
-        [this](const ids::ExplorationFeedback& f) { exploration_feedback.push_back(f); }, SubscribeOptions{1024});
+        [this](const ids::ExplorationFeedback& f) {
+          std::lock_guard<std::mutex> lock(mutex);
+          exploration_feedback.push_back(f);
+        },
+        SubscribeOptions{1024});
     // A config of its own (repeated fields such as seeds append in an --override).
     coordinator_config = system.write_file("coordinator.textproto", R"(
 service { instance: "test" }
@@ -71,6 +81,7 @@ state_dir: ")" + dir + R"(/state"
   }
 
   bool saw(const std::string& phase, uint32_t step, uint32_t seed_index = 0) const {
+    std::lock_guard<std::mutex> lock(mutex);
     for (const auto& p : progress) {
       if (p.phase() == phase && p.step() >= step && p.seed_index() == seed_index) return true;
     }
@@ -135,9 +146,13 @@ TEST(SceneCalibration, KillingTheExplorationServiceMidGoalLeavesTheResultWithinB
   // then kill the exploration service: the goal dies with it, the arm stops where it is.
   ASSERT_TRUE(experiment.system.wait_for([&] { return experiment.saw("measured", 1); }, 240s))
       << experiment.system.logs();
-  const size_t before = experiment.exploration_feedback.size();
+  const size_t before = [&] {
+    std::lock_guard<std::mutex> lock(experiment.mutex);
+    return experiment.exploration_feedback.size();
+  }();
   ASSERT_TRUE(experiment.system.wait_for(
       [&] {
+        std::lock_guard<std::mutex> lock(experiment.mutex);
         for (size_t i = before; i < experiment.exploration_feedback.size(); ++i) {
           if (experiment.exploration_feedback[i].phase() == "descend") return true;
         }
@@ -163,7 +178,10 @@ TEST(SceneCalibration, KillingTheCoordinatorMidSeedStillReportsEverySeed) {
       << experiment.system.logs();
   experiment.system.process("coordinator").send_signal(SIGKILL);
   ASSERT_TRUE(experiment.system.process("coordinator").wait_for_exit(5s));
-  experiment.progress.clear();
+  {
+    std::lock_guard<std::mutex> lock(experiment.mutex);
+    experiment.progress.clear();
+  }
   experiment.start_coordinator();
   const pb::SceneCalibrationReport report = experiment.finish();
   expect_calibration_helped(report);
@@ -171,7 +189,10 @@ TEST(SceneCalibration, KillingTheCoordinatorMidSeedStillReportsEverySeed) {
   EXPECT_EQ(report.runs(0).seed(), 7u);
   EXPECT_EQ(report.runs(1).seed(), 8u);
   EXPECT_EQ(report.runs(1).attempts(), 2u) << "the try the first coordinator died in counts";
-  EXPECT_TRUE(experiment.saw("skipped", 0, 0)) << "seed 7 was not run again";
+  // From the report, not the progress topic: progress is latched with depth 1, so a subscriber
+  // that matches the new coordinator late sees only its latest line, never the "skipped" one.
+  EXPECT_TRUE(report.runs(0).carried_over()) << "seed 7 was not carried over from the state file";
+  EXPECT_FALSE(report.runs(1).carried_over());
 }
 
 }  // namespace

@@ -214,6 +214,8 @@ TEST(SceneCalibration, ARestartResumesWithTheSeedItWasOnAndCountsTheTry) {
   EXPECT_EQ(report.runs(0).seed(), 1u);
   EXPECT_EQ(report.runs(1).seed(), 2u);
   EXPECT_EQ(report.runs(1).attempts(), 2u) << "the try the first life died in counts";
+  EXPECT_TRUE(report.runs(0).carried_over());
+  EXPECT_FALSE(report.runs(1).carried_over());
   EXPECT_EQ(second.resets, 2) << "seeds 2 and 3 only";
   EXPECT_EQ(report.seeds_completed(), 3u);
   pb::ExperimentState left;

@@ -82,9 +82,6 @@ struct IdealCup {
 class CupHand : public Hand {
  public:
   explicit CupHand(const IdealCup& cup) : cup_(cup) {
-    geometry_.finger_length = 0.11;
-    geometry_.min_width = 0.09;
-    geometry_.max_width = 0.17;
   }
   MotionOutcome move_to(const Isometry3& X, double) override {
     if (stop_after_ && ++moves_ > *stop_after_) throw BehaviourStopped(BehaviourStopped::Why::kCancelled, "cancelled");

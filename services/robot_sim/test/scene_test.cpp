@@ -74,6 +74,24 @@ TEST(SceneFile, TheSameSeedGivesTheSameLayoutAndAnotherSeedAnother) {
   EXPECT_FALSE(a.tag.X_WristTag_true.isApprox(c.tag.X_WristTag_true));
 }
 
+TEST(SceneFile, TheMugSceneHasTheCubesRobotSoACalibrationOnTheCubesHoldsForTheMug) {
+  // The main job calibrates on the cubes, then switches to the mug with the same seed.
+  for (uint32_t seed : {1u, 5u}) {
+    const World cubes = testing::load_world("cubes", seed), mug = testing::load_world("mug", seed);
+    EXPECT_TRUE(cubes.tag.X_WristTag_true.isApprox(mug.tag.X_WristTag_true, 1e-12)) << "seed " << seed;
+    EXPECT_TRUE(cubes.tag.X_WristTag_nominal.isApprox(mug.tag.X_WristTag_nominal, 1e-12));
+    EXPECT_TRUE(cubes.X_BaseCamera.isApprox(mug.X_BaseCamera, 1e-12));
+    EXPECT_EQ(cubes.intrinsics.fx, mug.intrinsics.fx);
+    const auto& a = cubes.robot.gripper;
+    const auto& b = mug.robot.gripper;
+    EXPECT_EQ(a.finger_length, b.finger_length);
+    EXPECT_EQ(a.min_width, b.min_width);
+    EXPECT_EQ(a.max_width, b.max_width);
+    EXPECT_TRUE(cubes.robot.home_position.isApprox(mug.robot.home_position));
+    EXPECT_EQ(cubes.robot.home_width, mug.robot.home_width);
+  }
+}
+
 TEST(SceneFile, CubesRestOnTheTableAndAreSpacedForTheGripper) {
   const World world = testing::load_world("cubes", 2);
   for (size_t i = 0; i < world.objects.size(); ++i) {

@@ -30,7 +30,7 @@ struct GripperGeometry {
   double finger_thickness = 0.012;     ///< pad surface to outer face (m)
   double finger_width = 0.020;         ///< along +y_tool (m)
   double min_width = 0.0;              ///< pad-to-pad opening range (m)
-  double max_width = 0.100;
+  double max_width = 0.170;
   Isometry3 X_WristTool = Isometry3::Identity();
 };
 

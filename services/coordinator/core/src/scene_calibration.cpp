@@ -6,6 +6,7 @@
 #include <chrono>
 #include <map>
 #include <random>
+#include <set>
 
 #include "proxfusion/common/log.h"
 #include "proxfusion/common/proto_geometry.h"
@@ -228,11 +229,13 @@ pb::SceneCalibrationReport run_scene_calibration(Lab& lab, const pb::SceneCalibr
       PF_LOG(Error) << "cannot save the experiment's progress: " << error.what();
     }
   };
+  std::set<uint32_t> carried_over;  // seeds an earlier process finished
   for (uint32_t i = 0; i < count; ++i) {
     const uint32_t seed = seeds[i];
     bool done = false;
     for (const auto& r : state.finished()) done = done || r.seed() == seed;
     if (done) {
+      carried_over.insert(seed);
       lab.progress({kExperiment, "skipped", "finished before a restart", seed, i, count, 0, false});
       continue;
     }
@@ -278,7 +281,8 @@ pb::SceneCalibrationReport run_scene_calibration(Lab& lab, const pb::SceneCalibr
   uint32_t disturbed = 0, collisions = 0;
   for (const auto& run : state.finished()) {
     report.add_seeds(run.seed());
-    *report.add_runs() = run;
+    pb::SeedRun& reported = *report.add_runs() = run;
+    if (carried_over.count(run.seed()) != 0) reported.set_carried_over(true);
     if (run.has_failure()) {
       report.add_failed_seeds(run.seed());
       continue;

@@ -256,7 +256,9 @@ World build_world(const SceneFile& file, uint32_t seed, MeshCache& meshes) {
   world.X_BaseCamera = look_at(eye, target);  // image up towards base +z
   world.camera_fps = cam.fps();
 
-  // Tag: true mounting = nominal * fixed error * random error from the seed.
+  // Tag: true mounting = nominal * fixed error * random error from the seed. The random part
+  // has a stream of its own, so every scene with this tag block gets the same bracket for the
+  // same seed (the robot does not change with the objects on its table).
   const auto& tag = scene.tag();
   world.tag.family = tag.family();
   if (world.tag.family != "tag36h11") config.fail("tag.family", "the simulator renders tag36h11 only");
@@ -265,9 +267,10 @@ World build_world(const SceneFile& file, uint32_t seed, MeshCache& meshes) {
   world.tag.X_WristTag_nominal = to_eigen(tag.nominal_mounting());
   Isometry3 error = to_eigen(tag.mounting_error());
   if (tag.random_translation() > 0 || tag.random_rotation_deg() > 0) {
+    std::mt19937_64 bracket_rng(seed ^ 0x7a6b7261636b6574ull);  // "zbracket": any fixed salt
     std::normal_distribution<double> n(0.0, 1.0);
-    Vector3 dt(n(builder.rng), n(builder.rng), n(builder.rng));
-    Vector3 axis(n(builder.rng), n(builder.rng), n(builder.rng));
+    Vector3 dt(n(bracket_rng), n(bracket_rng), n(bracket_rng));
+    Vector3 axis(n(bracket_rng), n(bracket_rng), n(bracket_rng));
     Isometry3 random = Isometry3::Identity();
     random.translation() = tag.random_translation() * dt.normalized();
     random.linear() = Eigen::AngleAxisd(tag.random_rotation_deg() * M_PI / 180.0, axis.normalized()).toRotationMatrix();
