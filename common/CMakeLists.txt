@@ -13,9 +13,11 @@ proxfusion_add_library(proxfusion_common
           src/shm_cleanup.cpp src/filesystem.cpp src/durable_store.cpp src/proto_geometry.cpp src/pcd_header.cpp
   PUBLIC_LINK Eigen3::Eigen Threads::Threads
   PRIVATE_LINK proxfusion_proto)
+# shared_data_dir()'s fallback when PROXFUSION_SHARED_DATA is unset.
+target_compile_definitions(proxfusion_common PRIVATE PROXFUSION_SHARED_DATA_DIR="${PROXFUSION_SHARED_DATA_DIR}")
 
 proxfusion_add_library(proxfusion_mesh
-  SOURCES src/mesh/triangle_mesh.cpp src/mesh/ray_cast.cpp src/mesh/depth_render.cpp
+  SOURCES src/mesh/triangle_mesh.cpp src/mesh/ray_cast.cpp src/mesh/depth_render.cpp src/mesh/surface_distance.cpp
   PUBLIC_LINK proxfusion_common)
 # Ray casting (the finger sensors) and rendering are the simulator's hot paths.
 target_compile_options(proxfusion_mesh PRIVATE -O3)

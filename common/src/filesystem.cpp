@@ -36,4 +36,18 @@ std::string env_or(const char* name, const std::string& fallback) {
   return value && *value ? value : fallback;
 }
 
+std::string shared_data_dir() {
+#ifdef PROXFUSION_SHARED_DATA_DIR
+  return env_or("PROXFUSION_SHARED_DATA", PROXFUSION_SHARED_DATA_DIR);
+#else
+  return env_or("PROXFUSION_SHARED_DATA", "../shared/data");
+#endif
+}
+
+std::string expand_shared_data(const std::string& path) {
+  const std::string token = "${PROXFUSION_SHARED_DATA}";
+  if (path.rfind(token, 0) == 0) return shared_data_dir() + path.substr(token.size());
+  return path;
+}
+
 }  // namespace proxfusion

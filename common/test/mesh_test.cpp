@@ -6,6 +6,7 @@
 
 #include "proxfusion/mesh/depth_render.h"
 #include "proxfusion/mesh/ray_cast.h"
+#include "proxfusion/mesh/surface_distance.h"
 #include "proxfusion/mesh/triangle_mesh.h"
 
 namespace proxfusion::mesh {
@@ -47,6 +48,33 @@ TEST(Mesh, BvhAgreesWithBruteForceOnTheMug) {
     const auto hit = bvh.cast(origin, direction, 1.0);
     ASSERT_TRUE(hit.has_value());
     EXPECT_NEAR(hit->distance, brute, 1e-6);
+  }
+}
+
+TEST(SurfaceDistance, PointsOffABoxAreTheirDistanceToItsNearestFaceEdgeOrCorner) {
+  const SurfaceDistance box(make_box(Vector3(0.1, 0.1, 0.1)),
+                            0.02);  // x, y in [-0.05, 0.05], z in [0, 0.1]; float vertices
+  EXPECT_NEAR(box.distance(Vector3(0.0, 0.0, 0.13)), 0.03, 1e-6);                      // above the top face
+  EXPECT_NEAR(box.distance(Vector3(0.0, 0.0, 0.04)), 0.04, 1e-6);                      // inside: to the bottom
+  EXPECT_NEAR(box.distance(Vector3(0.08, 0.0, 0.1 + 0.04)), 0.05, 1e-6);               // off an edge
+  EXPECT_NEAR(box.distance(Vector3(0.06, 0.06, -0.01)), std::sqrt(3.0) * 0.01, 1e-6);  // off a corner
+  EXPECT_NEAR(box.distance(Vector3(0.5, 0.0, 0.05)), 0.45, 1e-6);                      // far outside the grid
+}
+
+TEST(SurfaceDistance, AgreesWithBruteForceOnTheMug) {
+  const TriangleMesh mug = load_obj(std::string(PROXFUSION_SHARED_DATA_DIR) + "/ycb/025_mug/mug_visual.obj");
+  const SurfaceDistance fast(mug, 0.008);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-0.09, 0.09), h(-0.02, 0.11);
+  for (int n = 0; n < 60; ++n) {
+    const Vector3 p(u(rng), u(rng), h(rng));
+    double best = 1e9;
+    for (const auto& t : mug.triangles) {
+      best = std::min(
+          best, squared_distance_to_triangle(p, mug.vertices[t[0]].cast<double>(), mug.vertices[t[1]].cast<double>(),
+                                             mug.vertices[t[2]].cast<double>()));
+    }
+    EXPECT_NEAR(fast.distance(p), std::sqrt(best), 1e-9) << p.transpose();
   }
 }
 

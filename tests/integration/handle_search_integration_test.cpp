@@ -18,8 +18,6 @@ namespace {
 using namespace std::chrono_literals;
 namespace ids = proxfusion_msgs::msg;
 
-
-
 struct MugChain {
   testing::TestSystem system;
   std::optional<ids::SimGroundTruth> truth;

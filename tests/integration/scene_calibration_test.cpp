@@ -42,7 +42,8 @@ struct Experiment {
     start_calibration();
     system.start_service("exploration", "exploration", "exploration.textproto");
     progress_sub = system.node().subscribe<ids::ExperimentProgress>(
-        "rt/experiment/progress", qos::kLatched, [this](const ids::ExperimentProgress& p) {
+        "rt/experiment/progress", qos::kLatched,
+        [this](const ids::ExperimentProgress& p) {
           std::lock_guard<std::mutex> lock(mutex);
           progress.push_back(p);
         },

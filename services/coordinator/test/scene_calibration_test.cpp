@@ -45,7 +45,7 @@ class FakeLab : public Lab {
     return r;
   }
 
-  GroundTruth reset_scene(uint32_t seed) override {
+  GroundTruth reset_scene(uint32_t seed, const std::string&) override {
     ++resets;
     truth_.seed = seed;
     ++truth_.trial;
@@ -78,6 +78,8 @@ class FakeLab : public Lab {
     return state();
   }
   BehaviourReply run_behaviour(const BehaviourCall& call) override { return behaviour(behaviour_calls++, call); }
+  std::vector<Vector3> camera_points(StampNs) override { return {}; }
+  std::pair<Isometry3, Isometry3> latest_extrinsics() override { return {X_raw(), state().X_BaseCamera_corrected}; }
   void progress(const Progress& p) override { phases.push_back(p.phase); }
 
  private:
@@ -219,7 +221,14 @@ TEST(SceneCalibration, ARestartResumesWithTheSeedItWasOnAndCountsTheTry) {
   EXPECT_EQ(second.resets, 2) << "seeds 2 and 3 only";
   EXPECT_EQ(report.seeds_completed(), 3u);
   pb::ExperimentState left;
-  EXPECT_EQ(store.load(&left, nullptr), DurableStore::LoadStatus::kMissing) << "removed once the experiment ends";
+  ASSERT_EQ(store.load(&left, nullptr), DurableStore::LoadStatus::kLoaded) << "kept until the caller's job ends";
+  EXPECT_EQ(left.finished_size(), 3);
+  // Run again (a restart after the experiment ended, before the job did): nothing runs again.
+  FakeLab third;
+  const auto again = run_scene_calibration(third, e, store);
+  EXPECT_EQ(third.resets, 0);
+  ASSERT_EQ(again.runs_size(), 3);
+  for (const auto& run : again.runs()) EXPECT_TRUE(run.carried_over());
 }
 
 TEST(SceneCalibration, ASeedWhoseLastTryDiedWithTheCoordinatorKeepsTheEarlierTriesReason) {

@@ -14,4 +14,9 @@ std::string folder_of(const std::string& path);
 /// The environment variable `name`, or `fallback` when it is unset or empty.
 std::string env_or(const char* name, const std::string& fallback);
 
+/// The shared data folder (meshes, photos, clouds): $PROXFUSION_SHARED_DATA, else the build's.
+std::string shared_data_dir();
+/// `path` with a leading "${PROXFUSION_SHARED_DATA}" replaced by shared_data_dir().
+std::string expand_shared_data(const std::string& path);
+
 }  // namespace proxfusion

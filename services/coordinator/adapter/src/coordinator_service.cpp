@@ -1,17 +1,24 @@
 #include "proxfusion/coordinator/coordinator_service.h"
 
+#include <cmath>
+#include <cstring>
 #include <deque>
 #include <iostream>
+#include <sstream>
 #include <thread>
 
 #include "proxfusion/common/condition.h"
+#include "proxfusion/common/config.h"
 #include "proxfusion/common/durable_store.h"
 #include "proxfusion/common/filesystem.h"
 #include "proxfusion/common/log.h"
+#include "proxfusion/coordinator/handle_experiment.h"
+#include "proxfusion/coordinator/handle_report.h"
 #include "proxfusion/coordinator/lab.h"
 #include "proxfusion/coordinator/scene_calibration.h"
 #include "proxfusion/coordinator/scene_calibration_report.h"
 #include "proxfusion/msgs/convert.h"
+#include "proxfusion/msgs/validate.h"
 #include "proxfusion/robot/gripper_model.h"
 #include "proxfusion/transport/goal_protocol.h"
 #include "proxfusion/transport/qos.h"
@@ -34,8 +41,15 @@ GroundTruth to_truth(const ids::SimGroundTruth& m) {
   t.trial = m.trial();
   t.collisions = m.collisions();
   t.stamp = msgs::to_stamp(m.header().stamp());
-  for (const auto& o : m.objects())
-    t.objects.push_back({o.id(), o.type(), msgs::to_eigen(o.centroid()), o.disturbed()});
+  for (const auto& o : m.objects()) {
+    GroundTruth::Object object{o.id(), o.type(), msgs::to_eigen(o.centroid()), o.disturbed()};
+    object.X_BaseObject = msgs::to_eigen(o.pose());
+    object.grasped = o.grasped();
+    object.has_handle = o.has_handle();
+    object.handle_center = msgs::to_eigen(o.handle_center());
+    object.handle_pixels_visible = o.handle_pixels_visible();
+    t.objects.push_back(object);
+  }
   return t;
 }
 
@@ -44,7 +58,12 @@ VisionFrame to_frame(const ids::DetectedObjectArray& m) {
   f.stamp = msgs::to_stamp(m.header().stamp());
   f.extrinsics_stamp = msgs::to_stamp(m.extrinsics_stamp());
   for (const auto& o : m.objects()) {
-    f.objects.push_back({o.track_id(), o.label(), msgs::to_eigen(o.centroid()), msgs::to_eigen(o.centroid_camera())});
+    VisionFrame::Object object{o.track_id(), o.label(), msgs::to_eigen(o.centroid()),
+                               msgs::to_eigen(o.centroid_camera())};
+    object.handle_visible = o.handle_visible();
+    object.handle_position = msgs::to_eigen(o.handle_position());
+    object.handle_angle = o.handle_angle();
+    f.objects.push_back(object);
   }
   return f;
 }
@@ -72,6 +91,7 @@ class DdsLab : public Lab {
  public:
   DdsLab(ServiceContext& context, const pb::CoordinatorConfig& config)
       : context_(context),
+        points_topic_(config.topics().camera_points()),
         e_(config.scene_calibration()),
         calibration_(context.node,
                      GoalTopics{config.topics().calibration_goal(), config.topics().calibration_feedback(),
@@ -124,7 +144,7 @@ class DdsLab : public Lab {
   }
 
   // ---------------------------------------------------------------------------- Lab
-  GroundTruth reset_scene(uint32_t seed) override {
+  GroundTruth reset_scene(uint32_t seed, const std::string& scene) override {
     // A goal an earlier run of the coordinator left running (it was killed mid-goal) must end
     // before the scene is reset under it: it is cancelled on its first sign of life (the server
     // sends one every half second while a goal runs), and this waits until it has gone quiet.
@@ -145,6 +165,7 @@ class DdsLab : public Lab {
     reset.command_id(++command_counter_);
     reset.command(ids::SimCommand_Constants::RESET_SCENE);
     reset.seed(seed);
+    reset.scene(scene);
     publish_when_matched(sim_pub_, reset, "the simulator");
     return wait_for_truth("the simulator to reset the scene (is robot_sim running?)", 30.0,
                           [&] { return truth_->seed() == seed && truth_->trial() > previous_trial; });
@@ -257,7 +278,54 @@ class DdsLab : public Lab {
     for (const auto& p : r.points()) reply.points[p.name()] = msgs::to_eigen(p.point());
     for (const auto& v : r.values()) reply.values[v.name()] = v.value();
     for (const auto& p : r.contact_points()) reply.contact_points.push_back(msgs::to_eigen(p));
+    for (const auto& p : r.scan()) {
+      reply.scan.push_back({msgs::to_eigen(p.point()), static_cast<int>(p.finger()), static_cast<int>(p.sensor())});
+    }
     return reply;
+  }
+
+  std::vector<Vector3> camera_points(StampNs not_before) override {
+    // 4.9 MB a frame at 15 Hz: subscribed only while a frame is wanted.
+    std::optional<sensor_msgs::msg::PointCloud2> cloud;
+    Subscription subscription = context_.node.subscribe<sensor_msgs::msg::PointCloud2>(
+        points_topic_, qos::kSensorLarge, [&](const sensor_msgs::msg::PointCloud2& m) {
+          if (msgs::to_stamp(m.header().stamp()) < not_before) return;
+          board_.update([&] {
+            if (!cloud) cloud = m;
+          });
+        });
+    {
+      std::unique_lock<std::mutex> lock(board_.mutex());
+      wait(lock, e_.vision_timeout_s(), "a camera cloud on " + points_topic_ + " (is camera_capture running?)",
+           [&] { return cloud.has_value(); });
+    }
+    subscription = Subscription();  // no callback runs past here
+    static const char* const kRequired[] = {"x", "y", "z", nullptr};
+    const std::string problem = msgs::validate_point_cloud(*cloud, kRequired);
+    if (!problem.empty()) {
+      context_.diagnostics.count("camera_points/bad_cloud");
+      throw LabError("bad camera cloud: " + problem);
+    }
+    const int x = msgs::field_offset(*cloud, "x"), y = msgs::field_offset(*cloud, "y"),
+              z = msgs::field_offset(*cloud, "z");
+    const size_t count = static_cast<size_t>(cloud->width()) * cloud->height(), step = cloud->point_step();
+    std::vector<Vector3> points;
+    points.reserve(count / 4);
+    const uint8_t* data = cloud->data().data();
+    for (size_t i = 0; i < count; ++i) {
+      float v[3];
+      std::memcpy(&v[0], data + i * step + x, 4);
+      std::memcpy(&v[1], data + i * step + y, 4);
+      std::memcpy(&v[2], data + i * step + z, 4);
+      if (std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2])) points.emplace_back(v[0], v[1], v[2]);
+    }
+    return points;
+  }
+
+  std::pair<Isometry3, Isometry3> latest_extrinsics() override {
+    std::unique_lock<std::mutex> lock(board_.mutex());
+    wait(lock, 20.0, "the raw and the corrected extrinsics", [&] { return raw_ && corrected_; });
+    return {msgs::to_eigen(raw_->transform()), msgs::to_eigen(corrected_->transform())};
   }
 
   void progress(const Progress& p) override {
@@ -370,6 +438,7 @@ class DdsLab : public Lab {
   }
 
   ServiceContext& context_;
+  std::string points_topic_;
   const pb::SceneCalibrationExperiment& e_;
   CalibrationClient calibration_;
   ExplorationClient exploration_;
@@ -395,7 +464,36 @@ struct CoordinatorService::Impl {
   DdsLab lab;
   std::thread worker;
 
-  Impl(ServiceContext& ctx, const pb::CoordinatorConfig& cfg) : context(ctx), config(cfg), lab(ctx, config) {}
+  Impl(ServiceContext& ctx, const pb::CoordinatorConfig& cfg)
+      : context(ctx), config(with_environment(cfg)), lab(ctx, config) {}
+
+  // The main job's knobs (tools/demo.sh --trials N --handle-seeds 1,2,3): PROXFUSION_HANDLE_TRIALS
+  // and PROXFUSION_HANDLE_SEEDS replace handle_search's trials_per_seed and seeds. A value that
+  // is not a positive number is an error at start (exit 2), like a bad config.
+  static pb::CoordinatorConfig with_environment(pb::CoordinatorConfig config) {
+    const auto positive = [](const std::string& text, const char* name) {
+      size_t used = 0;
+      unsigned long value = 0;
+      try {
+        value = std::stoul(text, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != text.size() || value == 0 || value > 100000)
+        throw ConfigError(std::string(name) + "=" + text + ": expected a positive whole number");
+      return static_cast<uint32_t>(value);
+    };
+    if (const std::string trials = env_or("PROXFUSION_HANDLE_TRIALS", ""); !trials.empty()) {
+      config.mutable_handle_search()->set_trials_per_seed(positive(trials, "PROXFUSION_HANDLE_TRIALS"));
+    }
+    if (const std::string seeds = env_or("PROXFUSION_HANDLE_SEEDS", ""); !seeds.empty()) {
+      auto* h = config.mutable_handle_search();
+      h->clear_seeds();
+      std::stringstream list(seeds);
+      for (std::string item; std::getline(list, item, ',');) h->add_seeds(positive(item, "PROXFUSION_HANDLE_SEEDS"));
+    }
+    return config;
+  }
   ~Impl() {
     lab.stop();
     if (worker.joinable()) worker.join();
@@ -404,8 +502,11 @@ struct CoordinatorService::Impl {
   void run() {
     const std::string state_dir = env_or("PROXFUSION_STATE_DIR", config.state_dir());
     const std::string report_dir = env_or("PROXFUSION_REPORT_DIR", config.report_dir());
-    const DurableStore store(state_dir + "/experiment.state.textproto");
-    pb::SceneCalibrationReport report = run_scene_calibration(lab, config.scene_calibration(), store);
+    // One store per experiment; both stay until the whole job is done, so a restart during
+    // Table II reports Table I from its store without running it again.
+    const DurableStore table1_store(state_dir + "/experiment.state.textproto");
+    const DurableStore table2_store(state_dir + "/handle_search.state.textproto");
+    pb::SceneCalibrationReport report = run_scene_calibration(lab, config.scene_calibration(), table1_store);
     report.set_scene(lab.scene());
     std::string written = report_dir + "/table1.json";
     try {
@@ -423,13 +524,46 @@ struct CoordinatorService::Impl {
       context.diagnostics.count("report/write_failed");
     }
     std::cout << "\n" << format_table(report) << "  report: " << written << "\n" << std::flush;
-    if (report.failed_seeds_size() > 0) {
-      context.diagnostics.set_health(Health::kError,
-                                     std::to_string(report.failed_seeds_size()) + " seed(s) failed every try");
+    uint32_t failures = static_cast<uint32_t>(report.failed_seeds_size());
+    std::string failure_message = std::to_string(failures) + " seed(s) failed every try";
+    lab.progress({"scene_calibration", "finished", "report in " + report_dir, 0,
+                  static_cast<uint32_t>(report.seeds_size()), static_cast<uint32_t>(report.seeds_size()), 0,
+                  !config.has_handle_search()});
+
+    if (config.has_handle_search()) {
+      const pb::HandleSearchReport table2 =
+          run_handle_search(lab, config.handle_search(), config.scene_calibration(), table2_store, report_dir);
+      std::string written2 = report_dir + "/table2.json";
+      try {
+        make_dirs(report_dir);
+        write_json(table2, report_dir + "/table2.json");
+        draw_bearings(table2, report_dir + "/table2_bearings.png");
+        written2 += ", " + report_dir + "/table2_bearings.png";
+        if (table2.has_merged_cloud() && !table2.merged_cloud().has_failure())
+          written2 += ", " + table2.merged_cloud().pcd() + ", " + table2.merged_cloud().png();
+      } catch (const std::exception& error) {
+        PF_LOG(Error) << "cannot write the report: " << error.what();
+        context.diagnostics.count("report/write_failed");
+      }
+      std::cout << "\n" << format_handle_table(table2) << "  report: " << written2 << "\n" << std::flush;
+      if (table2.failed_trials() > 0) {
+        failures += table2.failed_trials();
+        failure_message += "; " + std::to_string(table2.failed_trials()) + " handle trial(s) failed every try";
+      }
+      lab.progress(
+          {"handle_search", "finished", "report in " + report_dir, 0, table2.trials(), table2.trials(), 0, true});
+    }
+    for (const DurableStore* store : {&table1_store, &table2_store}) {
+      try {
+        store->remove();  // the job is over; the next run starts from scratch
+      } catch (const std::exception& error) {
+        PF_LOG(Error) << error.what();
+      }
+    }
+    if (failures > 0) {
+      context.diagnostics.set_health(Health::kError, failure_message);
       context.exit_code = config.failed_seeds_exit_code();
     }
-    lab.progress({"scene_calibration", "finished", "report in " + report_dir, 0,
-                  static_cast<uint32_t>(report.seeds_size()), static_cast<uint32_t>(report.seeds_size()), 0, true});
   }
 };
 

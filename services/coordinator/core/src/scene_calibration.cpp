@@ -77,7 +77,7 @@ pb::SeedRun run_scene_calibration_seed(Lab& lab, const pb::SceneCalibrationExper
   run.set_seed(seed);
 
   progress("reset", 0, "");
-  GroundTruth truth_now = e.reset_simulation() ? lab.reset_scene(seed) : lab.ground_truth(0);
+  GroundTruth truth_now = e.reset_simulation() ? lab.reset_scene(seed, e.scene()) : lab.ground_truth(0);
   lab.clear_calibration();
 
   progress("extrinsics", 0, "showing the wrist tag to the camera");
@@ -300,11 +300,6 @@ pb::SceneCalibrationReport run_scene_calibration(Lab& lab, const pb::SceneCalibr
   if (!times.empty()) {
     std::sort(times.begin(), times.end());
     report.set_wall_time_per_seed_s_median(times[times.size() / 2]);
-  }
-  try {
-    store.remove();  // the experiment is over; the next run starts from scratch
-  } catch (const std::exception& error) {
-    PF_LOG(Error) << error.what();
   }
   return report;
 }

@@ -34,6 +34,11 @@ struct GroundTruth {
     std::string id, type;                ///< type "cube", "mesh:025_mug", ...
     Vector3 centroid = Vector3::Zero();  ///< base frame
     bool disturbed = false;
+    Isometry3 X_BaseObject = Isometry3::Identity();  ///< the object frame (bottom centre, z up)
+    bool grasped = false;                            ///< held by both fingers now
+    bool has_handle = false;
+    Vector3 handle_center = Vector3::Zero();  ///< base frame
+    uint32_t handle_pixels_visible = 0;       ///< camera pixels on the handle (objects only, no robot)
   };
   std::string scene;
   uint32_t seed = 0, trial = 0;
@@ -47,8 +52,11 @@ struct VisionFrame {
   struct Object {
     uint32_t track_id = 0;
     std::string label;
-    Vector3 p_Base = Vector3::Zero();    ///< centroid through the extrinsics perception used
-    Vector3 p_Camera = Vector3::Zero();  ///< the same centroid, camera optical frame
+    Vector3 p_Base = Vector3::Zero();           ///< centroid through the extrinsics perception used
+    Vector3 p_Camera = Vector3::Zero();         ///< the same centroid, camera optical frame
+    bool handle_visible = false;                ///< a mug's handle seen in this frame
+    Vector3 handle_position = Vector3::Zero();  ///< mean of its points, base frame
+    double handle_angle = 0.0;                  ///< rad, about the cup's axis from base +x
   };
   StampNs stamp = 0;             ///< of the camera frame
   StampNs extrinsics_stamp = 0;  ///< of the extrinsics perception used
@@ -76,6 +84,13 @@ struct BehaviourCall {
   std::map<std::string, double> parameters;
 };
 
+/// A proximity reading of a scan: S_i + x_i, base frame.
+struct ScanSample {
+  Vector3 p_Base = Vector3::Zero();
+  int finger = 0;  ///< 0 left, 1 right
+  int sensor = 0;
+};
+
 struct BehaviourReply {
   enum class Status { kSucceeded, kFailed, kCancelled, kTimedOut, kRejected, kNoAnswer };
   Status status = Status::kNoAnswer;
@@ -83,6 +98,7 @@ struct BehaviourReply {
   std::map<std::string, Vector3> points;
   std::map<std::string, double> values;
   std::vector<Vector3> contact_points;
+  std::vector<ScanSample> scan;
   int attempts = 0;
   int server_restarts = 0;  ///< exploration restarts the goal survived
 };
@@ -96,8 +112,9 @@ struct Progress {
 class Lab {
  public:
   virtual ~Lab() = default;
-  /// Resets the simulated scene to `seed` and returns its truth once the simulator has.
-  virtual GroundTruth reset_scene(uint32_t seed) = 0;
+  /// Resets the simulated scene to `seed` (and to `scene`, a scene name or path, unless empty)
+  /// and returns its truth once the simulator has.
+  virtual GroundTruth reset_scene(uint32_t seed, const std::string& scene) = 0;
   /// The truth as of `not_before` or later.
   virtual GroundTruth ground_truth(StampNs not_before) = 0;
   /// Moves the tool (fingers down) to `position` (base, m) turned by `yaw` (rad); returns the
@@ -117,6 +134,10 @@ class Lab {
                                                 const Vector3& p_Base) = 0;
   /// Runs an exploration behaviour to its end (result, timeout or no answer).
   virtual BehaviourReply run_behaviour(const BehaviourCall& call) = 0;
+  /// The camera's points (optical frame, m; finite only) of one frame taken at or after `not_before`.
+  virtual std::vector<Vector3> camera_points(StampNs not_before) = 0;
+  /// The latest extrinsics: the raw (AR-tag) and the corrected ones the calibration published.
+  virtual std::pair<Isometry3, Isometry3> latest_extrinsics() = 0;
   virtual void progress(const Progress& progress) = 0;
 };
 

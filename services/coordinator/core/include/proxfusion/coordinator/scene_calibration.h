@@ -34,8 +34,9 @@ pb::SeedRun run_scene_calibration_seed(Lab& lab, const pb::SceneCalibrationExper
                                        uint32_t index, uint32_t count);
 
 /// Every seed (the settings' seeds, 1-5 when none), resuming from `progress_store`; returns the
-/// report (rows over the completed seeds; failed seeds listed). The store is removed when the
-/// experiment ends. Throws LabStopped when stopping (progress kept for the next start).
+/// report (rows over the completed seeds; failed seeds listed). The store is left in place with
+/// every seed finished (a rerun reports them without running them again); the caller removes it
+/// when the whole job is done. Throws LabStopped when stopping (progress kept for the next start).
 pb::SceneCalibrationReport run_scene_calibration(Lab& lab, const pb::SceneCalibrationExperiment& settings,
                                                  const DurableStore& progress_store);
 
