@@ -506,29 +506,35 @@ struct CoordinatorService::Impl {
     // Table II reports Table I from its store without running it again.
     const DurableStore table1_store(state_dir + "/experiment.state.textproto");
     const DurableStore table2_store(state_dir + "/handle_search.state.textproto");
-    pb::SceneCalibrationReport report = run_scene_calibration(lab, config.scene_calibration(), table1_store);
-    report.set_scene(lab.scene());
-    std::string written = report_dir + "/table1.json";
-    try {
-      make_dirs(report_dir);
-      write_json(report, report_dir + "/table1.json");
-      for (const auto& run : report.runs()) {
-        if (run.cubes_size() == 0) continue;
-        draw_offsets(run, false, report_dir + "/fig5_before_calibration.png");
-        draw_offsets(run, true, report_dir + "/fig5_after_calibration.png");
-        written += ", " + report_dir + "/fig5_before_calibration.png, " + report_dir + "/fig5_after_calibration.png";
-        break;
+    uint32_t failures = 0;
+    std::string failure_message;
+    if (config.run_scene_calibration()) {
+      pb::SceneCalibrationReport report = run_scene_calibration(lab, config.scene_calibration(), table1_store);
+      report.set_scene(lab.scene());
+      std::string written = report_dir + "/table1.json";
+      try {
+        make_dirs(report_dir);
+        write_json(report, report_dir + "/table1.json");
+        for (const auto& run : report.runs()) {
+          if (run.cubes_size() == 0) continue;
+          draw_offsets(run, false, report_dir + "/fig5_before_calibration.png");
+          draw_offsets(run, true, report_dir + "/fig5_after_calibration.png");
+          written += ", " + report_dir + "/fig5_before_calibration.png, " + report_dir + "/fig5_after_calibration.png";
+          break;
+        }
+      } catch (const std::exception& error) {
+        PF_LOG(Error) << "cannot write the report: " << error.what();
+        context.diagnostics.count("report/write_failed");
       }
-    } catch (const std::exception& error) {
-      PF_LOG(Error) << "cannot write the report: " << error.what();
-      context.diagnostics.count("report/write_failed");
+      std::cout << "\n" << format_table(report) << "  report: " << written << "\n" << std::flush;
+      if (report.failed_seeds_size() > 0) {
+        failures += static_cast<uint32_t>(report.failed_seeds_size());
+        failure_message = std::to_string(report.failed_seeds_size()) + " seed(s) failed every try";
+      }
+      lab.progress({"scene_calibration", "finished", "report in " + report_dir, 0,
+                    static_cast<uint32_t>(report.seeds_size()), static_cast<uint32_t>(report.seeds_size()), 0,
+                    !config.has_handle_search()});
     }
-    std::cout << "\n" << format_table(report) << "  report: " << written << "\n" << std::flush;
-    uint32_t failures = static_cast<uint32_t>(report.failed_seeds_size());
-    std::string failure_message = std::to_string(failures) + " seed(s) failed every try";
-    lab.progress({"scene_calibration", "finished", "report in " + report_dir, 0,
-                  static_cast<uint32_t>(report.seeds_size()), static_cast<uint32_t>(report.seeds_size()), 0,
-                  !config.has_handle_search()});
 
     if (config.has_handle_search()) {
       const pb::HandleSearchReport table2 =
@@ -548,7 +554,8 @@ struct CoordinatorService::Impl {
       std::cout << "\n" << format_handle_table(table2) << "  report: " << written2 << "\n" << std::flush;
       if (table2.failed_trials() > 0) {
         failures += table2.failed_trials();
-        failure_message += "; " + std::to_string(table2.failed_trials()) + " handle trial(s) failed every try";
+        failure_message += (failure_message.empty() ? "" : "; ") + std::to_string(table2.failed_trials()) +
+                           " handle trial(s) failed every try";
       }
       lab.progress(
           {"handle_search", "finished", "report in " + report_dir, 0, table2.trials(), table2.trials(), 0, true});

@@ -1,0 +1,95 @@
+// Table II across every service over loopback DDS: robot_sim (the cubes, then the YCB mug with
+// the same robot), camera_capture, artag_extrinsics, perception, finger_sensing, calibration,
+// exploration and the coordinator, each its real executable. One seed: a Table I seed on the
+// cubes corrects the extrinsics, then the merged 360° cloud and two trials of vision,
+// find_handle, and the grasp that turns the cup for the next trial.
+#include <google/protobuf/util/json_util.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "proxfusion/testing/test_system.h"
+#include "report.pb.h"
+
+namespace proxfusion {
+namespace {
+
+using namespace std::chrono_literals;
+
+TEST(HandleExperiment, TwoTrialsFindTheHandleTurnTheCupAndMergeTheFingersCloudWithTheCameras) {
+  testing::TestSystem system("handle_experiment");
+  const std::string dir = system.log_dir();
+  system.start_service("robot_sim", "robot_sim", "robot_sim.textproto");
+  system.start_service("camera_capture", "camera_capture", "camera_capture.textproto");
+  system.start_service("artag_extrinsics", "artag_extrinsics", "artag_extrinsics.textproto");
+  system.start_service("perception", "perception", "perception.textproto");
+  system.start_service("finger_sensing", "finger_sensing", "finger_sensing.textproto");
+  system.start_service("calibration", "calibration", "calibration.textproto", "state_dir: \"" + dir + "/state\"\n");
+  system.start_service("exploration", "exploration", "exploration.textproto");
+  const std::string config = system.write_file("coordinator.textproto", R"(
+service { instance: "test" }
+run_scene_calibration: false
+scene_calibration {
+  cubes_to_verify: 3
+  cube_size: 0.025
+  tag_pose_position { x: 0.55 y: 0.0 z: 0.25 }
+  home_position { x: 0.30 y: 0.42 z: 0.32 }
+  goal_timeout_s: 60
+  cube_labels: "wooden_cube"
+}
+handle_search {
+  seeds: 3
+  trials_per_seed: 2
+  calibrate_first: true
+  vision_frames: 3
+  cup_labels: "025_mug"
+  merged_cloud: true
+}
+exit_when_done: true
+report_dir: ")" + dir + R"(/reports"
+state_dir: ")" + dir + R"(/state"
+)");
+  auto& coordinator = system.start("coordinator", "coordinator", {"--config", config});
+  ASSERT_TRUE(system.wait_for([&] { return !coordinator.running(); }, 500s, true)) << system.logs();
+  EXPECT_EQ(coordinator.exit_code(), 0) << system.logs();
+
+  std::ifstream in(dir + "/reports/table2.json");
+  std::ostringstream json;
+  json << in.rdbuf();
+  for (const char* key : {"\"experiment\": \"handle_search\"", "\"sensor_data\"", "\"found_percent\"",
+                          "\"paper_percent\"", "\"grasp_success_percent\"", "\"records\""}) {
+    EXPECT_NE(json.str().find(key), std::string::npos) << key << " missing from table2.json";
+  }
+  pb::HandleSearchReport report;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(json.str(), &report).ok()) << json.str();
+  std::cout << json.str().substr(0, 1500) << "\n";
+  ASSERT_EQ(report.trials(), 2u);
+  EXPECT_EQ(report.failed_trials(), 0u) << report.DebugString();
+  ASSERT_EQ(report.calibrations_size(), 1);
+  EXPECT_FALSE(report.calibrations(0).has_failure()) << report.calibrations(0).failure();
+  EXPECT_LT(report.calibrations(0).offset_after_cm(), 0.8);
+  ASSERT_GE(report.rows_size(), 3);
+  EXPECT_EQ(report.rows(1).sensor_data(), "Proximity");
+  EXPECT_EQ(report.rows(1).found(), 2u) << report.DebugString();
+  EXPECT_EQ(report.grasps_succeeded(), report.grasps_attempted());
+  EXPECT_EQ(report.grasps_attempted(), 2u);
+  EXPECT_EQ(report.objects_disturbed(), 0u);
+  for (const auto& t : report.records()) {
+    EXPECT_NEAR(t.turn_measured_deg(), t.turn_requested_deg(), 5.0) << "trial " << t.trial();
+  }
+  ASSERT_TRUE(report.has_merged_cloud());
+  const auto& m = report.merged_cloud();
+  ASSERT_FALSE(m.has_failure()) << m.failure();
+  EXPECT_GT(m.finger_points(), 100u);
+  EXPECT_LE(m.finger_distance_mean_mm(), 3.0);
+  EXPECT_GT(m.finger_points_on_handle(), 0u);
+  EXPECT_GT(m.camera_points(), 500u);
+  EXPECT_LT(m.camera_distance_mean_after_mm(), m.camera_distance_mean_before_mm());
+  EXPECT_TRUE(std::ifstream(dir + "/reports/merged_cloud.pcd").good());
+  EXPECT_TRUE(std::ifstream(dir + "/reports/merged_cloud.png").good());
+  EXPECT_TRUE(std::ifstream(dir + "/reports/table2_bearings.png").good());
+}
+
+}  // namespace
+}  // namespace proxfusion
