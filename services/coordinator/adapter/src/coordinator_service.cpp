@@ -467,9 +467,10 @@ struct CoordinatorService::Impl {
   Impl(ServiceContext& ctx, const pb::CoordinatorConfig& cfg)
       : context(ctx), config(with_environment(cfg)), lab(ctx, config) {}
 
-  // The main job's knobs (tools/demo.sh --trials N --handle-seeds 1,2,3): PROXFUSION_HANDLE_TRIALS
-  // and PROXFUSION_HANDLE_SEEDS replace handle_search's trials_per_seed and seeds. A value that
-  // is not a positive number is an error at start (exit 2), like a bad config.
+  // The main job's knobs (tools/demo.sh): PROXFUSION_HANDLE_TRIALS, PROXFUSION_HANDLE_SEEDS and
+  // PROXFUSION_HANDLE_SCENE replace handle_search's trials_per_seed, seeds and scene;
+  // PROXFUSION_TABLE1=off skips Table I. A bad value is an error at start (exit 2), like a bad
+  // config.
   static pb::CoordinatorConfig with_environment(pb::CoordinatorConfig config) {
     const auto positive = [](const std::string& text, const char* name) {
       size_t used = 0;
@@ -485,6 +486,13 @@ struct CoordinatorService::Impl {
     };
     if (const std::string trials = env_or("PROXFUSION_HANDLE_TRIALS", ""); !trials.empty()) {
       config.mutable_handle_search()->set_trials_per_seed(positive(trials, "PROXFUSION_HANDLE_TRIALS"));
+    }
+    if (const std::string scene = env_or("PROXFUSION_HANDLE_SCENE", ""); !scene.empty()) {
+      config.mutable_handle_search()->set_scene(scene);
+    }
+    if (const std::string table1 = env_or("PROXFUSION_TABLE1", ""); !table1.empty()) {
+      if (table1 != "on" && table1 != "off") throw ConfigError("PROXFUSION_TABLE1=" + table1 + ": expected on or off");
+      config.set_run_scene_calibration(table1 == "on");
     }
     if (const std::string seeds = env_or("PROXFUSION_HANDLE_SEEDS", ""); !seeds.empty()) {
       auto* h = config.mutable_handle_search();

@@ -3,6 +3,7 @@
 #include <sys/stat.h>
 
 #include "proxfusion/common/config.h"
+#include "proxfusion/common/filesystem.h"
 #include "proxfusion/common/log.h"
 #include "proxfusion/finger_sensing/convert.h"
 #include "proxfusion/finger_sensing/serial_link.h"
@@ -305,7 +306,11 @@ std::shared_ptr<FingerSensingAdapter> make_finger_sensing(ServiceContext& contex
     file.fail("pairing.history_s", "must exceed pairing.max_wait_s");
   }
   const std::string dir = directory_of(context.config_path);
-  const std::string shipped = resolve_path(dir, config.calibration_file());
+  // PROXFUSION_FINGER_CALIBRATION (a path from the working directory) replaces the config's file:
+  // the main job's switch to another object's calibration (tools/demo.sh --finger-calibration).
+  const std::string from_environment = env_or("PROXFUSION_FINGER_CALIBRATION", "");
+  const std::string shipped =
+      from_environment.empty() ? resolve_path(dir, config.calibration_file()) : from_environment;
   const std::string state =
       config.calibration_state_file().empty() ? std::string() : resolve_path(dir, config.calibration_state_file());
   FingerCalibration calibration;
