@@ -79,6 +79,7 @@ class MugLab : public Lab {
       for (const auto& o : t.objects) {
         VisionFrame::Object v{track++, o.type == "cube" ? "cube" : "025_mug", o.centroid,
                               X_true_.inverse() * o.centroid};
+        if (o.has_handle) v.model_origin = o.X_BaseObject.translation();
         if (o.has_handle && o.handle_pixels_visible > 0) {
           v.handle_visible = true;
           v.handle_position = o.handle_center + Vector3(0.003, 0, 0);

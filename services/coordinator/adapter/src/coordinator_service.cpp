@@ -60,6 +60,7 @@ VisionFrame to_frame(const ids::DetectedObjectArray& m) {
   for (const auto& o : m.objects()) {
     VisionFrame::Object object{o.track_id(), o.label(), msgs::to_eigen(o.centroid()),
                                msgs::to_eigen(o.centroid_camera())};
+    object.model_origin = msgs::to_eigen(o.pose().position());
     object.handle_visible = o.handle_visible();
     object.handle_position = msgs::to_eigen(o.handle_position());
     object.handle_angle = o.handle_angle();

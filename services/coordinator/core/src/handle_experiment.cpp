@@ -78,13 +78,14 @@ VisionHandle vision_handle(const std::vector<VisionFrame>& frames, const pb::Han
   const uint32_t cup = std::max_element(seen.begin(), seen.end(), [](const auto& a, const auto& b) {
                          return a.second < b.second;
                        })->first;
-  Vector3 centroid_sum = Vector3::Zero(), handle_sum = Vector3::Zero();
+  Vector3 centroid_sum = Vector3::Zero(), handle_sum = Vector3::Zero(), origin_sum = Vector3::Zero();
   double cos_sum = 0, sin_sum = 0;
   for (const auto& f : frames) {
     for (const auto& o : f.objects) {
       if (o.track_id != cup) continue;
       ++v.frames_with_cup;
       centroid_sum += o.p_Base;
+      origin_sum += o.model_origin;
       if (o.handle_visible) {
         ++v.frames_with_handle;
         handle_sum += o.handle_position;
@@ -95,6 +96,8 @@ VisionHandle vision_handle(const std::vector<VisionFrame>& frames, const pb::Han
   }
   v.cup_seen = v.frames_with_cup > 0;
   v.centroid = centroid_sum / std::max<uint32_t>(1, v.frames_with_cup);
+  v.axis = origin_sum / std::max<uint32_t>(1, v.frames_with_cup);
+  v.axis.z() = v.centroid.z();
   v.handle = v.frames_with_handle > 0;
   if (v.handle) {
     v.point = handle_sum / v.frames_with_handle;
@@ -159,11 +162,13 @@ pb::HandleTrial run_handle_trial(Lab& lab, const pb::HandleSearchExperiment& e,
   if (!vision.cup_seen) throw LabError("vision did not see the cup in " + std::to_string(frames.size()) + " frames");
   *t.mutable_vision() = score_handle(vision.handle, vision.point, vision.bearing, *handle, e);
 
-  // 2. Algorithm 2 from vision's centroid, on every trial.
-  progress("find_handle", "from the vision centroid");
+  // 2. Algorithm 2 from vision's axis of the cup, on every trial.
+  t.set_vision_axis_error_cm(100.0 * (vision.axis - handle->axis).head<2>().norm());
+  t.set_vision_centroid_error_cm(100.0 * (vision.centroid - handle->axis).head<2>().norm());
+  progress("find_handle", "from vision's axis of the cup");
   BehaviourCall find;
   find.behaviour = "find_handle";
-  find.estimate = vision.centroid;
+  find.estimate = vision.axis;
   find.object_size = e.cup_height();
   find.timeout_s = e.find_handle_timeout_s();
   const BehaviourReply found = lab.run_behaviour(find);
@@ -238,7 +243,7 @@ pb::MergedCloudFigures run_merged_cloud(Lab& lab, const pb::HandleSearchExperime
 
     BehaviourCall scan;
     scan.behaviour = "scan_object";
-    scan.estimate = vision.centroid;
+    scan.estimate = vision.axis;
     scan.object_size = e.cup_height();
     scan.timeout_s = e.scan_timeout_s();
     lab.progress({kExperiment, "scan", "the 360 degree scan for the merged cloud", seed, 0, 1, 0, false});

@@ -40,12 +40,15 @@ struct TrueHandle {
 std::optional<TrueHandle> true_handle(const GroundTruth& truth);
 
 /// Vision's answer over a few frames: the cup is the track with a cup label seen most often; its
-/// centroid is the mean over the frames; its handle the mean of the frames that saw one.
+/// centroid and its model's axis are the means over the frames; its handle the mean of the
+/// frames that saw one. The axis, not the centroid, is where find_handle starts: the centroid of
+/// a cylinder's visible half lies 2r/π (2.8 cm for the mug) towards the camera.
 struct VisionHandle {
   bool cup_seen = false;
   uint32_t frames_with_cup = 0;
   uint32_t frames_with_handle = 0;
-  Vector3 centroid = Vector3::Zero();  ///< base
+  Vector3 centroid = Vector3::Zero();  ///< base, of the visible points (biased towards the camera)
+  Vector3 axis = Vector3::Zero();      ///< base: the recognised model's axis, at the centroid's height
   bool handle = false;
   Vector3 point = Vector3::Zero();  ///< base
   double bearing = 0.0;             ///< rad about the cup's axis, from base +x

@@ -54,6 +54,7 @@ struct VisionFrame {
     std::string label;
     Vector3 p_Base = Vector3::Zero();           ///< centroid through the extrinsics perception used
     Vector3 p_Camera = Vector3::Zero();         ///< the same centroid, camera optical frame
+    Vector3 model_origin = Vector3::Zero();     ///< the recognised model's origin, base (a mug's: its axis, bottom)
     bool handle_visible = false;                ///< a mug's handle seen in this frame
     Vector3 handle_position = Vector3::Zero();  ///< mean of its points, base frame
     double handle_angle = 0.0;                  ///< rad, about the cup's axis from base +x
