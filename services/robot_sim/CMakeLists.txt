@@ -12,7 +12,7 @@ target_compile_options(robot_sim_core PRIVATE -O3)
 if(PROXFUSION_BUILD_TESTS)
   proxfusion_add_test(robot_sim_core_test
     SOURCES test/sensor_model_test.cpp test/depth_noise_test.cpp test/simulation_test.cpp
-            test/scene_test.cpp
+            test/scene_test.cpp test/grasp_test.cpp
     LINK robot_sim_core apriltag::apriltag apriltag::apriltag-utils
     LABELS unit TIMEOUT 300)
 endif()

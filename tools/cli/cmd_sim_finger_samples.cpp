@@ -69,7 +69,7 @@ int run_sim_finger_samples(Args args) {
   plate.bvh = std::make_shared<sim::MeshBvh>(plate_mesh);
   plate.reflectivity = reflectivity;
   plate.fixed = true;
-  plate.contact.half_extents = Vector3(0.02, 0.02, 0.001);
+  plate.contact = {sim::ContactVolume::box(Vector3(0, 0, 0.001), Vector3(0.02, 0.02, 0.001))};
   const auto poses =
       robot::sensor_poses(world.robot.gripper, simulation.arm_state().X_BaseTool, simulation.gripper_state().width);
   for (int i = 0; i < robot::kSensorCount; ++i) {

@@ -2,8 +2,11 @@
 
 #include <sys/stat.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 
 #include "proxfusion/common/config.h"
 #include "proxfusion/common/proto_geometry.h"
@@ -28,12 +31,6 @@ std::string expand_mesh_path(const std::string& raw, const std::string& scene_di
   return resolve_path(scene_dir, raw);
 }
 
-// Height of an object's top surface above its own origin.
-double object_height(const SimObject& object) {
-  return object.contact.kind == ContactVolume::Kind::kBox ? 2.0 * object.contact.half_extents.z()
-                                                          : object.contact.height;
-}
-
 struct Builder {
   const SceneFile& file;
   const ConfigFile& config;
@@ -54,8 +51,7 @@ struct Builder {
         const Vector3 size(spec.box().size_x(), spec.box().size_y(), spec.box().size_z());
         object.type = "box";
         object.mesh = std::make_shared<TriangleMesh>(mesh::make_box(size));
-        object.contact.kind = ContactVolume::Kind::kBox;
-        object.contact.half_extents = 0.5 * size;
+        object.contact = {ContactVolume::box(Vector3(0, 0, 0.5 * size.z()), 0.5 * size)};
         object.centroid_in_object = Vector3(0, 0, 0.5 * size.z());
         break;
       }
@@ -64,9 +60,7 @@ struct Builder {
         object.type = "cylinder";
         object.mesh =
             std::make_shared<TriangleMesh>(mesh::make_cylinder(c.radius(), c.height(), static_cast<int>(c.segments())));
-        object.contact.kind = ContactVolume::Kind::kCylinder;
-        object.contact.radius = c.radius();
-        object.contact.height = c.height();
+        object.contact = {ContactVolume::cylinder(c.radius(), c.height())};
         object.centroid_in_object = Vector3(0, 0, 0.5 * c.height());
         break;
       }
@@ -82,15 +76,20 @@ struct Builder {
         stem = stem.substr(0, stem.find('.'));
         object.type = "mesh:" + stem;
         const auto [lo, hi] = object.mesh->bounds();
+        object.handle = measure_handle(*object.mesh);
         double radius = spec.mesh().contact_radius();
-        if (radius <= 0) {
+        if (radius <= 0 && object.handle.found) {
+          radius = object.handle.body_radius;  // the handle has a part of its own
+        } else if (radius <= 0) {
           radius = 0;
           for (const auto& v : object.mesh->vertices)
             radius = std::max(radius, std::hypot(double(v.x()), double(v.y())));
         }
-        object.contact.kind = ContactVolume::Kind::kCylinder;
-        object.contact.radius = radius;
-        object.contact.height = hi.z();
+        object.contact = {ContactVolume::cylinder(radius, hi.z())};
+        if (object.handle.found) {
+          const MeshHandle& h = object.handle;
+          object.contact.push_back(ContactVolume::box(h.center(), 0.5 * (h.max - h.min)));
+        }
         object.centroid_in_object = 0.5 * (lo + hi).cast<double>();
         break;
       }
@@ -102,8 +101,7 @@ struct Builder {
         }
         object.type = "basket";
         object.mesh = std::make_shared<TriangleMesh>(mesh::make_basket(size, b.wall_thickness()));
-        object.contact.kind = ContactVolume::Kind::kBox;
-        object.contact.half_extents = 0.5 * size;
+        object.contact = {ContactVolume::box(Vector3(0, 0, 0.5 * size.z()), 0.5 * size)};
         object.centroid_in_object = Vector3(0, 0, 0.5 * size.z());
         object.fixed = true;  // fingers go inside it; its walls are obstacles, not pushable
         break;
@@ -126,7 +124,7 @@ struct Builder {
         if (o.id == spec.stacked_on()) below = &o;
       }
       if (!below) config.fail(field + ".stacked_on", "no object '" + spec.stacked_on() + "' listed before it");
-      z = below->X_BaseObject.translation().z() + object_height(*below);
+      z = below->X_BaseObject.translation().z() + below->height();
     }
     const Vector3 p(object.X_BaseObject.translation().x(), object.X_BaseObject.translation().y(), z);
     object.X_BaseObject = Isometry3::Identity();
@@ -136,6 +134,65 @@ struct Builder {
 };
 
 }  // namespace
+
+ContactVolume ContactVolume::box(const Vector3& center, const Vector3& half) {
+  ContactVolume v;
+  v.kind = Kind::kBox;
+  v.center = center;
+  v.half_extents = half;
+  return v;
+}
+
+ContactVolume ContactVolume::cylinder(double radius, double height) {
+  ContactVolume v;
+  v.kind = Kind::kCylinder;
+  v.radius = radius;
+  v.height = height;
+  return v;
+}
+
+double SimObject::height() const {
+  double top = 0.0;
+  for (const auto& part : contact) top = std::max(top, part.top());
+  return top;
+}
+
+MeshHandle measure_handle(const TriangleMesh& mesh, double margin) {
+  MeshHandle handle;
+  constexpr int kSectors = 36;
+  std::array<double, kSectors> farthest{};
+  const auto sector = [](double x, double y) {
+    const int s = static_cast<int>(std::floor((std::atan2(y, x) + M_PI) / (2 * M_PI) * kSectors));
+    return std::clamp(s, 0, kSectors - 1);
+  };
+  for (const auto& v : mesh.vertices) {
+    const double r = std::hypot(double(v.x()), double(v.y()));
+    double& f = farthest[static_cast<size_t>(sector(v.x(), v.y()))];
+    f = std::max(f, r);
+  }
+  std::array<double, kSectors> sorted = farthest;
+  std::sort(sorted.begin(), sorted.end());
+  handle.body_radius = sorted[(3 * (kSectors - 1)) / 4];
+  if (handle.body_radius <= 0) return handle;
+  // The outliers, and the angular span they cover (the largest gap between them is outside it).
+  std::vector<double> bearings;
+  handle.min = Vector3::Constant(std::numeric_limits<double>::infinity());
+  handle.max = -handle.min;
+  for (const auto& v : mesh.vertices) {
+    const Vector3 p = v.cast<double>();
+    if (std::hypot(p.x(), p.y()) <= handle.body_radius + margin) continue;
+    bearings.push_back(std::atan2(p.y(), p.x()));
+    handle.min = handle.min.cwiseMin(p);
+    handle.max = handle.max.cwiseMax(p);
+  }
+  handle.vertices = bearings.size();
+  if (bearings.size() < 8) return handle;
+  std::sort(bearings.begin(), bearings.end());
+  double largest_gap = bearings.front() + 2 * M_PI - bearings.back();
+  for (size_t i = 1; i < bearings.size(); ++i) largest_gap = std::max(largest_gap, bearings[i] - bearings[i - 1]);
+  handle.found = 2 * M_PI - largest_gap <= 0.5 * M_PI;
+  return handle;
+}
 
 SimObject* World::find(const std::string& id) {
   for (auto& object : objects) {
@@ -296,6 +353,7 @@ World build_world(const SceneFile& file, uint32_t seed, MeshCache& meshes) {
   if (r.has_workspace_max()) world.robot.workspace_max = to_eigen(r.workspace_max());
   world.robot.push_compression = r.push_compression();
   world.robot.grasp_stop_compression = r.grasp_stop_compression();
+  world.robot.grasp_squeeze_compression = std::max(r.grasp_squeeze_compression(), r.grasp_stop_compression());
   if (world.robot.gripper.X_WristTool.isApprox(Isometry3::Identity()) && !r.gripper().geometry().has_wrist_to_tool()) {
     // Default: the palm is 0.10 m below the wrist along the fingers.
     world.robot.gripper.X_WristTool.translation() = Vector3(0, 0, 0.10);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace proxfusion::sim {
 
@@ -12,15 +13,16 @@ constexpr double kRigidAllowance = 0.0003;     // m a rigid finger part may over
 constexpr double kSensorBackoff = 0.005;       // m behind the pad the sensor rays start (inside the finger)
 constexpr double kElastomer = 0.003;           // m of soft pad over the inner face of a finger
 constexpr double kTipCompression = 0.0015;     // m the fingertip pad may be pressed into a fixed surface
+constexpr double kSetDownTolerance = 0.0005;   // m a carried object may dip below the table top
+constexpr double kHandlePixelMargin = 0.001;   // m around a handle's box that still counts as handle
 constexpr int kIdRobot = -2, kIdTable = -3, kIdFloor = -4, kIdTag = -5;
 // Where the forearm goes from the wrist: up and back towards the robot's base (base frame, m).
 const Vector3 kForearmOffset(-0.15, 0.0, 0.30);
 
-// Signed distance from p (object frame) to the object's contact volume, with the outward normal.
+// Signed distance from p (object frame) to one contact part, with the outward normal.
 double signed_distance(const ContactVolume& volume, const Vector3& p, Vector3* normal) {
   if (volume.kind == ContactVolume::Kind::kBox) {
-    const Vector3 c(0, 0, volume.half_extents.z());
-    const Vector3 d = p - c;
+    const Vector3 d = p - volume.center;
     const Vector3 q = d.cwiseAbs() - volume.half_extents;
     const Vector3 outside = q.cwiseMax(0.0);
     if (outside.norm() > 0) {
@@ -45,6 +47,41 @@ double signed_distance(const ContactVolume& volume, const Vector3& p, Vector3* n
   }
   *normal = dr > dz ? radial : axial;
   return std::max(dr, dz);
+}
+
+// Signed distance to the union of an object's parts: the nearest (or deepest) part's.
+double signed_distance(const std::vector<ContactVolume>& parts, const Vector3& p, Vector3* normal) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const auto& part : parts) {
+    Vector3 n;
+    const double d = signed_distance(part, p, &n);
+    if (d < best) {
+      best = d;
+      *normal = n;
+    }
+  }
+  return best;
+}
+
+// Lowest point (base z) of an object's parts at X_BaseObject.
+double lowest_point(const SimObject& object) {
+  double lowest = std::numeric_limits<double>::infinity();
+  const Eigen::Matrix3d& R = object.X_BaseObject.linear();
+  const Vector3& t = object.X_BaseObject.translation();
+  for (const auto& part : object.contact) {
+    if (part.kind == ContactVolume::Kind::kBox) {
+      for (int corner = 0; corner < 8; ++corner) {
+        const Vector3 sign((corner & 1) ? 1 : -1, (corner & 2) ? 1 : -1, (corner & 4) ? 1 : -1);
+        lowest = std::min(lowest, (t + R * (part.center + sign.cwiseProduct(part.half_extents))).z());
+      }
+    } else {
+      // A disc's lowest point is its centre lowered by the radius times the tilt of its axis.
+      const Vector3 axis = R.col(2);
+      const double drop = part.radius * std::sqrt(std::max(0.0, 1.0 - axis.z() * axis.z()));
+      lowest = std::min(lowest, std::min(t.z(), (t + part.height * axis).z()) - drop);
+    }
+  }
+  return lowest;
 }
 
 // Points on a finger box's faces, in the box frame (centre origin), flagged when on the pad.
@@ -159,6 +196,8 @@ void Simulation::reset(World world) {
   arm_velocity_.setZero();
   width_ = width_target_ = world_.robot.home_width;
   gripper_moving_ = gripper_in_contact_ = false;
+  grasped_.reset();
+  X_ToolObject_.setIdentity();
   disturbed_.assign(world_.objects.size(), false);
 
   const auto& g = world_.robot.gripper;
@@ -258,8 +297,10 @@ std::array<Simulation::FingerBox, 2> Simulation::finger_boxes(const Isometry3& X
 }
 
 bool Simulation::resolve_contacts(const Isometry3& X_BaseTool, double width, bool allow_push, std::string* fault,
-                                  double* left_compression, double* right_compression, bool* moved) {
-  *left_compression = *right_compression = 0.0;
+                                  Compressions* compressions, bool* moved) {
+  compressions->left = compressions->right = 0.0;
+  compressions->object.assign(world_.objects.size(), {0.0, 0.0});
+  compressions->allowance.assign(world_.objects.size(), 0.0);
   const auto boxes = finger_boxes(X_BaseTool, width);
   const auto& table = world_.table;
   const double mass_friction_reference = 0.01 * 0.5;
@@ -294,7 +335,10 @@ bool Simulation::resolve_contacts(const Isometry3& X_BaseTool, double width, boo
         }
       }
       if (pad_depth <= 0 && rigid_depth <= 0) continue;
-      const double allowance = world_.robot.push_compression * object.mass * object.friction / mass_friction_reference;
+      // The pad yields until the contact force overcomes the object's friction, and never
+      // further than its elastomer: deeper, the finger behind it pushes.
+      const double allowance =
+          std::min(kElastomer, world_.robot.push_compression * object.mass * object.friction / mass_friction_reference);
       double excess = 0.0;
       Vector3 normal = Vector3::Zero();
       if (rigid_depth > kRigidAllowance) {
@@ -305,8 +349,11 @@ bool Simulation::resolve_contacts(const Isometry3& X_BaseTool, double width, boo
         excess = pad_depth - allowance;
         normal = pad_normal;
       }
-      (k == 0 ? *left_compression : *right_compression) =
-          std::max(k == 0 ? *left_compression : *right_compression, std::min(pad_depth, allowance));
+      compressions->allowance[o] = allowance;
+      double& pad = k == 0 ? compressions->left : compressions->right;
+      pad = std::max(pad, std::min(pad_depth, allowance));
+      compressions->object[o][k] = std::min(pad_depth, allowance);
+      if (grasped_ && *grasped_ == o) continue;  // held: it moves with the fingers
       if (excess <= 0) continue;
       if (object.fixed) {
         *fault = std::string(k == 0 ? "left" : "right") + " finger hit " + object.id;
@@ -324,13 +371,34 @@ bool Simulation::resolve_contacts(const Isometry3& X_BaseTool, double width, boo
       if (object.displacement() > kDisturbedThreshold) disturbed_[o] = true;
     }
   }
+  if (grasped_) {
+    const SimObject& carried = world_.objects[*grasped_];
+    const Vector3 p = carried.X_BaseObject.translation();
+    if (lowest_point(carried) < table.top_z - kSetDownTolerance && table.contains_xy(p.x(), p.y())) {
+      *fault = "the carried " + carried.id + " hit the table";
+      return false;
+    }
+  }
   return true;
+}
+
+void Simulation::release(StepEvents* events) {
+  SimObject& object = world_.objects[*grasped_];
+  const Vector3 p = object.X_BaseObject.translation();
+  const double yaw = yaw_of(object.X_BaseObject.linear());
+  object.X_BaseObject.setIdentity();
+  object.X_BaseObject.linear() = rotation_z(yaw);
+  object.X_BaseObject.translation() = Vector3(p.x(), p.y(), world_.table.top_z);
+  object.X_BaseObject_initial = object.X_BaseObject;
+  disturbed_[*grasped_] = false;
+  grasped_.reset();
+  events->objects_moved = events->object_released = true;
 }
 
 StepEvents Simulation::step(double dt) {
   StepEvents events;
   now_ns_ += from_seconds(dt);
-  double left = 0, right = 0;
+  Compressions pads;
   std::string fault;
   bool moved = false;
 
@@ -339,14 +407,25 @@ StepEvents Simulation::step(double dt) {
     const double step = std::clamp(delta, -gripper_speed_ * dt, gripper_speed_ * dt);
     const double proposed = width_ + step;
     // Look before moving: does the proposed opening press a pad hard enough to stop?
-    double l = 0, r = 0;
+    Compressions probe;
     std::string probe_fault;
     bool probe_moved = false;
-    resolve_contacts(X_BaseTool_, proposed, false, &probe_fault, &l, &r, &probe_moved);
+    resolve_contacts(X_BaseTool_, proposed, false, &probe_fault, &probe, &probe_moved);
     const double stop = world_.robot.grasp_stop_compression;
     const bool closing = step < 0;
-    const bool stop_here =
-        closing && ((gripper_stop_on_contact_ && std::max(l, r) >= stop) || (l >= stop && r >= stop));
+    // Both pads on the same movable object: without stop_on_contact the gripper squeezes on.
+    std::optional<size_t> between;
+    for (size_t o = 0; o < world_.objects.size() && !between; ++o) {
+      if (!world_.objects[o].fixed && probe.object[o][0] >= stop && probe.object[o][1] >= stop) between = o;
+    }
+    bool squeezed = true;
+    if (between && !gripper_stop_on_contact_) {
+      // 0.1 mm short of the push: the pads' compression is capped there.
+      const double squeeze = std::min(world_.robot.grasp_squeeze_compression, probe.allowance[*between] - 1e-4);
+      squeezed = probe.object[*between][0] >= squeeze && probe.object[*between][1] >= squeeze;
+    }
+    const bool stop_here = closing && ((gripper_stop_on_contact_ && std::max(probe.left, probe.right) >= stop) ||
+                                       (probe.left >= stop && probe.right >= stop && squeezed));
     if (stop_here) {
       gripper_moving_ = false;
       gripper_in_contact_ = true;
@@ -354,9 +433,15 @@ StepEvents Simulation::step(double dt) {
       gripper_active_ = 0;
       gripper_result_ = GripperResult::kContact;
       events.gripper_finished = true;
+      // Both pads pressed into the same movable object: it is held from here on.
+      if (between && !grasped_) {
+        grasped_ = between;
+        X_ToolObject_ = X_BaseTool_.inverse() * world_.objects[*between].X_BaseObject;
+      }
     } else {
       width_ = proposed;
-      if (!resolve_contacts(X_BaseTool_, width_, true, &fault, &left, &right, &moved)) {
+      const bool clear = resolve_contacts(X_BaseTool_, width_, true, &fault, &pads, &moved);
+      if (!clear) {
         width_ -= step;  // a finger would go through something fixed: stay
         gripper_moving_ = false;
         gripper_last_ = gripper_active_;
@@ -370,6 +455,16 @@ StepEvents Simulation::step(double dt) {
         gripper_result_ = GripperResult::kReached;
         events.gripper_finished = true;
       }
+      for (size_t o = 0; o < world_.objects.size() && clear && closing && !grasped_; ++o) {
+        if (!world_.objects[o].fixed && pads.object[o][0] >= stop && pads.object[o][1] >= stop) {
+          grasped_ = o;
+          X_ToolObject_ = X_BaseTool_.inverse() * world_.objects[o].X_BaseObject;
+        }
+      }
+      // Opening until a pad leaves the carried object sets it down.
+      if (clear && grasped_ && !closing && (pads.object[*grasped_][0] <= 0.0 || pads.object[*grasped_][1] <= 0.0)) {
+        release(&events);
+      }
     }
   }
 
@@ -377,9 +472,16 @@ StepEvents Simulation::step(double dt) {
     arm_elapsed_ += dt;
     const double s = arm_duration_ <= 0 ? 1.0 : std::min(1.0, arm_elapsed_ / arm_duration_);
     const Isometry3 proposed = interpolate(arm_start_, arm_target_, s);
-    if (resolve_contacts(proposed, width_, true, &fault, &left, &right, &moved)) {
+    // A carried object goes where the tool goes; back where it was if the motion faults.
+    std::optional<Isometry3> carried_before;
+    if (grasped_) {
+      carried_before = world_.objects[*grasped_].X_BaseObject;
+      world_.objects[*grasped_].X_BaseObject = proposed * X_ToolObject_;
+    }
+    if (resolve_contacts(proposed, width_, true, &fault, &pads, &moved)) {
       arm_velocity_ = (proposed.translation() - X_BaseTool_.translation()) / dt;
       X_BaseTool_ = proposed;
+      if (grasped_) moved = true;
       if (s >= 1.0) {
         arm_moving_ = false;
         arm_last_ = arm_active_;
@@ -389,6 +491,7 @@ StepEvents Simulation::step(double dt) {
         events.arm_finished = true;
       }
     } else {
+      if (carried_before) world_.objects[*grasped_].X_BaseObject = *carried_before;
       arm_moving_ = false;
       arm_fault_ = true;
       arm_last_ = arm_active_;
@@ -401,8 +504,8 @@ StepEvents Simulation::step(double dt) {
     }
   }
   // Pad compression with nothing moving (e.g. after a stop) is read from the geometry anyway.
-  gripper_in_contact_ = gripper_in_contact_ || std::max(left, right) >= world_.robot.grasp_stop_compression;
-  events.objects_moved = moved;
+  gripper_in_contact_ = gripper_in_contact_ || std::max(pads.left, pads.right) >= world_.robot.grasp_stop_compression;
+  events.objects_moved = events.objects_moved || moved;
   return events;
 }
 
@@ -439,6 +542,16 @@ std::vector<std::optional<RayReturn>> Simulation::cast_sensor(int sensor) const 
   const double reach = sensor_model_.max_range() + kSensorBackoff;
   const auto boxes = finger_boxes(X_BaseTool_, width_);
   const int own = robot::finger_of(sensor) == robot::Finger::kLeft ? 0 : 1;
+  // A mesh object's contact parts enclose its mesh (the handle's box is its vertices' bounding
+  // box): where the pad over this sensor is pressed into one, the sensor sees its elastomer
+  // pressed by that much, though the mesh may be a millimetre or two farther.
+  std::optional<RayReturn> pressed;
+  for (const auto& object : world_.objects) {
+    if (object.type.rfind("mesh:", 0) != 0) continue;
+    Vector3 n;
+    const double sd = signed_distance(object.contact, object.X_BaseObject.inverse() * X_BS.translation(), &n);
+    if (sd < 0 && (!pressed || sd < pressed->distance)) pressed = RayReturn{sd, object.reflectivity, 1.0};
+  }
   std::vector<std::optional<RayReturn>> returns;
   for (const Vector3& d_S : sensor_model_.ray_directions()) {
     const Vector3 d = X_BS.linear() * d_S;
@@ -472,6 +585,7 @@ std::vector<std::optional<RayReturn>> Simulation::cast_sensor(int sensor) const 
       best = *t;
       hit = RayReturn{*t - kSensorBackoff, sensor_model_.config().finger_reflectivity(), std::abs(n.dot(d))};
     }
+    if (pressed && (!hit || hit->distance > pressed->distance)) hit = pressed;
     returns.push_back(hit);
   }
   return returns;
@@ -541,6 +655,43 @@ std::vector<RenderItem> Simulation::scene_items() const {
   const auto robot = robot_items();
   items.insert(items.end(), robot.begin(), robot.end());
   return items;
+}
+
+std::vector<uint32_t> Simulation::handle_pixels_visible() {
+  std::vector<uint32_t> pixels(world_.objects.size(), 0);
+  std::vector<RenderItem> items;
+  for (size_t o = 0; o < world_.objects.size(); ++o) {
+    RenderItem item;
+    item.mesh = world_.objects[o].mesh.get();
+    item.X_BaseItem = world_.objects[o].X_BaseObject;
+    item.id = static_cast<int>(o);
+    item.double_sided = !world_.objects[o].mesh->closed_outward;
+    items.push_back(item);
+  }
+  RenderOutput out;
+  renderer_.render(items, world_.X_BaseCamera, world_.light_direction, &out);
+  const auto& k = world_.intrinsics;
+  std::vector<Isometry3> X_ObjectCamera(world_.objects.size());
+  for (size_t o = 0; o < world_.objects.size(); ++o) {
+    X_ObjectCamera[o] = world_.objects[o].X_BaseObject.inverse() * world_.X_BaseCamera;
+  }
+  for (int v = 0; v < out.height; ++v) {
+    for (int u = 0; u < out.width; ++u) {
+      const size_t p = static_cast<size_t>(v) * out.width + u;
+      if (out.id[p] < 0) continue;
+      const auto o = static_cast<size_t>(out.id[p]);
+      const MeshHandle& handle = world_.objects[o].handle;
+      if (!handle.found) continue;
+      const double z = out.depth[p];
+      const Vector3 p_O = X_ObjectCamera[o] * Vector3((u - k.cx) * z / k.fx, (v - k.cy) * z / k.fy, z);
+      const Vector3 margin = Vector3::Constant(kHandlePixelMargin);
+      if ((p_O.array() >= (handle.min - margin).array()).all() &&
+          (p_O.array() <= (handle.max + margin).array()).all()) {
+        ++pixels[o];
+      }
+    }
+  }
+  return pixels;
 }
 
 void Simulation::render(RenderOutput* ideal) {

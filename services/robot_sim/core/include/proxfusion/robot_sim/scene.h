@@ -26,13 +26,37 @@ using mesh::TriangleMesh;
 /// The simulated camera's pinhole intrinsics.
 using Intrinsics = mesh::PinholeCamera;
 
-/// How an object resists the fingers: its volume for contact and pushing, in its own frame.
+/// One part of how an object resists the fingers (contact and pushing), in the object frame.
 struct ContactVolume {
   enum class Kind { kBox, kCylinder } kind = Kind::kBox;
-  Vector3 half_extents = Vector3::Zero();  ///< box: half sizes; centre at (0, 0, half z)
-  double radius = 0.0;                     ///< cylinder about +z from z = 0
+  Vector3 center = Vector3::Zero();        ///< box: its centre (m, object frame)
+  Vector3 half_extents = Vector3::Zero();  ///< box: half sizes along the object's axes (m)
+  double radius = 0.0;                     ///< cylinder about +z from z = 0 (m)
   double height = 0.0;
+
+  /// A box of `half` half sizes centred at `center`.
+  static ContactVolume box(const Vector3& center, const Vector3& half);
+  /// A cylinder about the object's +z from z = 0 to `height`.
+  static ContactVolume cylinder(double radius, double height);
+  /// The part's top above the object's origin (m).
+  double top() const { return kind == Kind::kBox ? center.z() + half_extents.z() : height; }
 };
+
+/// A mesh's handle: the vertices that stand out of its body. The body's outline radius is the
+/// 75th percentile, over 36 sectors of 10 deg about the object's z axis, of each sector's
+/// farthest vertex (a handle fills a sector or three, a rim's lip is part of the outline); the
+/// handle is every vertex farther than that plus `margin`, when they lie within 90 deg of each
+/// other (a non-round body's corners are not a handle). The YCB mug: outline 4.91 cm (the lip
+/// varies 4.4-5.0 cm round the rim), handle box x 5.04-6.74 cm, y -1.00-0.46 cm, z 1.5-6.8 cm.
+struct MeshHandle {
+  bool found = false;
+  double body_radius = 0.0;       ///< the body's outline radius (m)
+  Vector3 min = Vector3::Zero();  ///< bounding box of the handle's vertices, object frame (m)
+  Vector3 max = Vector3::Zero();
+  size_t vertices = 0;
+  Vector3 center() const { return 0.5 * (min + max); }
+};
+MeshHandle measure_handle(const TriangleMesh& mesh, double margin = 0.002);
 
 struct SimObject {
   std::string id;
@@ -41,18 +65,26 @@ struct SimObject {
   std::shared_ptr<const TriangleMesh> mesh;  ///< in the object frame (bottom centre at origin)
   std::shared_ptr<const MeshBvh> bvh;
   Isometry3 X_BaseObject = Isometry3::Identity();
+  /// Where the object was last set down (trial start, or its release from the gripper): the
+  /// reference of `displacement()` and of ground truth's "disturbed".
   Isometry3 X_BaseObject_initial = Isometry3::Identity();
   Eigen::Vector3f color = Eigen::Vector3f::Constant(0.5f);
   double reflectivity = 0.8;
   double mass = 0.01;  ///< kg
   double friction = 0.5;
   bool fixed = false;
-  ContactVolume contact;
+  /// The union of these parts resists the fingers: a box, a cylinder, a basket's box, or a
+  /// mesh's body cylinder plus its handle's box.
+  std::vector<ContactVolume> contact;
+  /// A mesh's handle (measure_handle), also the last part of `contact`; not found otherwise.
+  MeshHandle handle;
   Vector3 centroid_in_object = Vector3::Zero();  ///< volume centroid
 
   Vector3 centroid_in_base() const { return X_BaseObject * centroid_in_object; }
-  /// Distance moved in the table plane since the trial began (m).
+  /// Distance moved in the table plane since it was last set down (m).
   double displacement() const { return (X_BaseObject.translation() - X_BaseObject_initial.translation()).norm(); }
+  /// Height of the top surface above the object's origin (m).
+  double height() const;
 };
 
 struct TableGeometry {
@@ -84,6 +116,7 @@ struct RobotParameters {
   Vector3 workspace_max = Vector3(1.0, 0.6, 0.8);
   double push_compression = 0.0015;
   double grasp_stop_compression = 0.0004;
+  double grasp_squeeze_compression = 0.0012;
 };
 
 struct World {

@@ -12,9 +12,21 @@
 //    object slides away in the table plane by the excess, and ground truth marks it disturbed.
 //    The rigid parts of a finger push at once. Pressing down on an object, touching a fixed one
 //    or going below the table top is a collision fault: the arm stops where it was.
+//    A pad pressed deeper than its elastomer (3 mm) pushes like the rigid finger behind it.
+//  - an object's contact is a union of parts (a box, a cylinder; a mesh's body cylinder and its
+//    handle's box). Where a pad presses a mesh object's part, the sensor under it reads the pad
+//    pressed even where the mesh itself is a little farther (the parts enclose the mesh);
 //  - the gripper closes at its speed and, with stop_on_contact, stops when a pad is compressed
-//    by `grasp_stop_compression`; closing on both sides of an object stalls it there.
-// Objects do not push each other.
+//    by `grasp_stop_compression`; closing on both sides of an object stalls it there (without
+//    stop_on_contact, once both pads press it `grasp_squeeze_compression` deep, or as deep as
+//    they can without pushing it);
+//  - grasping: when closing presses BOTH pads into the same movable object by at least
+//    `grasp_stop_compression`, the object is carried: it follows the tool rigidly (X_ToolObject
+//    as at the grasp). A carried object lowered into the table is a collision fault. Opening
+//    until a pad leaves it releases it: it settles upright on the table top (x, y and yaw kept)
+//    and that pose becomes its reference for "disturbed" (pushes count from where it was last
+//    set down). One pad, or closing on air, carries nothing.
+// Objects do not push each other (a carried one passes through others).
 #include <array>
 #include <cstdint>
 #include <optional>
@@ -73,7 +85,8 @@ struct GripperStateSnapshot {
 struct StepEvents {
   bool arm_finished = false;  ///< the arm command ended (any result) during this step
   bool gripper_finished = false;
-  bool objects_moved = false;
+  bool objects_moved = false;    ///< pushed, carried or released during this step
+  bool object_released = false;  ///< a carried object was set down during this step
 };
 
 class Simulation {
@@ -113,8 +126,15 @@ class Simulation {
   World& mutable_world() { return world_; }
   const FingerSensorModel& sensors() const { return sensor_model_; }
   const Renderer& renderer() const { return renderer_; }
-  /// Disturbed: moved more than 1 mm by the robot during this trial.
+  /// Disturbed: pushed more than 1 mm by the robot since it was last set down (the trial's
+  /// start, or its release from the gripper).
   bool disturbed(size_t object) const { return disturbed_[object]; }
+  /// Carried by the gripper (both pads hold it).
+  bool grasped(size_t object) const { return grasped_ && *grasped_ == object; }
+  /// For each object, the pixels of an ideal render of the objects alone (no robot, no table)
+  /// from the true camera pose that show its handle: the pixel's surface point lies within
+  /// 1 mm of the handle's box (SimObject::handle). 0 for an object without a handle.
+  std::vector<uint32_t> handle_pixels_visible();
   uint32_t collisions() const { return collisions_; }
   /// X_BaseTag with the TRUE mounting (what the camera sees).
   Isometry3 tag_pose() const;
@@ -128,10 +148,19 @@ class Simulation {
     int pad_sign;            // +1: pad faces tool +x (left finger); -1: faces -x (right)
   };
   std::array<FingerBox, 2> finger_boxes(const Isometry3& X_BaseTool, double width) const;
-  // Resolves contacts of the fingers at a proposed configuration. Returns false on a collision
-  // fault (with the reason); pushes objects otherwise. Reports pad compressions (left, right).
+  // Pad compressions (m) at a configuration: the largest over objects, and per object.
+  struct Compressions {
+    double left = 0.0, right = 0.0;
+    std::vector<std::array<double, 2>> object;  // [object][0 left, 1 right]
+    std::vector<double> allowance;              // [object]: the compression that would push it
+  };
+  // Resolves contacts of the fingers (and a carried object) at a proposed configuration.
+  // Returns false on a collision fault (with the reason); pushes objects otherwise (never the
+  // carried one).
   bool resolve_contacts(const Isometry3& X_BaseTool, double width, bool allow_push, std::string* fault,
-                        double* left_compression, double* right_compression, bool* moved);
+                        Compressions* compressions, bool* moved);
+  // The carried object set down: upright on the table, its new reference pose.
+  void release(StepEvents* events);
   std::vector<RenderItem> scene_items() const;
 
   World world_;
@@ -162,6 +191,9 @@ class Simulation {
   bool gripper_in_contact_ = false;
   uint64_t gripper_active_ = 0, gripper_last_ = 0;
   GripperResult gripper_result_ = GripperResult::kNone;
+
+  std::optional<size_t> grasped_;  // the carried object
+  Isometry3 X_ToolObject_ = Isometry3::Identity();
 
   std::vector<bool> disturbed_;
   uint32_t collisions_ = 0;
