@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include "proxfusion/msgs/convert.h"
 #include "proxfusion/robot/gripper_model.h"
 #include "proxfusion/transport/fake_node.h"
@@ -24,9 +26,9 @@ struct Fixture {
   std::unique_ptr<ServiceContext> context;
   std::unique_ptr<SimService> service;
 
-  explicit Fixture(const std::string& extra = "") {
-    file = std::make_unique<ConfigFile>(ConfigFile::parse(
-        "scene: \"../scenes/cubes.textproto\"\ncamera_enabled: false\n" + extra, "robot_sim.textproto", &config));
+  explicit Fixture(const std::string& extra = "", const std::string& scene = "../scenes/cubes.textproto") {
+    file = std::make_unique<ConfigFile>(
+        ConfigFile::parse("scene: \"" + scene + "\"\ncamera_enabled: false\n" + extra, "robot_sim.textproto", &config));
     context = std::make_unique<ServiceContext>(
         ServiceContext{"robot_sim", "test", std::string(PROXFUSION_SOURCE_DIR) + "/deploy/config/robot_sim.textproto",
                        executor, sim_diagnostics, sim_node, *file});
@@ -109,6 +111,101 @@ TEST(SimService, ResetStartsANewTrialWithTheSeedAndLateJoinersGetTheTruth) {
   pub.publish(reset);
   ASSERT_TRUE(f.executor.spin_until([&] { return f.sim_diagnostics.value("resets_failed") == 1; }, 5s));
   EXPECT_EQ(f.service->simulation().world().scene_name, "cubes");
+}
+
+// The mug's ground truth over the adapter: where its handle is, whether it is held, how much of
+// the handle the camera sees, through a grasp, a half turn and the release (by commands, as a
+// robot driver's client would send them).
+TEST(SimService, GroundTruthFollowsTheMugsHandleThroughAGraspAndATurn) {
+  // The mug scene with the mug as placed (no random turn): its handle towards the camera.
+  const std::string scene = ::testing::TempDir() + "/mug_unturned.textproto";
+  {
+    std::ifstream in(std::string(PROXFUSION_SOURCE_DIR) + "/deploy/scenes/mug.textproto");
+    std::ofstream out(scene);
+    for (std::string line; std::getline(in, line);) {
+      if (line.rfind("random_pose", 0) != 0) out << line << "\n";
+    }
+  }
+  Fixture f("", scene);
+  ids::SimGroundTruth truth;
+  ids::ArmState arm;
+  ids::GripperState gripper;
+  auto truth_sub = f.test_node.subscribe<ids::SimGroundTruth>(
+      "rt/sim/ground_truth", qos::kLatched, [&](const ids::SimGroundTruth& t) { truth = t; }, SubscribeOptions{1000});
+  auto arm_sub = f.test_node.subscribe<ids::ArmState>(
+      "rt/robot/arm/state", qos::kState, [&](const ids::ArmState& s) { arm = s; }, SubscribeOptions{100000});
+  auto gripper_sub = f.test_node.subscribe<ids::GripperState>(
+      "rt/robot/gripper/state", qos::kState, [&](const ids::GripperState& s) { gripper = s; },
+      SubscribeOptions{100000});
+  auto arm_pub = f.test_node.advertise<ids::ArmCommand>("rt/robot/arm/command", qos::kCommand);
+  auto gripper_pub = f.test_node.advertise<ids::GripperCommand>("rt/robot/gripper/command", qos::kCommand);
+  uint64_t id = 0;
+  const auto move = [&](const Vector3& p, double yaw) {
+    ids::ArmCommand c;
+    c.command_id(++id);
+    c.target_tool_pose(msgs::to_pose(robot::tool_pose_pointing_down(p, yaw)));
+    c.max_linear_speed(0.05);
+    arm_pub.publish(c);
+    return f.executor.spin_until([&] { return arm.last_command_id() == id && arm.active_command_id() == 0; }, 20s) &&
+           arm.last_result() == ids::ArmState_Constants::RESULT_SUCCEEDED;
+  };
+  const auto grip = [&](double width) {
+    ids::GripperCommand c;
+    c.command_id(++id);
+    c.width(width);
+    c.max_speed(0.05);
+    c.stop_on_contact(false);
+    gripper_pub.publish(c);
+    return f.executor.spin_until([&] { return gripper.last_command_id() == id && !gripper.moving(); }, 20s);
+  };
+  const auto fresh_truth = [&] {
+    const StampNs after = f.service->simulation().now();
+    return f.executor.spin_until([&] { return msgs::to_stamp(truth.header().stamp()) >= after; }, 10s);
+  };
+
+  Simulation& sim = f.service->simulation();
+  ASSERT_TRUE(f.executor.spin_until([&] { return truth.objects().size() == 1; }, 5s));
+  ASSERT_EQ(truth.objects().size(), 1u);
+  const ids::ObjectTruth o = truth.objects()[0];
+  EXPECT_TRUE(o.has_handle());
+  EXPECT_FALSE(o.grasped());
+  const Vector3 handle0 = msgs::to_eigen(o.handle_center());
+  EXPECT_NEAR(handle0.x(), 0.58 + 0.0589, 0.002) << "out along the mug's +x";
+  EXPECT_NEAR(handle0.y(), -0.0027, 0.002);
+  EXPECT_NEAR(handle0.z(), 0.0417, 0.002);
+
+  // Grasp it (fingers either side of the handle, closing along the mug's y), lift, turn by pi
+  // about the axis in 10 degree chords, set down, release.
+  const double y = sim.world().objects[0].handle.center().y(), L = sim.world().robot.gripper.finger_length;
+  const auto at = [&](double turn, double tip_z) {
+    Vector3 p = Vector3(0.58, 0, 0) + rotation_z(turn) * Vector3(0.062, y, 0);
+    p.z() = tip_z + L;
+    return p;
+  };
+  ASSERT_TRUE(move(at(0, 0.13), 0.5 * M_PI));
+  ASSERT_TRUE(grip(0.06));
+  ASSERT_TRUE(move(at(0, 0.015), 0.5 * M_PI));
+  ASSERT_TRUE(grip(0.0));
+  ASSERT_TRUE(fresh_truth());
+  EXPECT_TRUE(truth.objects()[0].grasped());
+  for (int k = 0; k <= 18; ++k) ASSERT_TRUE(move(at(k * M_PI / 18, 0.035), 0.5 * M_PI + k * M_PI / 18)) << k;
+  ASSERT_TRUE(fresh_truth());
+  EXPECT_TRUE(truth.objects()[0].grasped());
+  EXPECT_NEAR(msgs::to_eigen(truth.objects()[0].handle_center()).z(), handle0.z() + 0.02, 1e-6) << "carried";
+  ASSERT_TRUE(move(at(M_PI, 0.016), 1.5 * M_PI));
+  ASSERT_TRUE(grip(0.06));
+  ASSERT_TRUE(move(at(M_PI, 0.13), 1.5 * M_PI));
+  ASSERT_TRUE(fresh_truth());
+  const ids::ObjectTruth after = truth.objects()[0];
+  EXPECT_FALSE(after.grasped());
+  EXPECT_FALSE(after.disturbed());
+  const Vector3 handle1 = msgs::to_eigen(after.handle_center());
+  // Half a turn about the axis: the handle now on the mug's far side from the camera.
+  EXPECT_NEAR(handle1.x(), 0.58 - 0.0589, 0.002);
+  EXPECT_NEAR(handle1.y(), 0.0027, 0.002);
+  EXPECT_NEAR(handle1.z(), handle0.z(), 1e-9);
+  EXPECT_GT(o.handle_pixels_visible(), 150u) << "facing the camera";
+  EXPECT_LT(after.handle_pixels_visible(), 5u) << "hidden behind the body";
 }
 
 }  // namespace

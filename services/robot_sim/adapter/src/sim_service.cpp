@@ -94,6 +94,10 @@ struct SimService::Impl {
   StampNs last_frame_wall = 0;
   StampNs last_truth_wall = 0;
   bool truth_dirty = true;
+  // Ground truth's handle_pixels_visible: a render of its own, so redone only when the objects
+  // stand somewhere new (a reset, a push, a release), never while one is carried.
+  std::vector<uint32_t> handle_pixels;
+  bool handle_pixels_dirty = true;
   bool running = true;
   Executor::TimerId truth_timer = 0;
 
@@ -124,6 +128,7 @@ struct SimService::Impl {
     ++trial;
     next_frame_sim = sim->now();
     truth_dirty = true;
+    handle_pixels_dirty = true;
     PF_LOG(Info) << "scene '" << sim->world().scene_name << "' seed " << seed << " (trial " << trial
                  << "): " << sim->world().objects.size() << " objects";
   }
@@ -285,7 +290,18 @@ struct SimService::Impl {
     context.diagnostics.count("frames/rendered");
   }
 
+  bool carrying() const {
+    for (size_t i = 0; i < sim->world().objects.size(); ++i) {
+      if (sim->grasped(i)) return true;
+    }
+    return false;
+  }
+
   void publish_ground_truth() {
+    if (handle_pixels.size() != sim->world().objects.size() || (handle_pixels_dirty && !carrying())) {
+      handle_pixels = sim->handle_pixels_visible();
+      handle_pixels_dirty = false;
+    }
     const World& world = sim->world();
     ids::SimGroundTruth truth;
     truth.header(msgs::make_header(sim->now(), "base"));
@@ -301,6 +317,11 @@ struct SimService::Impl {
       object.centroid(msgs::to_point(o.centroid_in_base()));
       object.disturbed(sim->disturbed(i));
       object.displacement(o.displacement());
+      object.grasped(sim->grasped(i));
+      object.has_handle(o.handle.found);
+      object.handle_center(
+          msgs::to_point(o.handle.found ? Vector3(o.X_BaseObject * o.handle.center()) : Vector3::Zero()));
+      object.handle_pixels_visible(handle_pixels[i]);
       truth.objects().push_back(object);
     }
     truth.camera_pose(msgs::to_pose(world.X_BaseCamera));
@@ -339,7 +360,7 @@ struct SimService::Impl {
     if (sim->in_motion()) {
       for (int k = 0; k < steps; ++k) {
         const StepEvents events = sim->step(dt);
-        if (events.objects_moved) truth_dirty = true;
+        if (events.objects_moved) truth_dirty = handle_pixels_dirty = true;
         if (events.arm_finished || events.gripper_finished) {
           // "and on every completed motion": state and a board sample at the moment it ends.
           publish_sample();
