@@ -64,12 +64,18 @@ TEST(ExplorationService, AnUnknownBehaviourOrABadRequestIsRejectedWithTheReason)
   const auto* unknown = f.wait_result("g/s/1");
   ASSERT_TRUE(unknown);
   EXPECT_EQ(unknown->status(), ids::GoalStatus_Constants::REJECTED);
-  EXPECT_EQ(unknown->message(), "unknown behaviour 'juggle' (known: find_handle, find_object_centroid, scan_object)");
+  EXPECT_EQ(unknown->message(),
+            "unknown behaviour 'juggle' (known: find_handle, find_object_centroid, grasp_and_turn, scan_object)");
   f.send("g/s/2", "find_object_centroid", 0.5);
   const auto* bad = f.wait_result("g/s/2");
   ASSERT_TRUE(bad);
   EXPECT_EQ(bad->status(), ids::GoalStatus_Constants::REJECTED);
   EXPECT_EQ(bad->message(), "object size must be in (0, 0.2) m");
+  f.send("g/s/3", "grasp_and_turn");
+  const auto* no_axis = f.wait_result("g/s/3");
+  ASSERT_TRUE(no_axis);
+  EXPECT_EQ(no_axis->status(), ids::GoalStatus_Constants::REJECTED);
+  EXPECT_EQ(no_axis->message(), "parameter 'axis_x' is missing");
 }
 
 TEST(ExplorationService, AGoalWhoseRobotNeverAnswersTimesOutAndAnotherMeanwhileIsBusy) {

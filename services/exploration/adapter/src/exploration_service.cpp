@@ -12,6 +12,7 @@
 #include "proxfusion/common/log.h"
 #include "proxfusion/exploration/behaviour.h"
 #include "proxfusion/exploration/find_object_centroid.h"
+#include "proxfusion/exploration/grasp_and_turn.h"
 #include "proxfusion/exploration/handle_search.h"
 #include "proxfusion/msgs/convert.h"
 #include "proxfusion/robot/gripper_model.h"
@@ -305,6 +306,7 @@ struct ExplorationService::Impl {
     registry.add(std::make_unique<FindObjectCentroidBehaviour>(centroid_parameters(config)));
     registry.add(std::make_unique<FindHandleBehaviour>(handle_search_parameters(config)));
     registry.add(std::make_unique<ScanObjectBehaviour>(handle_search_parameters(config)));
+    registry.add(std::make_unique<GraspAndTurnBehaviour>(grasp_parameters(config)));
   }
 
   ~Impl() {
