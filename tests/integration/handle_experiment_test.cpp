@@ -67,7 +67,7 @@ state_dir: ")" + dir + R"(/state"
   ASSERT_EQ(report.trials(), 2u);
   EXPECT_EQ(report.failed_trials(), 0u) << report.DebugString();
   ASSERT_EQ(report.calibrations_size(), 1);
-  EXPECT_FALSE(report.calibrations(0).has_failure()) << report.calibrations(0).failure();
+  EXPECT_TRUE(report.calibrations(0).failure().empty()) << report.calibrations(0).failure();
   EXPECT_LT(report.calibrations(0).offset_after_cm(), 0.8);
   ASSERT_GE(report.rows_size(), 3);
   EXPECT_EQ(report.rows(1).sensor_data(), "Proximity");
@@ -80,7 +80,7 @@ state_dir: ")" + dir + R"(/state"
   }
   ASSERT_TRUE(report.has_merged_cloud());
   const auto& m = report.merged_cloud();
-  ASSERT_FALSE(m.has_failure()) << m.failure();
+  ASSERT_TRUE(m.failure().empty()) << m.failure();
   EXPECT_GT(m.finger_points(), 100u);
   EXPECT_LE(m.finger_distance_mean_mm(), 3.0);
   EXPECT_GT(m.finger_points_on_handle(), 0u);

@@ -285,13 +285,15 @@ TEST(HandleSearch, EveryTrialScoresVisionAndTheFingersAndTurnsTheCupForTheNext) 
   }
   EXPECT_GT(in_view, 0u);
   EXPECT_LT(in_view, 12u) << "the turns must show the camera both sides of the cup";
-  ASSERT_GE(report.rows_size(), 4);
+  ASSERT_EQ(report.rows_size(), 3);
+  ASSERT_EQ(report.more_rows_size(), 2);
   EXPECT_EQ(report.rows(0).sensor_data(), "RGB-D");
   EXPECT_EQ(report.rows(0).found(), in_view);
   EXPECT_NEAR(report.rows(0).paper_percent(), 78.13, 1e-9);
   EXPECT_EQ(report.rows(1).found(), 12u);
   EXPECT_EQ(report.rows(2).found(), 12u);
-  EXPECT_EQ(report.rows(3).found(), in_view) << "vision verified by the fingers: they agree within 20 deg";
+  EXPECT_EQ(report.more_rows(0).found(), in_view) << "vision verified by the fingers: they agree within 20 deg";
+  EXPECT_EQ(report.more_rows(1).trials(), in_view);
   EXPECT_DOUBLE_EQ(report.grasp_success_percent(), 100.0);
   const std::string table = format_handle_table(report);
   EXPECT_NE(table.find("Proximity"), std::string::npos) << table;
@@ -368,7 +370,7 @@ TEST(HandleSearch, CalibratesOnTheCubesBeforeTheMugWhenAsked) {
   EXPECT_EQ(lab.scenes[0], "cubes");
   EXPECT_EQ(lab.scenes[1], "mug");
   ASSERT_EQ(report.calibrations_size(), 1);
-  EXPECT_FALSE(report.calibrations(0).has_failure()) << report.calibrations(0).failure();
+  EXPECT_TRUE(report.calibrations(0).failure().empty()) << report.calibrations(0).failure();
   EXPECT_GT(report.calibrations(0).offset_before_cm(), 1.0);
   EXPECT_LT(report.calibrations(0).offset_after_cm(), 0.01);
   EXPECT_EQ(report.trials(), 1u);
@@ -383,7 +385,7 @@ TEST(MergedCloud, FingerPointsOnTheSurfaceAndCameraPointsCloserAfterTheCalibrati
   const auto report = run_handle_search(lab, e, pb::SceneCalibrationExperiment(), store, dir);
   ASSERT_TRUE(report.has_merged_cloud());
   const auto& m = report.merged_cloud();
-  ASSERT_FALSE(m.has_failure()) << m.failure();
+  ASSERT_TRUE(m.failure().empty()) << m.failure();
   EXPECT_EQ(lab.scan_calls, 1);
   EXPECT_EQ(m.finger_points(), 60u);
   EXPECT_LT(m.finger_distance_mean_mm(), 3.0);

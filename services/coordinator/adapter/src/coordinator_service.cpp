@@ -554,7 +554,7 @@ struct CoordinatorService::Impl {
         write_json(table2, report_dir + "/table2.json");
         draw_bearings(table2, report_dir + "/table2_bearings.png");
         written2 += ", " + report_dir + "/table2_bearings.png";
-        if (table2.has_merged_cloud() && !table2.merged_cloud().has_failure())
+        if (table2.has_merged_cloud() && table2.merged_cloud().failure().empty())
           written2 += ", " + table2.merged_cloud().pcd() + ", " + table2.merged_cloud().png();
       } catch (const std::exception& error) {
         PF_LOG(Error) << "cannot write the report: " << error.what();

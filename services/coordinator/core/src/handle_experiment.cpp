@@ -289,7 +289,7 @@ pb::MergedCloudFigures run_merged_cloud(Lab& lab, const pb::HandleSearchExperime
     // A mesh that cannot be read or a report that cannot be written: the trials go on.
     figures.set_failure(error.what());
   }
-  if (figures.has_failure()) {
+  if (!figures.failure().empty()) {
     PF_LOG(Error) << "merged cloud: " << figures.failure();
   }
   return figures;
@@ -414,6 +414,7 @@ pb::HandleSearchReport run_handle_search(Lab& lab, const pb::HandleSearchExperim
 
 void summarize(pb::HandleSearchReport* report) {
   report->clear_rows();
+  report->clear_more_rows();
   const auto n = static_cast<uint32_t>(report->records_size());
   report->set_trials(n);
   uint32_t vision = 0, proximity = 0, both = 0, verified = 0, attempted = 0, held = 0, disturbed = 0, in_view = 0,
@@ -429,11 +430,11 @@ void summarize(pb::HandleSearchReport* report) {
     disturbed += t.disturbed() ? 1 : 0;
     in_view += t.handle_in_view() ? 1 : 0;
     vision_in_view += t.handle_in_view() && t.vision().found() ? 1 : 0;
-    failed += t.has_failure() ? 1 : 0;
-    if (!t.has_failure()) times.push_back(t.wall_time_s());
+    failed += !t.failure().empty() ? 1 : 0;
+    if (t.failure().empty()) times.push_back(t.wall_time_s());
   }
   const auto add_row = [&](const std::string& name, uint32_t found, uint32_t trials, std::optional<double> paper) {
-    auto* row = report->add_rows();
+    auto* row = paper ? report->add_rows() : report->add_more_rows();
     row->set_sensor_data(name);
     row->set_found(found);
     row->set_trials(trials);

@@ -151,7 +151,11 @@ std::string format_handle_table(const pb::HandleSearchReport& report) {
   if (report.failed_trials() > 0) out << "; " << report.failed_trials() << " FAILED, counted as not found";
   out << ")\n";
   out << "  sensor data                              found   trials   found (%)   paper (%)\n";
-  for (const auto& row : report.rows()) {
+  std::vector<const pb::HandleSearchRow*> rows;
+  for (const auto& row : report.rows()) rows.push_back(&row);
+  for (const auto& row : report.more_rows()) rows.push_back(&row);
+  for (const pb::HandleSearchRow* r : rows) {
+    const pb::HandleSearchRow& row = *r;
     out << "  " << std::left << std::setw(38) << row.sensor_data() << std::right << std::setw(7) << row.found()
         << std::setw(9) << row.trials() << std::fixed << std::setprecision(2) << std::setw(12) << row.found_percent()
         << std::setw(12);
@@ -168,14 +172,14 @@ std::string format_handle_table(const pb::HandleSearchReport& report) {
       << " %, time per trial (median): " << report.trial_time_median_s() << " s\n";
   for (const auto& c : report.calibrations()) {
     out << "  calibration before seed " << c.seed() << ": ";
-    if (c.has_failure())
+    if (!c.failure().empty())
       out << "FAILED (" << c.failure() << "): raw extrinsics\n";
     else
       out << std::setprecision(2) << c.offset_before_cm() << " -> " << c.offset_after_cm() << " cm\n";
   }
   if (report.has_merged_cloud()) {
     const auto& m = report.merged_cloud();
-    if (m.has_failure()) {
+    if (!m.failure().empty()) {
       out << "  merged cloud: FAILED (" << m.failure() << ")\n";
     } else {
       out << "  merged cloud (seed " << m.seed() << "): " << m.finger_points() << " finger points, "
@@ -207,7 +211,7 @@ void draw_bearings(const pb::HandleSearchReport& report, const std::string& path
   cv::line(image, pixel(-180, -180), pixel(180, 180), cv::Scalar(170, 200, 170));
   const cv::Scalar vision_colour(200, 90, 30), proximity_colour(150, 60, 230), wrong(30, 30, 220);
   for (const auto& t : report.records()) {
-    if (t.has_failure()) {
+    if (!t.failure().empty()) {
       cv::drawMarker(image, pixel(t.true_bearing_deg(), -180) + cv::Point(0, 8), wrong, cv::MARKER_TILTED_CROSS, 8);
       continue;
     }
