@@ -341,6 +341,13 @@ class DdsLab : public Lab {
     m.message(p.message);
     m.finished(p.finished);
     progress_pub_.publish(m);
+    // One line a seed (Table I) and a trial (Table II) on the console, for the person running the
+    // main job; every step goes to the log.
+    if (p.phase == "seed_done" || p.phase == "trial" || p.phase == "retry" || p.phase == "skipped") {
+      std::cout << (p.experiment == "handle_search" ? "[table 2] trial " : "[table 1] seed ") << p.seed_index + 1 << "/"
+                << p.seed_count << " (seed " << p.seed << "): " << p.phase << ": " << p.message << "\n"
+                << std::flush;
+    }
     if (p.finished) {
       PF_LOG(Info) << p.phase << (p.message.empty() ? "" : ": ") << p.message;
     } else {

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <map>
 #include <random>
 #include <set>
@@ -267,6 +268,17 @@ pb::SceneCalibrationReport run_scene_calibration(Lab& lab, const pb::SceneCalibr
       }
     }
     run.set_attempts(attempts);
+    {
+      std::string summary = run.failure().empty() ? "" : "FAILED: " + run.failure();
+      if (run.failure().empty() && run.rows_size() > 0) {
+        char text[128];
+        std::snprintf(text, sizeof text, "mean offset %.2f cm before, %.2f cm after %u cubes",
+                      run.rows(0).mean_offset_cm(), run.rows(run.rows_size() - 1).mean_offset_cm(),
+                      run.rows(run.rows_size() - 1).cubes_verified());
+        summary = text;
+      }
+      lab.progress({kExperiment, "seed_done", summary, seed, i, count, 0, false});
+    }
     *state.add_finished() = run;
     state.clear_current_seed();
     state.clear_current_attempts();
