@@ -219,6 +219,10 @@ TEST(HandleScoring, AHandleIsFoundOnlyWithinTheBearingAndDistanceTolerances) {
   EXPECT_TRUE(score_handle(true, truth.center + Vector3(0, 0.01, 0), 15 * kDeg, truth, e).found());
   EXPECT_FALSE(score_handle(true, truth.center, 25 * kDeg, truth, e).found()) << "bearing 25 deg off";
   EXPECT_FALSE(score_handle(true, truth.center + Vector3(0, 0.025, 0), 0, truth, e).found()) << "2.5 cm off";
+  const auto low = score_handle(true, truth.center + Vector3(0.012, 0, -0.016), 0, truth, e);
+  EXPECT_TRUE(low.found()) << "at the sensors' height, 1.2 cm out: 2 cm away in 3D, 1.2 cm in the plane";
+  EXPECT_NEAR(low.point_error_cm(), 2.0, 1e-9);
+  EXPECT_NEAR(low.point_error_xy_cm(), 1.2, 1e-9);
   EXPECT_FALSE(score_handle(false, truth.center, 0, truth, e).found()) << "not claimed";
   truth.bearing = 179 * kDeg;  // wraps: -178 is 3 degrees from 179
   const auto wrapped = score_handle(true, truth.center, -178 * kDeg, truth, e);

@@ -116,13 +116,18 @@ pb::HandleEstimate score_handle(bool claimed, const Vector3& point, double beari
   }
   const double bearing_error = std::abs(angle_difference(bearing, truth.bearing)) / kDeg;
   const double point_error = (point - truth.center).norm();
+  const double point_error_xy = (point - truth.center).head<2>().norm();
   s.set_bearing_deg(bearing / kDeg);
   s.set_bearing_error_deg(bearing_error);
   s.set_point_error_cm(100.0 * point_error);
+  s.set_point_error_xy_cm(100.0 * point_error_xy);
   s.set_x(point.x());
   s.set_y(point.y());
   s.set_z(point.z());
-  s.set_found(bearing_error <= e.bearing_tolerance_deg() && point_error <= e.point_tolerance());
+  // Judged in the table plane: where the handle is round the cup. The fingers measure it at
+  // their sensors' height, about 1.6 cm below its centre, which a 3D distance would count
+  // against them although they found it.
+  s.set_found(bearing_error <= e.bearing_tolerance_deg() && point_error_xy <= e.point_tolerance());
   return s;
 }
 
@@ -151,6 +156,9 @@ pb::HandleTrial run_handle_trial(Lab& lab, const pb::HandleSearchExperiment& e,
   const auto handle = true_handle(truth);
   if (!handle) throw LabError("the scene has no object with a handle (is robot_sim on the mug scene?)");
   t.set_true_bearing_deg(handle->bearing / kDeg);
+  t.set_true_handle_x(handle->center.x());
+  t.set_true_handle_y(handle->center.y());
+  t.set_true_handle_z(handle->center.z());
   t.set_handle_pixels_visible(handle->pixels_visible);
   t.set_handle_in_view(handle->pixels_visible >= e.in_view_pixels());
   progress("vision", "the cup from up to " + std::to_string(e.vision_frames()) + " frames");

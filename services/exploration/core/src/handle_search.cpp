@@ -172,7 +172,9 @@ HandleSearchResult find_handle(Hand& hand, const Vector3& estimate, const Handle
 
     // 2-3. Turn about the cup's axis, measuring the slice between the fingers at each step.
     const double step = stop_at_handle ? p.turn_step : p.scan_step;
-    const int steps = static_cast<int>(std::floor(p.sweep / step + 1e-9));
+    // The last step lands on the sweep itself (180° in 9° steps is 20 steps, though 20 θ rounds
+    // to a hair over π): two fingers over 0–180° inclusive see the whole circle.
+    const int steps = static_cast<int>(std::floor(p.sweep / step + 1e-3));
     std::vector<Eigen::Vector2d> body;                  // points of the cup's body, for its axis
     std::vector<double> body_slices;                    // slices without the handle: the body as these sensors see it
     std::optional<std::pair<double, double>> previous;  // x_left, x_right of the last step
