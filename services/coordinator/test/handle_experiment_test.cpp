@@ -42,6 +42,7 @@ class MugLab : public Lab {
   std::vector<double> turns;
 
   double yaw() const { return yaw_; }
+  void push(const Vector3& by) { at_ += by; }
   double bearing() const { return std::atan2(std::sin(yaw_ + bearing_offset()), std::cos(yaw_ + bearing_offset())); }
 
   GroundTruth reset_scene(uint32_t seed, const std::string& scene) override {
@@ -146,7 +147,7 @@ class MugLab : public Lab {
 
  private:
   static double bearing_offset() { return std::atan2(kHandleInCup.y(), kHandleInCup.x()); }
-  Isometry3 X() const { return cup_pose(Vector3(0.58, 0.01, 0.0), yaw_); }
+  Isometry3 X() const { return cup_pose(at_, yaw_); }
   Isometry3 X_raw() const { return E_ * X_true_; }
   void place(double yaw) { yaw_ = yaw; }
 
@@ -185,6 +186,7 @@ class MugLab : public Lab {
   }
 
   std::string scene_ = "mug";
+  Vector3 at_ = Vector3(0.58, 0.01, 0.0);
   double yaw_ = 0.0;
   GroundTruth truth_;
   StampNs stamp_ = 1000;
@@ -304,6 +306,22 @@ TEST(HandleSearch, EveryTrialScoresVisionAndTheFingersAndTurnsTheCupForTheNext) 
   const std::string png = std::string(::testing::TempDir()) + "/bearings.png";
   draw_bearings(report, png);
   EXPECT_TRUE(std::ifstream(png).good());
+}
+
+TEST(HandleSearch, AScanThatPushesTheCupMarksThatTrialOnly) {
+  MugLab lab;
+  lab.find_handle = [&lab](const BehaviourCall& c) {
+    if (lab.find_calls == 1) lab.push(Vector3(0.005, 0, 0));  // the first scan shoves the cup 5 mm
+    return lab.fingers(c);
+  };
+  const DurableStore store = fresh_store("pushed");
+  const auto report =
+      run_handle_search(lab, settings(3), pb::SceneCalibrationExperiment(), store, ::testing::TempDir());
+  ASSERT_EQ(report.records_size(), 3);
+  EXPECT_TRUE(report.records(0).disturbed());
+  EXPECT_FALSE(report.records(1).disturbed()) << "the next scan moved nothing";
+  EXPECT_FALSE(report.records(2).disturbed());
+  EXPECT_EQ(report.objects_disturbed(), 1u);
 }
 
 TEST(HandleSearch, ATrialTheFingersNeverAnswerIsTriedAgainThenCountedAsFailed) {

@@ -186,9 +186,14 @@ pb::HandleTrial run_handle_trial(Lab& lab, const pb::HandleSearchExperiment& e,
   *t.mutable_proximity() = score_handle(claimed, claimed ? found.points.at("handle") : Vector3::Zero(),
                                         claimed ? found.values.at("bearing") : 0.0, *handle, e);
   if (!claimed) t.mutable_proximity()->set_message(found.message);
+  // Disturbed by this scan: the cup moved while the fingers turned round it. (The simulator's own
+  // flag counts from where the cup was last set down, so it would carry an earlier scan's push.)
   const GroundTruth after_scan = lab.ground_truth(0);
   for (const auto& o : after_scan.objects) {
-    if (o.id == handle->object_id && o.disturbed) t.set_disturbed(true);
+    if (o.id != handle->object_id) continue;
+    if ((o.X_BaseObject.translation() - handle->axis).norm() > 0.001 ||
+        std::abs(angle_difference(yaw_of(o.X_BaseObject), handle->yaw)) > 0.01)
+      t.set_disturbed(true);
   }
 
   // 3. The rows that combine them.
