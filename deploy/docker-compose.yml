@@ -12,7 +12,9 @@
 # works between services (and Fast DDS uses it: it only uses shared memory with participants of
 # the same host, which it recognises by their IP addresses), and UDP goes over the project's
 # bridge network `dds`, which is internal (no route off this machine). Other containers on that
-# network are "other robots on the LAN" (multicast discovery over the bridge, UDP data).
+# network are "other robots on the LAN" (multicast discovery over the bridge, UDP data) once
+# multicast is let through: Docker's isolation rule for internal networks drops it on hosts with
+# br_netfilter (tools/docker-multicast.sh allow <project>_dds; README "Containers").
 # On a real robot, add docker-compose.host.yml (host network and IPC: the LAN sees the topics).
 #
 # DDS profile: PROXFUSION_DDS_PROFILE (default lan: shared memory + UDP multicast; loopback: UDP
@@ -28,6 +30,9 @@
 # service's latest heartbeat, as heard over DDS by the health monitor (service `dds`), is at most
 # 5 s old (the service's executor runs) and says OK or WARN (the service's verdict on its inputs);
 # `depends_on` waits for health, not for start.
+#
+# Images: proxfusion/<service>:${PROXFUSION_IMAGE_TAG:-latest} (tools/docker-images.sh tags them so);
+# a distinct tag keeps two checkouts on one engine from running each other's binaries.
 #
 # Scaling (README, "Scaling"): robot_sim, calibration, exploration and coordinator are one
 # instance each (they own state or a device; a second one would act twice). camera_capture,
@@ -63,7 +68,7 @@ services:
   # The services' restarts never restart it.
   dds:
     build: { <<: *build, target: cli }
-    image: proxfusion/cli
+    image: "proxfusion/cli:${PROXFUSION_IMAGE_TAG:-latest}"
     entrypoint:
       - sh
       - -c
@@ -83,52 +88,60 @@ services:
   robot_sim:
     <<: *service
     build: { <<: *build, target: robot_sim }
-    image: proxfusion/robot_sim
+    image: "proxfusion/robot_sim:${PROXFUSION_IMAGE_TAG:-latest}"
     depends_on: [dds]
   camera_capture:
     <<: *service
     build: { <<: *build, target: camera_capture }
-    image: proxfusion/camera_capture
+    image: "proxfusion/camera_capture:${PROXFUSION_IMAGE_TAG:-latest}"
     depends_on:
       robot_sim: { condition: service_healthy }
   artag_extrinsics:
     <<: *service
     build: { <<: *build, target: artag_extrinsics }
-    image: proxfusion/artag_extrinsics
+    image: "proxfusion/artag_extrinsics:${PROXFUSION_IMAGE_TAG:-latest}"
     depends_on:
       camera_capture: { condition: service_healthy }
   perception:
     <<: *service
     build: { <<: *build, target: perception }
-    image: proxfusion/perception
+    image: "proxfusion/perception:${PROXFUSION_IMAGE_TAG:-latest}"
     depends_on:
       camera_capture: { condition: service_healthy }
   finger_sensing:
     <<: *service
     build: { <<: *build, target: finger_sensing }
-    image: proxfusion/finger_sensing
+    image: "proxfusion/finger_sensing:${PROXFUSION_IMAGE_TAG:-latest}"
     depends_on:
       robot_sim: { condition: service_healthy }
   calibration:
     <<: *service
     build: { <<: *build, target: calibration }
-    image: proxfusion/calibration
+    image: "proxfusion/calibration:${PROXFUSION_IMAGE_TAG:-latest}"
     depends_on: [dds]
   exploration:
     <<: *service
     build: { <<: *build, target: exploration }
-    image: proxfusion/exploration
+    image: "proxfusion/exploration:${PROXFUSION_IMAGE_TAG:-latest}"
     depends_on:
       finger_sensing: { condition: service_healthy }
   coordinator:
     <<: *service
     build: { <<: *build, target: coordinator }
-    image: proxfusion/coordinator
+    image: "proxfusion/coordinator:${PROXFUSION_IMAGE_TAG:-latest}"
     # The experiment ends (exit 0, also with failed seeds: coordinator.compose.textproto) and is
     # not run again; a crash restarts it, and it resumes with the seed it was on from its
     # persisted progress.
     restart: on-failure
     command: ["--override", "/opt/proxfusion/deploy/config/coordinator.compose.textproto"]
+    # The experiments' knobs (tools/compose-demo.sh sets them; empty: the config's values):
+    # Table II's trials per seed, its seeds ("1, 2"), its scene (mug, mug_dark), and Table I on/off.
+    environment:
+      <<: *environment
+      PROXFUSION_HANDLE_TRIALS: "${PROXFUSION_HANDLE_TRIALS:-}"
+      PROXFUSION_HANDLE_SEEDS: "${PROXFUSION_HANDLE_SEEDS:-}"
+      PROXFUSION_HANDLE_SCENE: "${PROXFUSION_HANDLE_SCENE:-}"
+      PROXFUSION_TABLE1: "${PROXFUSION_TABLE1:-}"
     depends_on:
       calibration: { condition: service_healthy }
       exploration: { condition: service_healthy }

@@ -1,21 +1,53 @@
 #!/usr/bin/env bash
-# The README's demo through Docker Compose, from a fresh machine to Table I: installs what the
-# build needs (tools/setup.sh), builds the release binaries (tools/build.sh), builds the images
-# (tools/docker-images.sh: the Debian base image with debootstrap, then one image per service),
-# starts the whole system with deploy/docker-compose.yml, waits for the coordinator to finish,
-# prints its table, copies the reports out of the state volume into reports-compose/ and takes
-# the system down (volume included).
+# The README's demo through Docker Compose, from a fresh machine to Table I and Table II: installs
+# what the build needs (tools/setup.sh), builds the release binaries (tools/build.sh), builds the
+# images (tools/docker-images.sh: the Debian base image with debootstrap, then one image per
+# service), starts the whole system with deploy/docker-compose.yml, waits for the coordinator to
+# finish, prints its tables, copies the reports (table1.json, table2.json, the PNGs,
+# merged_cloud.pcd) out of the state volume into reports-compose/ and takes the system down
+# (volume included).
+#   --trials N          Table II trials per seed (default 32: deploy/config/coordinator.textproto)
+#   --handle-seeds L    Table II seeds, comma-separated (default 1)
+#   --handle-scene S    Table II's scene (default mug; mug_dark)
+#   --table2-only       skip Table I (each Table II seed still calibrates on the cubes first)
+#   --seeds L           Table I seeds, comma-separated (default 1,2,3)
+# (the same as PROXFUSION_HANDLE_TRIALS, PROXFUSION_HANDLE_SEEDS, PROXFUSION_HANDLE_SCENE,
+# PROXFUSION_TABLE1=off and PROXFUSION_DEMO_SEEDS in the environment).
 #
-# The compose demo runs seeds 1-3 by default, to keep it short (the process demo runs 1-5):
-# PROXFUSION_DEMO_SEEDS="1, 2, 3, 4, 5" runs all. PROXFUSION_DDS_PROFILE picks the DDS profile
-# (default lan; loopback and local work too). PROXFUSION_DEMO_TIMEOUT_S bounds the wait (900 s).
+# The compose demo runs Table I on seeds 1-3 by default, to keep it short (the process demo runs
+# 1-5). PROXFUSION_DDS_PROFILE picks the DDS profile (default lan; loopback and local work too),
+# PROXFUSION_DOMAIN_ID the domain, COMPOSE_PROJECT_NAME the project (default proxfusion),
+# PROXFUSION_IMAGE_TAG the images' tag (default latest). PROXFUSION_DEMO_TIMEOUT_S bounds the
+# wait (default 3600 s). PROXFUSION_DEMO_SKIP_BUILD=1 skips setup and build,
+# PROXFUSION_DEMO_SKIP_IMAGES=1 the images (already built with the same tag).
+# The shared data (the YCB mug's mesh for Table II) is mounted read-only, not copied into the
+# images: PROXFUSION_SHARED_DATA_DIR, default ../shared/data beside the checkout.
 # Needs a Docker engine and docker-compose (1.29 or newer).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+need() { [ $# -ge 2 ] || { echo "compose-demo: $1 needs a value" >&2; exit 2; }; }
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --trials) need "$@"; export PROXFUSION_HANDLE_TRIALS="$2"; shift 2 ;;
+    --handle-seeds) need "$@"; export PROXFUSION_HANDLE_SEEDS="$2"; shift 2 ;;
+    --handle-scene) need "$@"; export PROXFUSION_HANDLE_SCENE="$2"; shift 2 ;;
+    --table2-only) export PROXFUSION_TABLE1=off; shift ;;
+    --seeds) need "$@"; export PROXFUSION_DEMO_SEEDS="$2"; shift 2 ;;
+    *) echo "compose-demo: unknown argument $1 (see the head of $0)" >&2; exit 2 ;;
+  esac
+done
+case "${PROXFUSION_HANDLE_TRIALS:-1}" in '' | *[!0-9]* | 0) echo "compose-demo: --trials wants a positive number" >&2; exit 2 ;; esac
 started=$(date +%s)
 BUILD_DIR="${BUILD_DIR:-build}"
-SEEDS="${PROXFUSION_DEMO_SEEDS:-1, 2, 3}"
-TIMEOUT_S="${PROXFUSION_DEMO_TIMEOUT_S:-900}"
+SEEDS="$(echo "${PROXFUSION_DEMO_SEEDS:-1, 2, 3}" | sed 's/,[[:space:]]*/, /g')"
+TIMEOUT_S="${PROXFUSION_DEMO_TIMEOUT_S:-3600}"
+# The compose file mounts it relative to deploy/; here it is checked relative to the checkout.
+SHARED="${PROXFUSION_SHARED_DATA_DIR:-../shared/data}"
+case "$SHARED" in /*) ;; *) [ -n "${PROXFUSION_SHARED_DATA_DIR:-}" ] && SHARED="deploy/$SHARED" ;; esac
+[ -f "$SHARED/ycb/025_mug/mug_visual.obj" ] || {
+  echo "compose-demo: no $SHARED/ycb/025_mug/mug_visual.obj (Table II's mug; set PROXFUSION_SHARED_DATA_DIR)" >&2
+  exit 1
+}
 OUT="${PROXFUSION_DEMO_REPORTS:-reports-compose}"
 export COMPOSE_PROJECT_NAME="${COMPOSE_PROJECT_NAME:-proxfusion}"
 
@@ -26,15 +58,18 @@ if [ "${PROXFUSION_DEMO_SKIP_BUILD:-0}" != 1 ]; then
   ./tools/build.sh
 fi
 stamp "binaries built"
-./tools/docker-images.sh >/dev/null
-stamp "images built"
+if [ "${PROXFUSION_DEMO_SKIP_IMAGES:-0}" != 1 ]; then
+  ./tools/docker-images.sh >/dev/null
+  stamp "images built"
+fi
 
-# The coordinator's config with the demo's seeds, mounted over the shipped one.
+# The coordinator's config with the demo's Table I seeds (scene_calibration's seeds only; Table
+# II's come from --handle-seeds), mounted over the shipped one.
 demo_dir="$BUILD_DIR/compose-demo"
 mkdir -p "$demo_dir"
-sed -E "s/^([[:space:]]*)seeds:.*/\\1seeds: [$SEEDS]/" deploy/config/coordinator.textproto > "$demo_dir/coordinator.textproto"
+sed -E "/^scene_calibration \{/,/^\}/s/^([[:space:]]*)seeds:.*/\\1seeds: [$SEEDS]/" deploy/config/coordinator.textproto > "$demo_dir/coordinator.textproto"
 cat > "$demo_dir/docker-compose.demo.yml" <<EOF
-# Written by tools/compose-demo.sh: the coordinator runs seeds [$SEEDS].
+# Written by tools/compose-demo.sh: the coordinator runs Table I on seeds [$SEEDS].
 services:
   coordinator:
     volumes:
@@ -46,7 +81,7 @@ down() { "${COMPOSE[@]}" down -v --remove-orphans >/dev/null 2>&1 || true; }
 trap 'stamp "stopping"; down' EXIT
 down  # a fresh experiment: no state from an earlier run
 "${COMPOSE[@]}" up -d
-stamp "system up (profile ${PROXFUSION_DDS_PROFILE:-lan}, seeds [$SEEDS])"
+stamp "system up (profile ${PROXFUSION_DDS_PROFILE:-lan}; Table I seeds [$SEEDS]$([ "${PROXFUSION_TABLE1:-on}" = off ] && echo ", skipped"); Table II trials ${PROXFUSION_HANDLE_TRIALS:-32} per seed, seeds ${PROXFUSION_HANDLE_SEEDS:-1})"
 
 coordinator=$("${COMPOSE[@]}" ps -q coordinator)
 deadline=$(( $(date +%s) + TIMEOUT_S ))
@@ -66,7 +101,12 @@ while :; do
 done
 stamp "coordinator finished"
 
-docker logs "$coordinator" 2>/dev/null | sed -n '/^Table I/,/objects disturbed/p'
+# Both tables as the coordinator printed them (each ends with its "report:" line).
+docker logs "$coordinator" 2>/dev/null | sed -n '/^Table I/,/^  report:/p'
 rm -rf "$OUT"
 docker cp "$coordinator:/var/lib/proxfusion/reports" "$OUT"
 stamp "reports in $OUT/: $(ls "$OUT" | tr '\n' ' ')"
+for report in table1.json table2.json; do
+  if [ "${PROXFUSION_TABLE1:-on}" = off ] && [ "$report" = table1.json ]; then continue; fi
+  [ -s "$OUT/$report" ] || { echo "compose-demo: no $report in the reports" >&2; exit 1; }
+done

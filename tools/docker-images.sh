@@ -5,7 +5,8 @@
 #   2. the build context build/docker-context: the executables (stripped), the model library,
 #      deploy/, idl/ and docker/Dockerfile; small, and no network access is needed to build;
 #   3. `docker-compose build` (Docker's layer cache makes a rebuild of unchanged files free).
-# Extra arguments go to `docker-compose build` (e.g. a service name).
+# Extra arguments go to `docker-compose build` (e.g. a service name). The images are tagged
+# PROXFUSION_IMAGE_TAG (default latest), as deploy/docker-compose.yml names them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD_DIR="${BUILD_DIR:-build}"
@@ -62,6 +63,6 @@ if ! "${COMPOSE[@]}" build "$@" >"$log" 2>&1; then
 fi
 # Not a service of the compose file: the discovery server (docker-compose.discovery.yml).
 if [ "$discovery" = 1 ]; then
-  docker build -q --target discovery_server -t proxfusion/discovery_server "$CONTEXT" >/dev/null 2>>"$log"
+  docker build -q --target discovery_server -t "proxfusion/discovery_server:${PROXFUSION_IMAGE_TAG:-latest}" "$CONTEXT" >/dev/null 2>>"$log"
 fi
-docker image ls --format '{{.Repository}}:{{.Tag}} {{.Size}}' | grep '^proxfusion/' | sort
+docker image ls --format '{{.Repository}}:{{.Tag}} {{.Size}}' | grep "^proxfusion/.*:\(${PROXFUSION_IMAGE_TAG:-latest}\|bookworm\) " | sort
