@@ -7,8 +7,9 @@
 #   2. robot_sim, camera_capture, artag_extrinsics, perception and calibration up with compose
 #      (depends_on waits on the health checks), profile lan, on a private domain;
 #   3. a subscriber outside the system's namespaces (a container of its own on the project's
-#      network: another machine on the LAN, multicast discovery) tries to read camera info,
-#      extrinsics and objects (reported only: it does not discover the services yet, see README);
+#      network: another machine on the LAN, multicast discovery) reads camera info, extrinsics and
+#      objects; the internal network needs multicast let through first (tools/docker-multicast.sh:
+#      Docker's isolation rule drops it where br_netfilter is loaded; README "Containers");
 #   4. kill -9 of calibration's process: the restart policy brings it back and it is healthy again;
 #   5. the system is taken down (volume included). The experiment itself is not run (see
 #      tools/compose-demo.sh and tools/compose-kill-test.sh: minutes).
@@ -31,9 +32,14 @@ export COMPOSE_PROJECT_NAME="pfci$$"
 export PROXFUSION_DOMAIN_ID="${PROXFUSION_CONTAINER_TEST_DOMAIN:-31}"
 export PROXFUSION_DDS_PROFILE=lan
 COMPOSE=(docker-compose -f deploy/docker-compose.yml)
+network="${COMPOSE_PROJECT_NAME}_dds"
+tag="${PROXFUSION_IMAGE_TAG:-latest}"
 failed=0
 fail() { echo "container-test: FAILED: $*"; failed=1; }
-down() { "${COMPOSE[@]}" down -v --remove-orphans >/dev/null 2>&1 || true; }
+down() {
+  ./tools/docker-multicast.sh remove "$network" >/dev/null 2>&1 || true  # before the network goes
+  "${COMPOSE[@]}" down -v --remove-orphans >/dev/null 2>&1 || true
+}
 trap down EXIT
 
 started=$(date +%s)
@@ -49,17 +55,23 @@ for service in "${services[@]}"; do
 done
 echo "container-test: ${services[*]} healthy after $(( $(date +%s) - started )) s"
 
-# Another machine on the LAN: its own container (own network and IPC namespaces) on the network.
-network="${COMPOSE_PROJECT_NAME}_dds"
+# Another machine on the LAN: its own container (own network and IPC namespaces) on the network,
+# multicast discovery (SPDP to 239.255.0.1), then unicast inside the subnet.
+./tools/docker-multicast.sh allow "$network" || fail "cannot let multicast through on $network"
 for topic in rt/camera/color/camera_info rt/artag/extrinsics rt/perception/objects; do
-  if docker run --rm --network "$network" --entrypoint timeout proxfusion/cli 40 proxfusion echo "$topic" \
-       --count 1 --profile lan --domain "$PROXFUSION_DOMAIN_ID" --timeout 20 > "/tmp/container-test-$$.out" 2>&1 &&
-     [ -s "/tmp/container-test-$$.out" ]; then
+  # The extrinsics are published once the wrist tag is seen: show it to the camera first (the
+  # coordinator's tag pose), from that container too (its commands reach robot_sim).
+  if [ "$topic" = rt/artag/extrinsics ] &&
+     ! docker run --rm --network "$network" --entrypoint timeout "proxfusion/cli:$tag" 90 proxfusion arm 0.55,0,0.25,0 \
+         --profile lan --domain "$PROXFUSION_DOMAIN_ID" --timeout 40 > "/tmp/container-test-$$.out" 2>&1; then
+    fail "the arm did not go to the tag pose from $network: $(tail -n 1 "/tmp/container-test-$$.out")"
+  fi
+  if docker run --rm --network "$network" --entrypoint timeout "proxfusion/cli:$tag" 60 proxfusion echo "$topic" \
+       --count 1 --profile lan --domain "$PROXFUSION_DOMAIN_ID" --timeout 30 > "/tmp/container-test-$$.out" 2>&1 &&
+     grep -q "^--- $topic " "/tmp/container-test-$$.out"; then
     echo "container-test: a subscriber on $network read $topic ($(wc -c < "/tmp/container-test-$$.out") bytes of text)"
   else
-    # Not a failure (yet): on the development machine a subscriber in another container does not
-    # discover the services over the lan profile (issue 15, open); reported, CI stays green.
-    echo "container-test: NOTE: a subscriber on $network did not read $topic: $(tail -n 1 "/tmp/container-test-$$.out")"
+    fail "a subscriber on $network did not read $topic: $(tail -n 1 "/tmp/container-test-$$.out")"
   fi
 done
 rm -f "/tmp/container-test-$$.out"

@@ -105,6 +105,36 @@
       </rtps>
     </participant>
 
+    <!-- A tool (proxfusion topics / echo) on a network without multicast, through the discovery
+         server of deploy/docker-compose.discovery.yml: SUPER_CLIENT, i.e. it is told about
+         every participant and endpoint the server knows. A plain client (what ROS_DISCOVERY_SERVER
+         makes of a participant) only hears of the endpoints that match its own, so `topics` and
+         `echo`, which wait to see a writer before they create a reader, never see one. Fast DDS
+         2.9 has no ROS_SUPER_CLIENT variable: the server's address is written here, 127.0.0.1
+         (inside the `dds` container's namespace); elsewhere use a copy with the address of the
+         `dds` container (tools/compose-discovery-test.sh makes one with sed). Server id 0:
+         prefix 44.53.00.5f.45.50.52.4f.53.49.4d.41, port 11811 (fast-discovery-server -i 0). -->
+    <participant profile_name="super_client">
+      <rtps>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <userTransports>
+          <transport_id>proxfusion_udp</transport_id>
+        </userTransports>
+        <builtin>
+          <discovery_config>
+            <discoveryProtocol>SUPER_CLIENT</discoveryProtocol>
+            <discoveryServersList>
+              <RemoteServer prefix="44.53.00.5f.45.50.52.4f.53.49.4d.41">
+                <metatrafficUnicastLocatorList>
+                  <locator><udpv4><address>127.0.0.1</address><port>11811</port></udpv4></locator>
+                </metatrafficUnicastLocatorList>
+              </RemoteServer>
+            </discoveryServersList>
+          </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
+
     <!-- ===================================================================== endpoints -->
     <!-- sensor: small samples at ~100 Hz; the latest matter, a lost one does not. -->
     <data_writer profile_name="sensor">
