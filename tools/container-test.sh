@@ -81,14 +81,21 @@ container=$("${COMPOSE[@]}" ps -q calibration)
 restarts=$(docker inspect -f '{{.RestartCount}}' "$container")
 t0=$(date +%s)
 kill -9 "$(docker inspect -f '{{.State.Pid}}' "$container")"
+# The killed process's last heartbeat is up to 2 s old when it dies and the monitor keeps it: wait
+# until it is older than --max-age, or a check right after the restart passes on the dead one's
+# heartbeat (seen: the check passed at once, and failed a second later, before the new process
+# had sent its first).
+sleep 3
+back=0
 for _ in $(seq 1 60); do
   if [ "$(docker inspect -f '{{.RestartCount}} {{.State.Status}}' "$container")" = "$((restarts + 1)) running" ] &&
      docker exec "$container" proxfusion-probe health calibration --max-age 2 --timeout 1 >/dev/null 2>&1; then
+    back=1
     break
   fi
   sleep 1
 done
-if docker exec "$container" proxfusion-probe health calibration --max-age 2 --timeout 2 >/dev/null 2>&1; then
+if [ "$back" = 1 ]; then
   echo "container-test: calibration back and healthy $(( $(date +%s) - t0 )) s after kill -9"
 else
   fail "calibration not healthy again after kill -9"
