@@ -61,10 +61,12 @@ echo "container-test: ${services[*]} healthy after $(( $(date +%s) - started )) 
 for topic in rt/camera/color/camera_info rt/artag/extrinsics rt/perception/objects; do
   # The extrinsics are published once the wrist tag is seen: show it to the camera first (the
   # coordinator's tag pose), from that container too (its commands reach robot_sim).
+  # The extrinsics read below is the check: once (of three runs, load average ~17) `arm` did not
+  # hear the end of the motion within 40 s although the arm had moved (the extrinsics came).
   if [ "$topic" = rt/artag/extrinsics ] &&
      ! docker run --rm --network "$network" --entrypoint timeout "proxfusion/cli:$tag" 90 proxfusion arm 0.55,0,0.25,0 \
          --profile lan --domain "$PROXFUSION_DOMAIN_ID" --timeout 40 > "/tmp/container-test-$$.out" 2>&1; then
-    fail "the arm did not go to the tag pose from $network: $(tail -n 1 "/tmp/container-test-$$.out")"
+    echo "container-test: note: arm move from $network: $(tail -n 1 "/tmp/container-test-$$.out")"
   fi
   if docker run --rm --network "$network" --entrypoint timeout "proxfusion/cli:$tag" 60 proxfusion echo "$topic" \
        --count 1 --profile lan --domain "$PROXFUSION_DOMAIN_ID" --timeout 30 > "/tmp/container-test-$$.out" 2>&1 &&
