@@ -16,6 +16,8 @@ endif()
 
 option(PROXFUSION_BUILD_TESTS "Build unit, contract and integration tests" ON)
 option(PROXFUSION_BUILD_BENCHMARKS "Build Google Benchmark programs" ON)
+# libFuzzer targets (tools/fuzz/): needs clang; tools/fuzz.sh configures such a build (build-fuzz).
+option(PROXFUSION_BUILD_FUZZERS "Build the libFuzzer targets of tools/fuzz (clang only)" OFF)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)

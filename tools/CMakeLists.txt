@@ -1,6 +1,7 @@
 add_subdirectory(launch)
 add_subdirectory(cli)
 add_subdirectory(bench)
+add_subdirectory(fuzz)
 
 # The container test (tools/container-test.sh): images from this build's release binaries, part
 # of the system under compose, a subscriber in another container, a kill -9 and a restart.

@@ -1,72 +1,135 @@
 #!/usr/bin/env bash
 # libFuzzer targets for the parsers that take outside bytes (tools/fuzz/*_fuzz.cpp), built with
-# Debian's clang (ASan + UBSan) into $FUZZ_DIR (build-fuzz) and run for FUZZ_SECONDS each (60),
-# seeded from the shared data and the tests. Prints, per target: executions, coverage (libFuzzer's
-# "cov" edges and "ft" features) and whether it crashed; a crash leaves its input in
-# $FUZZ_DIR/crashes/<target>/ (make it a regression test). Exit 1 when any target crashed.
-#   tools/fuzz.sh [TARGET...]       targets: pcd serial_line (default: all)
+# Debian's clang (ASan + UBSan, the project's libraries instrumented for coverage) in a CMake
+# build of their own, $FUZZ_DIR (build-fuzz), and run for FUZZ_SECONDS each (60), seeded from the
+# shared data, the shipped files and samples the project's own code makes. Prints, per target:
+# executions, coverage (libFuzzer's "cov" edges and "ft" features) and whether it crashed; a
+# crash leaves its input in $FUZZ_DIR/crashes/<target>/ (make it a regression test). Exit 1 when
+# any target crashed.
+#   tools/fuzz.sh [TARGET...]          build, seed and run (default: all targets)
+#   tools/fuzz.sh --smoke [TARGET...]  no build: run the built targets FUZZ_SECONDS (5) over their
+#                                      seeds only (the ctests of label `fuzz`); exit 77 (skipped)
+#                                      when $FUZZ_DIR holds no fuzz build
+#   tools/fuzz.sh --build-only [TARGET...]
+# Targets: pcd serial_line config scene cdr replay.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+ALL_TARGETS=(pcd serial_line config scene cdr replay)
 FUZZ_DIR="${FUZZ_DIR:-build-fuzz}"
-FUZZ_SECONDS="${FUZZ_SECONDS:-60}"
-DATA="${PROXFUSION_SHARED_DATA:-../shared/data}"
+DATA="${PROXFUSION_SHARED_DATA:-$(cd .. && pwd)/shared/data}"
 
-SUDO=""
-if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
-if ! command -v clang++-14 >/dev/null 2>&1 || ! ls /usr/lib/llvm-14/lib/clang/14*/lib/linux/libclang_rt.fuzzer-x86_64.a >/dev/null 2>&1; then
-  echo "fuzz: installing clang-14 and libclang-rt-14-dev"
-  $SUDO apt-get update
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y --no-install-recommends clang-14 libclang-rt-14-dev
+mode=run
+case "${1:-}" in
+  --smoke) mode=smoke; shift ;;
+  --build-only) mode=build; shift ;;
+esac
+if [ "$mode" = smoke ]; then FUZZ_SECONDS="${FUZZ_SECONDS:-5}"; else FUZZ_SECONDS="${FUZZ_SECONDS:-60}"; fi
+targets=("$@")
+if [ ${#targets[@]} -eq 0 ]; then targets=("${ALL_TARGETS[@]}"); fi
+for target in "${targets[@]}"; do
+  case " ${ALL_TARGETS[*]} " in
+    *" $target "*) ;;
+    *) echo "fuzz: unknown target '$target' (${ALL_TARGETS[*]})" >&2; exit 2 ;;
+  esac
+done
+
+if [ "$mode" = smoke ]; then
+  for target in "${targets[@]}"; do
+    if [ ! -x "$FUZZ_DIR/bin/${target}_fuzz" ] || [ ! -d "$FUZZ_DIR/seeds/$target" ]; then
+      echo "fuzz: skipped: no fuzz build of $target in $FUZZ_DIR (tools/fuzz.sh --build-only makes one)"
+      exit 77
+    fi
+  done
+else
+  SUDO=""
+  if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+  if ! command -v clang++-14 >/dev/null 2>&1 || ! ls /usr/lib/llvm-14/lib/clang/14*/lib/linux/libclang_rt.fuzzer-x86_64.a >/dev/null 2>&1; then
+    echo "fuzz: installing clang-14 and libclang-rt-14-dev"
+    $SUDO apt-get update
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y --no-install-recommends clang-14 libclang-rt-14-dev
+  fi
+  if [ ! -f "$FUZZ_DIR/CMakeCache.txt" ]; then
+    generator=()
+    if command -v ninja >/dev/null 2>&1; then generator=(-G Ninja); fi
+    # Debug: assertions (the project's and Eigen's) stay on; -O1 keeps it fast enough.
+    cmake -S . -B "$FUZZ_DIR" "${generator[@]}" -DCMAKE_BUILD_TYPE=Debug \
+      -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 \
+      "-DCMAKE_C_FLAGS=-O1 -fno-omit-frame-pointer -fsanitize=address,undefined,fuzzer-no-link -fno-sanitize-recover=undefined" \
+      "-DCMAKE_CXX_FLAGS=-O1 -fno-omit-frame-pointer -fsanitize=address,undefined,fuzzer-no-link -fno-sanitize-recover=undefined" \
+      -DPROXFUSION_BUILD_FUZZERS=ON -DPROXFUSION_BUILD_TESTS=OFF -DPROXFUSION_BUILD_BENCHMARKS=OFF \
+      "-DPROXFUSION_SHARED_DATA_DIR=$DATA" >"$FUZZ_DIR.configure.log" 2>&1 ||
+      { cat "$FUZZ_DIR.configure.log"; exit 1; }
+  fi
+  echo "fuzz: building ${targets[*]} in $FUZZ_DIR"
+  cmake --build "$FUZZ_DIR" --parallel "$(nproc)" --target $(printf '%s_fuzz ' "${targets[@]}")
+
+  # Seeds: the shared data, the shipped files, and samples the targets make with the project's code.
+  for target in "${targets[@]}"; do
+    seeds="$FUZZ_DIR/seeds/$target"
+    rm -rf "$seeds"
+    mkdir -p "$seeds"
+    case "$target" in
+      pcd)
+        cp "$DATA"/pcl/*.pcd "$seeds/" 2>/dev/null || true
+        # Small clouds of every encoding, so that mutations reach the data checks.
+        header="VERSION 0.7\nFIELDS x y z rgb\nSIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\nWIDTH 2\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\n"
+        printf "${header}DATA ascii\n0 0 1 255\n0.1 0 1 0\n" >"$seeds/ascii.pcd"
+        { printf "${header}DATA binary\n"; head -c 32 /dev/zero; } >"$seeds/binary.pcd"
+        ;;
+      serial_line)
+        printf '# finger board v2\r\n17 41000 40990 100 200 300 400 500 600 700 800 900 1000 1100 1200 1300 1400\r\n' \
+          >"$seeds/frames.txt"
+        printf '4294967295,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,65535\n\n1 2 3\n' >"$seeds/edges.txt"
+        ;;
+      config)
+        cp deploy/config/*.textproto deploy/launch/*.textproto "$seeds/"
+        # One with an override file after the "#---" line (see config_fuzz.cpp).
+        { cat deploy/config/perception.textproto; printf '#---\nservice { log_level: "debug" }\n'; } \
+          >"$seeds/perception_with_override.textproto"
+        ;;
+      scene)
+        cp deploy/scenes/*.textproto "$seeds/"
+        # A mesh given inline after "#--- obj" (see scene_fuzz.cpp).
+        { sed 's|mesh { path: "[^"]*"|mesh { path: "inline.obj"|' deploy/scenes/mug.textproto
+          printf '#--- obj\nv 0 0 0\nv 0.05 0 0\nv 0 0.05 0\nv 0 0 0.05\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 1 4 3\n'
+        } >"$seeds/inline_mesh.textproto"
+        ;;
+      cdr | replay)
+        PROXFUSION_FUZZ_WRITE_SEEDS="$seeds" "$FUZZ_DIR/bin/${target}_fuzz"
+        ;;
+    esac
+  done
+  if [ "$mode" = build ]; then exit 0; fi
 fi
 
-CXX=clang++-14
-FLAGS=(-std=c++17 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined
-       -I common/include -I services/perception/core/include -I services/finger_sensing/core/include
-       -isystem /usr/include/eigen3)
-mkdir -p "$FUZZ_DIR"
-
-build() {
-  local target=$1
-  case "$target" in
-    pcd)
-      $CXX "${FLAGS[@]}" -isystem /usr/include/pcl-1.13 tools/fuzz/pcd_fuzz.cpp common/src/pcd_header.cpp \
-        services/perception/core/src/pcd_io.cpp -lpcl_io -lpcl_common -o "$FUZZ_DIR/pcd_fuzz"
-      mkdir -p "$FUZZ_DIR/seeds/pcd"
-      cp "$DATA"/pcl/*.pcd "$FUZZ_DIR/seeds/pcd/" 2>/dev/null || true
-      # Small clouds of every encoding, so that mutations reach the data checks.
-      local header="VERSION 0.7\nFIELDS x y z rgb\nSIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\nWIDTH 2\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\n"
-      printf "${header}DATA ascii\n0 0 1 255\n0.1 0 1 0\n" > "$FUZZ_DIR/seeds/pcd/ascii.pcd"
-      { printf "${header}DATA binary\n"; head -c 32 /dev/zero; } > "$FUZZ_DIR/seeds/pcd/binary.pcd"
-      ;;
-    serial_line)
-      $CXX "${FLAGS[@]}" tools/fuzz/serial_line_fuzz.cpp services/finger_sensing/core/src/serial_link.cpp services/finger_sensing/core/src/link.cpp \
-        common/src/log.cpp common/src/diagnostics.cpp common/src/executor.cpp -lpthread -o "$FUZZ_DIR/serial_line_fuzz"
-      mkdir -p "$FUZZ_DIR/seeds/serial_line"
-      printf '# finger board v2\r\n17 41000 40990 100 200 300 400 500 600 700 800 900 1000 1100 1200 1300 1400\r\n' \
-        > "$FUZZ_DIR/seeds/serial_line/frames.txt"
-      printf '4294967295,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,65535\n\n1 2 3\n' > "$FUZZ_DIR/seeds/serial_line/edges.txt"
-      ;;
-    *) echo "fuzz: unknown target '$target' (pcd, serial_line)" >&2; exit 2 ;;
-  esac
-}
-
-targets=("$@")
-if [ ${#targets[@]} -eq 0 ]; then targets=(pcd serial_line); fi
 failed=0
 for target in "${targets[@]}"; do
-  echo "fuzz: building $target"
-  build "$target"
-  corpus="$FUZZ_DIR/corpus/$target"
   crashes="$FUZZ_DIR/crashes/$target"
-  mkdir -p "$corpus" "$crashes"
-  log="$FUZZ_DIR/$target.log"
+  mkdir -p "$crashes"
+  if [ "$mode" = smoke ]; then
+    # A corpus of its own that is thrown away: the smoke does not grow the real corpus.
+    corpus=$(mktemp -d)
+    log="$corpus/$target.log"
+  else
+    corpus="$FUZZ_DIR/corpus/$target"
+    log="$FUZZ_DIR/$target.log"
+    mkdir -p "$corpus"
+  fi
+  before=$(ls "$crashes" | wc -l)
+  started=$(date +%s)
   status=0
-  "$FUZZ_DIR/${target}_fuzz" "$corpus" "$FUZZ_DIR/seeds/$target" -max_total_time="$FUZZ_SECONDS" \
-    -print_final_stats=1 -artifact_prefix="$crashes/" -rss_limit_mb=2048 -max_len=65536 >"$log" 2>&1 || status=$?
+  PROXFUSION_SHARED_DATA="$DATA" "$FUZZ_DIR/bin/${target}_fuzz" "$corpus" "$FUZZ_DIR/seeds/$target" \
+    -max_total_time="$FUZZ_SECONDS" -timeout=10 -print_final_stats=1 -artifact_prefix="$crashes/" \
+    -rss_limit_mb=2048 -max_len=65536 >"$log" 2>&1 || status=$?
   execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo "?")
-  cov=$(grep -oE 'cov: [0-9]+ ft: [0-9]+' "$log" | tail -1 || echo "cov: ?")
-  found=$(ls "$crashes" | wc -l)
-  echo "fuzz: $target: $execs executions in ${FUZZ_SECONDS} s, $cov, exit $status, $found crash input(s) in $crashes (log $log)"
-  if [ "$status" -ne 0 ] || [ "$found" -ne 0 ]; then failed=1; fi
+  cov=$(grep -oE 'cov: [0-9]+ ft: [0-9]+' "$log" | tail -1 || true)
+  found=$(($(ls "$crashes" | wc -l) - before))
+  echo "fuzz: $target: $execs executions in $(($(date +%s) - started)) s, ${cov:-cov: ?}, exit $status, $found new crash input(s) in $crashes"
+  if [ "$status" -ne 0 ] || [ "$found" -ne 0 ]; then
+    failed=1
+    grep -E -m 5 'ERROR|SUMMARY|runtime error|cdr_fuzz:|config_fuzz:|deadly|timeout' "$log" || true
+    echo "fuzz: log: $log"
+  fi
+  if [ "$mode" = smoke ] && [ "$failed" -eq 0 ]; then rm -rf "$corpus"; fi
 done
 exit $failed
