@@ -52,6 +52,61 @@ void load_profiles_once(const std::string& path) {
   g_loaded_profiles.insert(path);
 }
 
+// What a type support's deserialize() throws, Fast DDS 2.9 passes on through take_next_sample()
+// and out of the reader's listener: one sample with a boolean other than 0 or 1 or an unknown
+// encapsulation (Fast CDR's BadParamException) ended the process. A sample that does not decode
+// (deserialize() false) it skips but keeps in the reader's history, where it takes a slot (all
+// of a KEEP_ALL history, in the end) and is decoded again at every take. So every type this node
+// registers is wrapped in a GuardedType: a sample that does not decode counts as decoded, to be
+// taken out of the history, and the reader, told on the same thread (take_next_sample()
+// deserializes synchronously), drops and counts it.
+thread_local bool t_sample_did_not_decode = false;
+
+bool guarded_deserialize(dds::TopicDataType& type, eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) {
+  bool ok = false;
+  try {
+    ok = type.deserialize(payload, data);
+  } catch (...) {
+    ok = false;  // Fast CDR's NotEnoughMemoryException and BadParamException, std::bad_alloc
+  }
+  return ok;
+}
+
+class GuardedType : public dds::TopicDataType {
+ public:
+  explicit GuardedType(dds::TopicDataType* inner) : inner_(inner) {
+    setName(inner_->getName());
+    m_typeSize = inner_->m_typeSize;
+    m_isGetKeyDefined = inner_->m_isGetKeyDefined;
+    auto_fill_type_object(inner_->auto_fill_type_object());
+    auto_fill_type_information(inner_->auto_fill_type_information());
+    if (inner_->type_identifier()) type_identifier(*inner_->type_identifier());
+    if (inner_->type_object()) type_object(*inner_->type_object());
+    if (inner_->type_information()) type_information(*inner_->type_information());
+  }
+  bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override {
+    return inner_->serialize(data, payload);
+  }
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    if (!guarded_deserialize(*inner_, payload, data)) t_sample_did_not_decode = true;
+    return true;  // taken all the same (see above)
+  }
+  std::function<uint32_t()> getSerializedSizeProvider(void* data) override {
+    return inner_->getSerializedSizeProvider(data);
+  }
+  void* createData() override { return inner_->createData(); }
+  void deleteData(void* data) override { inner_->deleteData(data); }
+  bool getKey(void* data, eprosima::fastrtps::rtps::InstanceHandle_t* handle, bool force_md5) override {
+    return inner_->getKey(data, handle, force_md5);
+  }
+  bool is_bounded() const override { return inner_->is_bounded(); }
+  bool is_plain() const override { return inner_->is_plain(); }
+  bool construct_sample(void* memory) const override { return inner_->construct_sample(memory); }
+
+ private:
+  std::unique_ptr<dds::TopicDataType> inner_;
+};
+
 std::string guid_key(const eprosima::fastrtps::rtps::GUID_t& guid) {
   std::ostringstream out;
   out << guid;
@@ -238,7 +293,7 @@ struct DdsNode::Impl : public dds::DomainParticipantListener {
   dds::TypeSupport& register_type(const idl::TypeInfo& type) {
     auto it = types.find(type.dds_name);
     if (it != types.end()) return it->second;
-    dds::TypeSupport support(static_cast<dds::TopicDataType*>(type.new_topic_data_type()));
+    dds::TypeSupport support(new GuardedType(static_cast<dds::TopicDataType*>(type.new_topic_data_type())));
     if (support.register_type(participant) != ReturnCode_t::RETCODE_OK) {
       throw std::runtime_error("cannot register DDS type " + type.dds_name);
     }
@@ -285,8 +340,13 @@ class DdsWriter : public detail::WriterImpl {
 
 class DdsReader : public detail::ReaderImpl, public dds::DataReaderListener {
  public:
-  DdsReader(std::shared_ptr<DdsNode::Impl> node, dds::TypeSupport type, detail::ErasedHandler handler)
-      : node_(std::move(node)), type_(std::move(type)), handler_(std::move(handler)) {}
+  DdsReader(std::shared_ptr<DdsNode::Impl> node, dds::TypeSupport type, detail::ErasedHandler handler,
+            std::string topic, Diagnostics& diagnostics)
+      : node_(std::move(node)),
+        type_(std::move(type)),
+        handler_(std::move(handler)),
+        topic_(std::move(topic)),
+        malformed_(diagnostics.counter("malformed/" + topic_)) {}
   ~DdsReader() override {
     if (!reader_) return;
     reader_->set_listener(nullptr);
@@ -304,8 +364,19 @@ class DdsReader : public detail::ReaderImpl, public dds::DataReaderListener {
     dds::SampleInfo info;
     dds::TypeSupport type = type_;
     void* data = type->createData();
-    while (reader->take_next_sample(data, &info) == ReturnCode_t::RETCODE_OK) {
+    for (;;) {
+      t_sample_did_not_decode = false;
+      if (reader->take_next_sample(data, &info) != ReturnCode_t::RETCODE_OK) break;
       if (!info.valid_data) continue;  // instance state changes carry no sample
+      if (t_sample_did_not_decode) {
+        // Out of the history now; `data` holds a part of it at most.
+        malformed_.increment();
+        PF_LOG_THROTTLED(Warn, 5.0) << "dropped a sample on " << topic_ << " that does not decode as "
+                                    << type->getName();
+        type->deleteData(data);
+        data = type->createData();
+        continue;
+      }
       handler_(std::shared_ptr<const void>(data, [type](const void* p) { type->deleteData(const_cast<void*>(p)); }));
       data = type->createData();
     }
@@ -316,6 +387,8 @@ class DdsReader : public detail::ReaderImpl, public dds::DataReaderListener {
   std::shared_ptr<DdsNode::Impl> node_;
   dds::TypeSupport type_;
   detail::ErasedHandler handler_;
+  std::string topic_;
+  Counter& malformed_;
   dds::DataReader* reader_ = nullptr;
 };
 
@@ -392,7 +465,7 @@ std::shared_ptr<detail::ReaderImpl> DdsNode::create_reader(const std::string& to
   {
     std::lock_guard<std::mutex> lock(impl_->mutex);
     dds::Topic* dds_topic = impl_->topic_for(topic, type);
-    reader = std::make_shared<DdsReader>(impl_, impl_->register_type(type), std::move(on_sample));
+    reader = std::make_shared<DdsReader>(impl_, impl_->register_type(type), std::move(on_sample), topic, diagnostics());
     dds::DataReader* dds_reader = impl_->subscriber->create_datareader_with_profile(
         dds_topic, qos_profile, reader.get(), dds::StatusMask::data_available());
     if (!dds_reader)
@@ -433,12 +506,7 @@ std::shared_ptr<void> deserialize_sample(const idl::TypeInfo& type, const std::v
   std::copy(bytes.begin(), bytes.end(), payload.data);
   payload.length = static_cast<uint32_t>(bytes.size());
   void* data = support->createData();
-  bool ok = false;
-  try {
-    ok = support->deserialize(&payload, data);
-  } catch (...) {
-    ok = false;  // Fast CDR throws NotEnoughMemoryException on truncated input
-  }
+  const bool ok = guarded_deserialize(*support, &payload, data);  // as a reader decodes a sample
   if (!ok) {
     support->deleteData(data);
     return nullptr;

@@ -4,13 +4,20 @@
 #include <gtest/gtest.h>
 
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <atomic>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TopicDataType.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
 #include <fstream>
 #include <map>
 #include <mutex>
 #include <set>
+#include <vector>
 
 #include "proxfusion/idlcodec/cdr_codec.h"
 #include "proxfusion/testing/test_system.h"
@@ -21,6 +28,7 @@ namespace proxfusion {
 namespace {
 
 using namespace std::chrono_literals;
+using eprosima::fastrtps::types::ReturnCode_t;
 using testing::TestSystem;
 
 std::string topic_suffix(const std::string& cpp_name) {
@@ -245,6 +253,159 @@ TEST(ContractRoundTrip, MalformedSamplesAreDroppedAndCountedAndTheServiceKeepsRu
       << "echoes " << good_echoes << "\n"
       << system.logs();
   EXPECT_TRUE(system.process("contract_peer").running());
+}
+
+// Puts bytes on the wire as they are, under a project type's DDS name: what a peer with a bug,
+// another implementation or a corrupted shared-memory segment may deliver.
+class RawBytesType : public eprosima::fastdds::dds::TopicDataType {
+ public:
+  explicit RawBytesType(const std::string& dds_name) {
+    setName(dds_name.c_str());
+    m_typeSize = 64 * 1024;
+    m_isGetKeyDefined = false;
+    auto_fill_type_object(false);
+    auto_fill_type_information(false);
+  }
+  bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override {
+    const auto& bytes = *static_cast<std::vector<uint8_t>*>(data);
+    if (bytes.size() > payload->max_size) return false;
+    std::copy(bytes.begin(), bytes.end(), payload->data);
+    payload->length = static_cast<uint32_t>(bytes.size());
+    payload->encapsulation = bytes.size() > 1 && bytes[1] == 0 ? CDR_BE : CDR_LE;
+    return true;
+  }
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t*, void*) override { return false; }
+  std::function<uint32_t()> getSerializedSizeProvider(void* data) override {
+    return [data] { return static_cast<uint32_t>(static_cast<std::vector<uint8_t>*>(data)->size()); };
+  }
+  void* createData() override { return new std::vector<uint8_t>(); }
+  void deleteData(void* data) override { delete static_cast<std::vector<uint8_t>*>(data); }
+  bool getKey(void*, eprosima::fastrtps::rtps::InstanceHandle_t*, bool) override { return false; }
+};
+
+// Regression (fuzz target cdr): Fast DDS 2.9 passes on what the type support throws while a
+// reader takes a sample, and ignores a sample that ends early. A boolean byte of 2 or an unknown
+// encapsulation ended the receiving process (an uncaught BadParamException); a truncated sample
+// reached the service half-decoded, as valid data.
+TEST(ContractRoundTrip, SamplesThatDoNotDecodeAreDroppedAndCountedAndTheServiceKeepsRunning) {
+  TestSystem system("contract_undecodable");
+  system.start("contract_peer", "contract_peer", {"--config", peer_config(system)});
+  const std::string image_topic = "rt/contract/sensor_msgs_msg_Image";
+  const std::string cloud_topic = "rt/contract/sensor_msgs_msg_PointCloud2";
+  // Echoes of the probes (width 2) and of the last good samples (width 3).
+  std::atomic<int> image_echoes{0};
+  std::atomic<int> cloud_echoes{0};
+  std::atomic<int> last_image_echoes{0};
+  std::atomic<int> last_cloud_echoes{0};
+  auto image_echo = system.node().subscribe<sensor_msgs::msg::Image>(
+      image_topic + "/echo", qos::kCommand,
+      [&](const sensor_msgs::msg::Image& m) { ++(m.width() == 3 ? last_image_echoes : image_echoes); });
+  auto cloud_echo = system.node().subscribe<sensor_msgs::msg::PointCloud2>(
+      cloud_topic + "/echo", qos::kCommand,
+      [&](const sensor_msgs::msg::PointCloud2& m) { ++(m.width() == 3 ? last_cloud_echoes : cloud_echoes); });
+  std::mutex counters_mutex;
+  std::map<std::string, uint64_t> counters;
+  auto diag_sub = system.node().subscribe<proxfusion_msgs::msg::ServiceDiagnostics>(
+      kDiagnosticsTopic, qos::kLatched, [&](const proxfusion_msgs::msg::ServiceDiagnostics& d) {
+        if (d.service() != "contract_peer") return;
+        std::lock_guard<std::mutex> lock(counters_mutex);
+        for (const auto& c : d.counters()) counters[c.name()] = c.value();
+      });
+  const auto counter = [&](const std::string& name) {
+    std::lock_guard<std::mutex> lock(counters_mutex);
+    return counters[name];
+  };
+
+  // Writers of raw bytes in a participant of their own (the node's has the real types registered).
+  namespace dds = eprosima::fastdds::dds;
+  dds::DomainParticipantQos pqos = dds::PARTICIPANT_QOS_DEFAULT;
+  auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+  udp->interfaceWhiteList.push_back("127.0.0.1");
+  pqos.transport().user_transports.push_back(udp);
+  pqos.transport().use_builtin_transports = false;
+  eprosima::fastrtps::rtps::Locator_t localhost;
+  eprosima::fastrtps::rtps::IPLocator::setIPv4(localhost, 127, 0, 0, 1);
+  pqos.wire_protocol().builtin.initialPeersList.push_back(localhost);
+  auto* factory = dds::DomainParticipantFactory::get_instance();
+  dds::DomainParticipant* participant = factory->create_participant(system.domain_id(), pqos);
+  ASSERT_NE(participant, nullptr);
+  dds::Publisher* publisher = participant->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
+  const auto raw_writer = [&](const std::string& topic, const idl::TypeInfo& type) -> dds::DataWriter* {
+    dds::TypeSupport raw(new RawBytesType(type.dds_name));
+    if (raw.register_type(participant) != ReturnCode_t::RETCODE_OK) return nullptr;
+    dds::Topic* dds_topic = participant->create_topic(topic, type.dds_name, dds::TOPIC_QOS_DEFAULT);
+    dds::DataWriterQos wqos = dds::DATAWRITER_QOS_DEFAULT;
+    wqos.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
+    wqos.history().kind = dds::KEEP_ALL_HISTORY_QOS;
+    return dds_topic ? publisher->create_datawriter(dds_topic, wqos) : nullptr;
+  };
+  dds::DataWriter* image_writer = raw_writer(image_topic, idl::type_info<sensor_msgs::msg::Image>());
+  dds::DataWriter* cloud_writer = raw_writer(cloud_topic, idl::type_info<sensor_msgs::msg::PointCloud2>());
+  const auto cleanup = [&] {
+    participant->delete_contained_entities();
+    factory->delete_participant(participant);
+  };
+  if (!image_writer || !cloud_writer) cleanup();
+  ASSERT_NE(image_writer, nullptr);
+  ASSERT_NE(cloud_writer, nullptr);
+
+  const auto image = [](uint32_t width) {
+    sensor_msgs::msg::Image m;
+    m.width(width);
+    m.height(2);
+    m.encoding("mono8");
+    m.step(width);
+    m.data().assign(2 * width, 9);
+    return serialize_sample(idl::type_info<sensor_msgs::msg::Image>(), &m);
+  };
+  const auto cloud = [](uint32_t width) {
+    sensor_msgs::msg::PointCloud2 m;
+    m.width(width);
+    m.height(1);
+    m.point_step(1);
+    m.row_step(width);
+    m.data().assign(width, 0);
+    return serialize_sample(idl::type_info<sensor_msgs::msg::PointCloud2>(), &m);
+  };
+  std::vector<uint8_t> probe_image = image(2), probe_cloud = cloud(2);
+  // A volatile reader only gets what is written after it has matched the writer: write probes
+  // until both come back.
+  const bool matched = system.wait_for(
+      [&] {
+        image_writer->write(&probe_image);
+        cloud_writer->write(&probe_cloud);
+        return image_echoes > 0 && cloud_echoes > 0;
+      },
+      30s);
+  if (!matched) cleanup();
+  ASSERT_TRUE(matched) << system.logs();
+
+  std::vector<uint8_t> last_image = image(3), last_cloud = cloud(3);
+  std::vector<uint8_t> bad_encapsulation = last_image;
+  bad_encapsulation[0] = 0x01;                                               // not CDR_LE / CDR_BE
+  std::vector<uint8_t> truncated(last_image.begin(), last_image.end() - 5);  // ends in `data`
+  std::vector<uint8_t> bad_boolean = last_cloud;
+  ASSERT_EQ(bad_boolean.back(), 0u);  // is_dense, the last member
+  bad_boolean.back() = 2;
+  for (std::vector<uint8_t>* sample : {&bad_encapsulation, &truncated, &last_image}) {
+    ASSERT_TRUE(image_writer->write(sample));
+  }
+  ASSERT_TRUE(cloud_writer->write(&bad_boolean));
+  ASSERT_TRUE(cloud_writer->write(&last_cloud));
+  const bool dropped = system.wait_for(
+      [&] {
+        return last_image_echoes > 0 && last_cloud_echoes > 0 && counter("malformed/" + image_topic) == 2 &&
+               counter("malformed/" + cloud_topic) == 1;
+      },
+      20s);
+  cleanup();
+  EXPECT_TRUE(dropped) << "malformed images " << counter("malformed/" + image_topic) << ", clouds "
+                       << counter("malformed/" + cloud_topic) << "\n"
+                       << system.logs();
+  EXPECT_TRUE(system.process("contract_peer").running()) << system.logs();
+  // Only the good ones came back (a half-decoded truncated image would have width 3 too).
+  EXPECT_EQ(last_image_echoes.load(), 1);
+  EXPECT_EQ(last_cloud_echoes.load(), 1);
 }
 
 }  // namespace

@@ -61,7 +61,9 @@ class DdsNode : public Node {
 /// CDR encoding of a sample of any registered type, with the 4-byte encapsulation header, as it
 /// travels on the wire; and back. For tools and contract tests.
 std::vector<uint8_t> serialize_sample(const idl::TypeInfo& type, const void* sample);
-/// Null when the bytes do not decode as that type.
+/// Null when the bytes do not decode as that type (they end early, a boolean is neither 0 nor 1,
+/// the encapsulation is not plain CDR, ...): the samples a DdsNode reader drops and counts as
+/// "malformed/<topic>" (decoded the same way; see GuardedType in dds_node.cpp).
 std::shared_ptr<void> deserialize_sample(const idl::TypeInfo& type, const std::vector<uint8_t>& bytes);
 
 }  // namespace proxfusion
