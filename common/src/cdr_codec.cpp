@@ -75,6 +75,8 @@ Value decode_primitive(const std::string& name, Reader& in) {
   const size_t n = primitive_size(name);
   const uint64_t raw = in.unsigned_of(n);
   if (name == "boolean") {
+    // Fast CDR throws on any other byte (its arrays of booleans ignore it: read as false).
+    if (raw > 1) throw IdlError("boolean byte " + std::to_string(raw) + " at byte " + std::to_string(in.pos() - 1));
     v.kind = Value::Kind::kBool;
     v.b = raw != 0;
   } else if (name == "float") {
@@ -107,6 +109,10 @@ Value decode_element(const Schema& schema, const TypeRef& type, Reader& in) {
       Value v;
       v.kind = Value::Kind::kString;
       v.s.assign(reinterpret_cast<const char*>(p), length > 0 && p[length - 1] == 0 ? length - 1 : length);
+      // An IDL string holds no NUL (the generated code would send it cut at the first one).
+      if (v.s.find('\0') != std::string::npos) {
+        throw IdlError("string with a NUL inside at byte " + std::to_string(in.pos() - length));
+      }
       return v;
     }
     case TypeRef::Kind::kSequence: {
