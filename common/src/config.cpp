@@ -6,6 +6,7 @@
 #include <google/protobuf/text_format.h>
 
 #include <cmath>
+#include <cstdint>
 #include <fstream>
 #include <sstream>
 #include <vector>
@@ -98,6 +99,47 @@ bool is_numeric(const gp::FieldDescriptor* field) {
   }
 }
 
+bool is_float(const gp::FieldDescriptor* field) {
+  return field->cpp_type() == gp::FieldDescriptor::CPPTYPE_DOUBLE ||
+         field->cpp_type() == gp::FieldDescriptor::CPPTYPE_FLOAT;
+}
+
+// Well-formed UTF-8 (no overlong forms, no surrogates, at most U+10FFFF).
+bool is_utf8(const std::string& text) {
+  const auto* p = reinterpret_cast<const unsigned char*>(text.data());
+  const unsigned char* end = p + text.size();
+  while (p < end) {
+    const unsigned char c = *p++;
+    if (c < 0x80) continue;
+    // Continuation bytes after the lead byte, its payload bits, the smallest code it may encode.
+    int more = 0;
+    uint32_t code = 0;
+    uint32_t min = 0;
+    if ((c & 0xE0) == 0xC0) {
+      more = 1;
+      code = c & 0x1Fu;
+      min = 0x80;
+    } else if ((c & 0xF0) == 0xE0) {
+      more = 2;
+      code = c & 0x0Fu;
+      min = 0x800;
+    } else if ((c & 0xF8) == 0xF0) {
+      more = 3;
+      code = c & 0x07u;
+      min = 0x10000;
+    } else {
+      return false;
+    }
+    if (end - p < more) return false;
+    for (int k = 0; k < more; ++k, ++p) {
+      if ((*p & 0xC0) != 0x80) return false;
+      code = (code << 6) | (*p & 0x3F);
+    }
+    if (code < min || code > 0x10FFFF || (code >= 0xD800 && code <= 0xDFFF)) return false;
+  }
+  return true;
+}
+
 std::string format_number(double v) {
   std::ostringstream out;
   out << v;
@@ -120,6 +162,24 @@ void check_rules(const gp::Message& msg, const std::string& prefix, const Fail& 
     const bool has_rules = field->options().HasExtension(pb::rules);
     const pb::FieldRules& rules = field->options().GetExtension(pb::rules);
     const int count = field->is_repeated() ? r->FieldSize(msg, field) : 1;
+    // Whatever the rules: no number of a config is NaN or infinite (the text format reads "nan"
+    // and "inf"), and text is UTF-8 (the JSON of reports and --json cannot print anything else).
+    if (is_float(field)) {
+      for (int k = 0; k < count; ++k) {
+        const std::string at = field->is_repeated() ? path + "[" + std::to_string(k) + "]" : path;
+        if (!std::isfinite(numeric_value(msg, field, field->is_repeated() ? k : -1))) {
+          fail(at, "field '" + at + "' must be finite");
+        }
+      }
+    }
+    if (field->type() == gp::FieldDescriptor::TYPE_STRING) {
+      for (int k = 0; k < count; ++k) {
+        const std::string at = field->is_repeated() ? path + "[" + std::to_string(k) + "]" : path;
+        if (!is_utf8(field->is_repeated() ? r->GetRepeatedString(msg, field, k) : r->GetString(msg, field))) {
+          fail(at, "field '" + at + "' is not valid UTF-8");
+        }
+      }
+    }
     if (has_rules) {
       if (present && rules.required() && !field->is_repeated() && !r->HasField(msg, field)) {
         fail(prefix, "field '" + path + "' is required");

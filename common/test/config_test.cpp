@@ -41,6 +41,32 @@ TEST(ConfigFile, RuleViolationNamesFileLineAndField) {
   EXPECT_NE(error.find("<= 232"), std::string::npos) << error;
 }
 
+// Found while fuzzing the loader (tools/fuzz, target config): the text format reads "nan", "inf"
+// and any bytes in a string; a field without rules took them, and a NaN pose or a topic name that
+// is not UTF-8 went on into the service (and into reports, whose JSON cannot hold such text).
+TEST(ConfigFile, NonFiniteNumberIsRejectedEvenWithoutRules) {
+  pb::Pose pose;  // no rules on its numbers
+  for (const char* text : {"translation { x: nan }\n", "translation { x: 1 y: -inf }\n", "rpy { z: infinity }\n"}) {
+    SCOPED_TRACE(text);
+    try {
+      ConfigFile::parse(text, "pose.textproto", &pose);
+      ADD_FAILURE() << "accepted";
+    } catch (const ConfigError& error) {
+      EXPECT_NE(std::string(error.what()).find("pose.textproto:1:"), std::string::npos) << error.what();
+      EXPECT_NE(std::string(error.what()).find("must be finite"), std::string::npos) << error.what();
+    }
+  }
+}
+
+TEST(ConfigFile, StringThatIsNotUtf8IsRejected) {
+  const std::string error = error_of("instance: \"cam\\377\"\n");
+  EXPECT_NE(error.find("test.textproto:1:"), std::string::npos) << error;
+  EXPECT_NE(error.find("'instance' is not valid UTF-8"), std::string::npos) << error;
+  EXPECT_EQ(error_of("instance: \"cam\u00e9\"\n"), "");        // UTF-8 proper is fine
+  EXPECT_NE(error_of("instance: \"\\355\\240\\200\"\n"), "");  // an encoded surrogate is not
+  EXPECT_NE(error_of("instance: \"\\300\\200\"\n"), "");       // nor an overlong NUL
+}
+
 TEST(ConfigFile, NonEmptyRuleRejectsEmptyString) {
   const std::string error = error_of("instance: \"\"\n");
   EXPECT_NE(error.find("test.textproto:1:"), std::string::npos) << error;
