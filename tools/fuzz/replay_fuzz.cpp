@@ -160,6 +160,11 @@ void write_seeds(const std::string& dir) {
                  "VERSION 0.7\nFIELDS x y z rgb\nSIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\nWIDTH 2\nHEIGHT 1\n"
                  "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\nDATA ascii\n0 0 1 255\n0.1 0 1 65280\n"});
   write("two_frames_and_a_cloud", two);
+  // A colour image whose header claims 30000 x 30000 (OpenCV allocated that before it looked at
+  // the data; see replay_test).
+  std::vector<Section> lie = files(scratch + "/a", "", true);
+  for (size_t at : {size_t{16}, size_t{20}}) lie[1].bytes.replace(at, 4, std::string("\0\0\x75\x30", 4));
+  write("header_claims_30000x30000", lie);
   fs::remove_all(scratch);
 }
 

@@ -2,6 +2,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -10,6 +11,7 @@
 #include <iterator>
 #include <mutex>
 #include <opencv2/imgcodecs.hpp>
+#include <vector>
 
 #include "proxfusion/camera_capture/replay.h"
 #include "proxfusion/camera_capture/replay_source.h"
@@ -163,6 +165,50 @@ TEST(ReplayFolder, AFolderWithoutFramesOrWithInconsistentFilesIsAnError) {
   cv::imwrite(dir.path() + "/depth.png", cv::Mat(48, 64, CV_8UC1, cv::Scalar(1)));
   EXPECT_THROW(folder.load(0), std::runtime_error);
   EXPECT_THROW(ReplaySource(ReplaySettings{dir.path(), 30.0, true}), std::runtime_error);
+}
+
+std::string error_of_load(const ReplayFolder& folder) {
+  try {
+    folder.load(0);
+  } catch (const std::runtime_error& error) {
+    return error.what();
+  }
+  return {};
+}
+
+// Regression (found while writing the fuzz target replay, which reports it as out-of-memory): a
+// 100-byte color.png whose header says 30000 x 30000 made OpenCV allocate 2.7 GB before it found
+// the data missing. The header is read first now and must give camera_info's size; a file that is
+// not a PNG is refused.
+TEST(ReplayFolder, AnImageWhoseHeaderClaimsAnotherSizeIsRefusedBeforeItIsDecoded) {
+  TempFolder dir;
+  write_frame(dir.path(), 1);
+  std::vector<uchar> png;
+  ASSERT_TRUE(cv::imencode(".png", cv::Mat(48, 64, CV_8UC3, cv::Scalar(1, 2, 3)), png));
+  ASSERT_GT(png.size(), 24u);
+  // IHDR width and height (big-endian at bytes 16 and 20) say 30000 x 30000; the CRC is not
+  // even looked at.
+  for (size_t at : {size_t{16}, size_t{20}}) {
+    const uchar thirty_thousand[4] = {0, 0, 0x75, 0x30};
+    std::copy(thirty_thousand, thirty_thousand + 4, png.begin() + static_cast<std::ptrdiff_t>(at));
+  }
+  std::ofstream(dir.path() + "/color.png", std::ios::binary)
+      .write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size()));
+  const ReplayFolder folder(dir.path());
+  std::string error = error_of_load(folder);
+  EXPECT_NE(error.find("color.png: is 30000x30000, camera_info.json says 64x48"), std::string::npos) << error;
+
+  // A JPEG (which cv::imread would have read) under the name color.png.
+  std::vector<uchar> jpeg;
+  ASSERT_TRUE(cv::imencode(".jpg", cv::Mat(48, 64, CV_8UC3, cv::Scalar(1, 2, 3)), jpeg));
+  std::ofstream(dir.path() + "/color.png", std::ios::binary)
+      .write(reinterpret_cast<const char*>(jpeg.data()), static_cast<std::streamsize>(jpeg.size()));
+  error = error_of_load(folder);
+  EXPECT_NE(error.find("color.png: not a PNG file"), std::string::npos) << error;
+  write_frame(dir.path(), 1);
+  write_text(dir.path() + "/depth.png", "");
+  error = error_of_load(folder);
+  EXPECT_NE(error.find("depth.png: not a PNG file"), std::string::npos) << error;
 }
 
 TEST(ReplaySource, DeliversFramesInOrderAtItsRateAndStopsAtTheEndWithoutLoop) {

@@ -5,6 +5,7 @@
 
 #include <dirent.h>
 #include <algorithm>
+#include <cstring>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -40,6 +41,23 @@ std::vector<std::string> sorted_names(const std::string& folder) {
   return names;
 }
 
+// Width and height in a PNG's header (IHDR), read before anything is decoded: OpenCV allocates
+// what the header claims (2.7 GB for a 100-byte file saying 30000 x 30000) before it finds out
+// that the data is not there. Throws naming the file when it is not a PNG.
+std::pair<uint32_t, uint32_t> png_size(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  unsigned char head[24] = {};
+  in.read(reinterpret_cast<char*>(head), sizeof head);
+  static const unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (!in || std::memcmp(head, kSignature, 8) != 0 || std::memcmp(head + 12, "IHDR", 4) != 0) {
+    throw std::runtime_error(path + ": not a PNG file");
+  }
+  const auto be32 = [](const unsigned char* p) {
+    return (uint32_t{p[0]} << 24) | (uint32_t{p[1]} << 16) | (uint32_t{p[2]} << 8) | uint32_t{p[3]};
+  };
+  return {be32(head + 16), be32(head + 20)};
+}
+
 bool ends_with(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
@@ -73,6 +91,9 @@ Intrinsics read_camera_info_json(const std::string& path) {
 }
 
 RgbdImage read_rgbd_pngs(const std::string& color_path, const std::string& depth_path) {
+  // PNG only: cv::imread would take any format it knows under that name.
+  (void)png_size(color_path);
+  (void)png_size(depth_path);
   RgbdImage images;
   cv::Mat color = cv::imread(color_path, cv::IMREAD_UNCHANGED);
   if (color.empty()) throw std::runtime_error(color_path + ": cannot read as an image");
@@ -133,6 +154,14 @@ SourceFrame ReplayFolder::load(size_t index) const {
     frame.intrinsics = read_camera_info_json(shared_info);
   } else {
     throw std::runtime_error(entry.path + ": no camera_info.json (here or in " + path_ + ")");
+  }
+  for (const char* name : {"/color.png", "/depth.png"}) {
+    const auto [width, height] = png_size(entry.path + name);
+    if (width != frame.intrinsics.width || height != frame.intrinsics.height) {
+      throw std::runtime_error(entry.path + name + ": is " + std::to_string(width) + "x" + std::to_string(height) +
+                               ", camera_info.json says " + std::to_string(frame.intrinsics.width) + "x" +
+                               std::to_string(frame.intrinsics.height));
+    }
   }
   frame.images = read_rgbd_pngs(entry.path + "/color.png", entry.path + "/depth.png");
   const std::string problem = validate(frame.images, frame.intrinsics);

@@ -13,7 +13,8 @@
 //   - each *.pcd file in the folder is a points-only frame (x y z FLOAT32 and, when present,
 //     rgb or rgba), in lexicographic order after the image frames; published on the points topic
 //     only. Organized PCD files stay organized.
-// Anything else in the folder is ignored.
+// Anything else in the folder is ignored. Both images must be PNG files of camera_info's size;
+// their headers are checked before anything is decoded.
 #include <string>
 #include <vector>
 
