@@ -126,6 +126,20 @@ TEST(Mesh, ABadObjFileNamesItsFileAndLine) {
   }
 }
 
+// Found in review while writing the scene fuzz target: a scene's mesh scale of 1e300 made
+// infinite vertices, NaN triangle centres and a BVH built by sorting NaNs.
+TEST(Mesh, AVertexOutOfRangeOnceScaledNamesTheFileAndLine) {
+  const std::string path = ::testing::TempDir() + "/mesh_scaled.obj";
+  std::ofstream(path) << "v 0 0 0\nv -1 0 0\nv 0 1 0\nf 1 2 3\n";
+  EXPECT_EQ(load_obj(path, 1e30).vertices.size(), 3u);  // still a float
+  try {
+    load_obj(path, 1e300);
+    FAIL() << "loaded";
+  } catch (const std::runtime_error& error) {
+    EXPECT_NE(std::string(error.what()).find(path + ":2: vertex out of range"), std::string::npos) << error.what();
+  }
+}
+
 TEST(Mesh, ObjReaderFansPolygonsAndResolvesNegativeAndSlashedIndices) {
   const std::string path = ::testing::TempDir() + "/mesh_quad.obj";
   std::ofstream(path) << "# a unit quad\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 -2/5/1 -1\n";

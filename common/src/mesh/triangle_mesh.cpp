@@ -79,8 +79,11 @@ TriangleMesh load_obj(const std::string& path, double scale) {
     if (tag == "v") {
       double x, y, z;
       if (!(fields >> x >> y >> z) || !std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) fail("bad vertex");
-      mesh.vertices.emplace_back(static_cast<float>(x * scale), static_cast<float>(y * scale),
-                                 static_cast<float>(z * scale));
+      const Eigen::Vector3f v(static_cast<float>(x * scale), static_cast<float>(y * scale),
+                              static_cast<float>(z * scale));
+      // A huge scale makes infinite corners, and the BVH's median split then compares NaN centres.
+      if (!v.allFinite()) fail("vertex out of range once scaled by " + std::to_string(scale));
+      mesh.vertices.push_back(v);
     } else if (tag == "f") {
       std::vector<int> corners;
       std::string corner;

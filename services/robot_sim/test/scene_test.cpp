@@ -63,6 +63,33 @@ random_layout {
   EXPECT_NE(error_building(path).find("cannot place"), std::string::npos);
 }
 
+// Found in review while writing the scene fuzz target (no sanitizer reports them): ranges the
+// schema cannot check (a minimum above its maximum) went to std::uniform_real_distribution and
+// std::clamp, whose preconditions they break; each is an error naming the field now.
+TEST(SceneFile, EmptyRangesAreRejectedNamingTheField) {
+  const std::string cube = "template_object { id: \"cube\" box { size_x: 0.025 size_y: 0.025 size_z: 0.025 } }";
+  const struct {
+    std::string text;
+    std::string field;
+  } cases[] = {
+      {"random_layout { " + cube + " count: 1 x_min: 0.6 x_max: 0.5 y_min: 0 y_max: 0.1 }", "random_layout[0].x_max"},
+      {"random_layout { " + cube + " count: 1 x_min: 0.5 x_max: 0.6 y_min: 0.1 y_max: 0 }", "random_layout[0].y_max"},
+      {"random_layout { " + cube + " count: 1 x_min: 0.5 x_max: 0.6 yaw_min: 1 yaw_max: 0 }",
+       "random_layout[0].yaw_max"},
+      {"object { id: \"b\" box { size_x: 0.1 size_y: 0.1 size_z: 0.1 } }\n"
+       "random_pose { object_id: \"b\" yaw_min: 0.5 yaw_max: -0.5 }",
+       "random_pose[0].yaw_max"},
+      {"robot { gripper { geometry { min_width: 0.2 max_width: 0.1 } } }", "robot.gripper.geometry.min_width"},
+      {"robot { workspace_min { x: 0.5 y: 0 z: 0 } workspace_max { x: 0.4 y: 1 z: 1 } }", "robot.workspace_max"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.text);
+    const std::string error = error_building(write_scene("empty_range", "name: \"x\"\n" + c.text + "\n"));
+    EXPECT_NE(error.find("empty_range.textproto:"), std::string::npos) << error;
+    EXPECT_NE(error.find("field '" + c.field + "'"), std::string::npos) << error;
+  }
+}
+
 TEST(SceneFile, TheSameSeedGivesTheSameLayoutAndAnotherSeedAnother) {
   const World a = testing::load_world("cubes", 3), b = testing::load_world("cubes", 3),
               c = testing::load_world("cubes", 4);

@@ -196,8 +196,10 @@ World build_world(const SceneFile& file, uint32_t seed, MeshCache& meshes) {
 
   for (int i = 0; i < scene.random_pose_size(); ++i) {
     const auto& rp = scene.random_pose(i);
+    const std::string field = "random_pose[" + std::to_string(i) + "]";
     SimObject* object = world.find(rp.object_id());
-    if (!object) config.fail("random_pose[" + std::to_string(i) + "].object_id", "no object '" + rp.object_id() + "'");
+    if (!object) config.fail(field + ".object_id", "no object '" + rp.object_id() + "'");
+    if (rp.yaw_min() > rp.yaw_max()) config.fail(field + ".yaw_max", "must be >= yaw_min");
     std::uniform_real_distribution<double> jitter(-rp.xy_jitter(), rp.xy_jitter());
     std::uniform_real_distribution<double> yaw(rp.yaw_min(), rp.yaw_max());
     const double dx = jitter(builder.rng), dy = jitter(builder.rng), a = yaw(builder.rng);
@@ -208,6 +210,10 @@ World build_world(const SceneFile& file, uint32_t seed, MeshCache& meshes) {
   for (int i = 0; i < scene.random_layout_size(); ++i) {
     const auto& layout = scene.random_layout(i);
     const std::string field = "random_layout[" + std::to_string(i) + "]";
+    // Empty ranges are errors (a uniform distribution needs min <= max).
+    if (layout.x_min() > layout.x_max()) config.fail(field + ".x_max", "must be >= x_min");
+    if (layout.y_min() > layout.y_max()) config.fail(field + ".y_max", "must be >= y_min");
+    if (layout.yaw_min() > layout.yaw_max()) config.fail(field + ".yaw_max", "must be >= yaw_min");
     std::uniform_real_distribution<double> ux(layout.x_min(), layout.x_max());
     std::uniform_real_distribution<double> uy(layout.y_min(), layout.y_max());
     std::uniform_real_distribution<double> uyaw(layout.yaw_min(), layout.yaw_max());
@@ -284,6 +290,9 @@ World build_world(const SceneFile& file, uint32_t seed, MeshCache& meshes) {
     world.robot.gripper = robot::from_proto(r.gripper().geometry());
   else
     world.robot.gripper = robot::from_proto(pb::GripperGeometry());
+  if (world.robot.gripper.min_width > world.robot.gripper.max_width) {
+    config.fail("robot.gripper.geometry.min_width", "must be <= max_width");  // std::clamp below needs it
+  }
   if (r.has_home_position()) world.robot.home_position = to_eigen(r.home_position());
   world.robot.home_yaw = r.home_yaw();
   world.robot.home_width = std::clamp(r.home_width(), world.robot.gripper.min_width, world.robot.gripper.max_width);
@@ -294,6 +303,9 @@ World build_world(const SceneFile& file, uint32_t seed, MeshCache& meshes) {
   world.robot.gripper_speed = r.gripper_speed();
   if (r.has_workspace_min()) world.robot.workspace_min = to_eigen(r.workspace_min());
   if (r.has_workspace_max()) world.robot.workspace_max = to_eigen(r.workspace_max());
+  if (!(world.robot.workspace_min.array() < world.robot.workspace_max.array()).all()) {
+    config.fail("robot.workspace_max", "must be above workspace_min on every axis");
+  }
   world.robot.push_compression = r.push_compression();
   world.robot.grasp_stop_compression = r.grasp_stop_compression();
   if (world.robot.gripper.X_WristTool.isApprox(Isometry3::Identity()) && !r.gripper().geometry().has_wrist_to_tool()) {
