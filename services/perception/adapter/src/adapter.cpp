@@ -97,8 +97,7 @@ sensor_msgs::msg::PointCloud2 clusters_to_point_cloud2(const Cloud& cloud, const
 
 PerceptionAdapter::PerceptionAdapter(Node& node, const pb::PerceptionConfig& config,
                                      std::shared_ptr<const ModelLibrary> library)
-    : node_(node),
-      diagnostics_(node.diagnostics()),
+    : diagnostics_(node.diagnostics()),
       config_(config),
       pipeline_(pipeline_params(config), config.recognition().enabled() ? std::move(library) : nullptr) {
   const pb::PerceptionTopics& topics = config_.topics();

@@ -53,7 +53,6 @@ class PerceptionAdapter {
     StampNs stamp = 0;
   };
 
-  Node& node_;
   Diagnostics& diagnostics_;
   pb::PerceptionConfig config_;
   Pipeline pipeline_;
