@@ -81,8 +81,7 @@ struct IdealCup {
 // inside or touching a surface.
 class CupHand : public Hand {
  public:
-  explicit CupHand(const IdealCup& cup) : cup_(cup) {
-  }
+  explicit CupHand(const IdealCup& cup) : cup_(cup) {}
   MotionOutcome move_to(const Isometry3& X, double) override {
     if (stop_after_ && ++moves_ > *stop_after_) throw BehaviourStopped(BehaviourStopped::Why::kCancelled, "cancelled");
     X_ = X;
