@@ -48,6 +48,7 @@ GroundTruth to_truth(const ids::SimGroundTruth& m) {
     object.has_handle = o.has_handle();
     object.handle_center = msgs::to_eigen(o.handle_center());
     object.handle_pixels_visible = o.handle_pixels_visible();
+    object.extent = msgs::to_eigen(o.extent());
     t.objects.push_back(object);
   }
   return t;

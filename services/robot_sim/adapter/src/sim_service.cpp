@@ -322,6 +322,8 @@ struct SimService::Impl {
       object.handle_center(
           msgs::to_point(o.handle.found ? Vector3(o.X_BaseObject * o.handle.center()) : Vector3::Zero()));
       object.handle_pixels_visible(handle_pixels[i]);
+      const auto [lo, hi] = o.mesh->bounds();
+      object.extent(msgs::to_vector3(Vector3((hi - lo).cast<double>())));
       truth.objects().push_back(object);
     }
     truth.camera_pose(msgs::to_pose(world.X_BaseCamera));

@@ -39,6 +39,7 @@ struct GroundTruth {
     bool has_handle = false;
     Vector3 handle_center = Vector3::Zero();  ///< base frame
     uint32_t handle_pixels_visible = 0;       ///< camera pixels on the handle (objects only, no robot)
+    Vector3 extent = Vector3::Zero();         ///< m, the shape's axis-aligned size in its own frame
   };
   std::string scene;
   uint32_t seed = 0, trial = 0;
