@@ -119,6 +119,91 @@ TEST(SceneFile, TheMugSceneHasTheCubesRobotSoACalibrationOnTheCubesHoldsForTheMu
   }
 }
 
+TEST(SceneFile, TheBasketScenesHaveTheCubesRobot) {
+  for (const char* name : {"basket", "basket_empty", "basket_two", "basket_soup_can", "basket_on_table"}) {
+    const World cubes = testing::load_world("cubes", 3), basket = testing::load_world(name, 3);
+    EXPECT_TRUE(cubes.tag.X_WristTag_true.isApprox(basket.tag.X_WristTag_true, 1e-12)) << name;
+    EXPECT_TRUE(cubes.X_BaseCamera.isApprox(basket.X_BaseCamera, 1e-12)) << name;
+    EXPECT_EQ(cubes.robot.gripper.max_width, basket.robot.gripper.max_width) << name;
+    EXPECT_TRUE(cubes.robot.home_position.isApprox(basket.robot.home_position)) << name;
+  }
+}
+
+// Objects inside a basket stand on its floor, clear of its walls and of each other, at a place
+// and turn that changes with the seed; they move with the basket.
+TEST(SceneFile, ObjectsInsideABasketStandOnItsFloorClearOfTheWallsAndEachOther) {
+  std::vector<Vector3> shaker_places;
+  for (uint32_t seed = 1; seed <= 40; ++seed) {
+    for (const char* name : {"basket_two", "basket_on_table"}) {
+      const World world = testing::load_world(name, seed);
+      const SimObject& basket = world.objects[0];
+      ASSERT_TRUE(basket.is_container());
+      std::vector<const SimObject*> inside;
+      for (const auto& o : world.objects) {
+        if (&o != &basket) inside.push_back(&o);
+      }
+      for (const SimObject* o : inside) {
+        const Isometry3 X_BasketObject = basket.X_BaseObject.inverse() * o->X_BaseObject;
+        const Vector3 p = X_BasketObject.translation();
+        EXPECT_NEAR(p.z(), 0.005, 1e-9) << name << " seed " << seed;  // on the 5 mm floor
+        EXPECT_NEAR(X_BasketObject.linear()(2, 2), 1.0, 1e-9);         // upright
+        const double r = o->footprint_radius();
+        EXPECT_GE(p.x() - r, basket.inner_min.x() + 0.004 - 1e-9) << o->id << " seed " << seed;
+        EXPECT_LE(p.x() + r, basket.inner_max.x() - 0.004 + 1e-9) << o->id << " seed " << seed;
+        EXPECT_GE(p.y() - r, basket.inner_min.y() + 0.004 - 1e-9) << o->id << " seed " << seed;
+        EXPECT_LE(p.y() + r, basket.inner_max.y() - 0.004 + 1e-9) << o->id << " seed " << seed;
+        if (std::string(name) == "basket_two" && o->id == "salt_shaker") shaker_places.push_back(p);
+      }
+      if (inside.size() == 2) {
+        const double gap = (inside[0]->X_BaseObject.translation() - inside[1]->X_BaseObject.translation()).norm();
+        EXPECT_GE(gap, inside[0]->footprint_radius() + inside[1]->footprint_radius() + 0.004 - 1e-9) << seed;
+      }
+    }
+  }
+  // Spread over the floor, not one place.
+  double x_min = 1, x_max = -1;
+  for (const auto& p : shaker_places) {
+    x_min = std::min(x_min, p.x());
+    x_max = std::max(x_max, p.x());
+  }
+  EXPECT_GT(x_max - x_min, 0.08);
+  // The basket on the table moves with the seed, and its shaker with it.
+  EXPECT_FALSE(testing::load_world("basket_on_table", 1).objects[0].X_BaseObject.isApprox(
+      testing::load_world("basket_on_table", 2).objects[0].X_BaseObject));
+}
+
+TEST(SceneFile, InsideErrorsNameTheField) {
+  const std::string basket = "object { id: \"bk\" basket { size_x: 0.1 size_y: 0.1 size_z: 0.05 } }\n";
+  const std::string box = "object { id: \"bx\" box { size_x: 0.05 size_y: 0.05 size_z: 0.05 } }\n";
+  const struct {
+    std::string text, field, reason;
+  } cases[] = {
+      {"object { id: \"s\" inside: \"bk\" cylinder { radius: 0.01 height: 0.02 } }", "object[0].inside",
+       "no object 'bk'"},
+      {box + "object { id: \"s\" inside: \"bx\" cylinder { radius: 0.01 height: 0.02 } }", "object[1].inside",
+       "not a basket"},
+      {basket + "object { id: \"s\" inside: \"bk\" cylinder { radius: 0.01 height: 0.02 } pose { translation { x: 0.04 } } }",
+       "object[1].pose", "does not fit"},
+      {basket + "object { id: \"s\" inside: \"bk\" cylinder { radius: 0.06 height: 0.02 } }\n"
+                "random_pose { object_id: \"s\" anywhere_inside: true }",
+       "random_pose[0].object_id", "does not fit"},
+      {basket + "object { id: \"s\" cylinder { radius: 0.01 height: 0.02 } }\n"
+                "random_pose { object_id: \"s\" anywhere_inside: true }",
+       "random_pose[0].anywhere_inside", "not inside a basket"},
+      // Two 5 cm discs on a 9 cm floor: the second cannot clear the first.
+      {basket + "object { id: \"s\" inside: \"bk\" cylinder { radius: 0.025 height: 0.02 } }\n" +
+           "object { id: \"t\" inside: \"bk\" cylinder { radius: 0.025 height: 0.02 } pose { translation { x: -0.01 } } }\n"
+           "random_pose { object_id: \"s\" anywhere_inside: true }\nrandom_pose { object_id: \"t\" anywhere_inside: true }",
+       "random_pose[0].object_id", "no room"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.text);
+    const std::string error = error_building(write_scene("inside", "name: \"x\"\n" + c.text + "\n"));
+    EXPECT_NE(error.find("field '" + c.field + "'"), std::string::npos) << error;
+    EXPECT_NE(error.find(c.reason), std::string::npos) << error;
+  }
+}
+
 TEST(SceneFile, CubesRestOnTheTableAndAreSpacedForTheGripper) {
   const World world = testing::load_world("cubes", 2);
   for (size_t i = 0; i < world.objects.size(); ++i) {

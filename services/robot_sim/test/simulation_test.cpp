@@ -109,6 +109,64 @@ TEST(Simulation, DescendingIntoTheTableIsACollisionFault) {
   EXPECT_EQ(sim.collisions(), 1u);
 }
 
+void guarded_move(Simulation& sim, const Vector3& position, double speed = 0.02) {
+  static uint64_t id = 9000;
+  ArmCommandInput command;
+  command.id = ++id;
+  command.X_BaseTool_target = robot::tool_pose_pointing_down(position, 0.0);
+  command.linear_speed = speed;
+  command.stop_on_contact = true;
+  sim.command_arm(command);
+  testing::settle(sim);
+}
+
+// A guarded move stops at the first touch: on the table, and on a shaker's top, which it
+// neither pushes nor faults on; an unguarded one goes on into the table and faults.
+TEST(Simulation, AGuardedMoveStopsAtTheFirstTouchWithoutAFault) {
+  Simulation sim(load_world("basket"), 0);
+  const double L = sim.world().robot.gripper.finger_length;
+  move_tool(sim, Vector3(0.3, -0.3, 0.2), 0.0);
+  guarded_move(sim, Vector3(0.3, -0.3, L - 0.05));  // aimed 5 cm into the table
+  auto state = sim.arm_state();
+  EXPECT_EQ(state.last_result, ArmResult::kContact);
+  EXPECT_NE(state.status, ArmStatus::kFault);
+  EXPECT_NEAR(state.X_BaseTool.translation().z() - L, 0.0, 0.0005);  // the tips at the table
+  EXPECT_EQ(sim.collisions(), 0u);
+
+  // Onto the shaker's top in the basket, one fingertip first.
+  const size_t shaker = object_index(sim.world(), "salt_shaker");
+  const SimObject& b = sim.world().objects[object_index(sim.world(), "basket")];
+  SimObject& s = sim.mutable_world().objects[shaker];
+  // 4 cm from the basket's centre, so the other finger comes down inside the basket too.
+  s.X_BaseObject = s.X_BaseObject_initial = b.X_BaseObject * Eigen::Translation3d(0.04, 0.0, b.inner_min.z());
+  const Vector3 top = s.X_BaseObject * Vector3(0, 0, 0.08);
+  const double w = 0.08, offset = 0.5 * (w + sim.world().robot.gripper.finger_thickness);
+  set_width(sim, w);
+  move_tool(sim, Vector3(0.3, -0.3, 0.3), 0.0);
+  move_tool(sim, Vector3(top.x() - offset, top.y(), top.z() + L + 0.05), 0.0);  // left finger over it
+  guarded_move(sim, Vector3(top.x() - offset, top.y(), top.z() + L - 0.03));
+  state = sim.arm_state();
+  EXPECT_EQ(state.last_result, ArmResult::kContact);
+  EXPECT_NEAR(state.X_BaseTool.translation().z() - L, top.z(), 0.0005);
+  EXPECT_FALSE(sim.disturbed(shaker));
+  EXPECT_EQ(sim.collisions(), 0u);
+}
+
+// The palm is wider than the basket's inside: it may not go in, though the fingers may.
+TEST(Simulation, ThePalmCannotEnterTheBasket) {
+  Simulation sim(load_world("basket_empty"), 0);
+  const SimObject& b = sim.world().objects[0];
+  const Vector3 centre = b.X_BaseObject.translation();
+  const double L = sim.world().robot.gripper.finger_length, rim = centre.z() + b.inner_max.z();
+  set_width(sim, 0.08);
+  move_tool(sim, Vector3(centre.x(), centre.y(), rim + L + 0.02), 0.0);
+  move_tool(sim, Vector3(centre.x(), centre.y(), rim + 0.004), 0.0);  // fingers in, palm above the rim
+  EXPECT_EQ(sim.arm_state().last_result, ArmResult::kSucceeded);
+  move_tool(sim, Vector3(centre.x(), centre.y(), rim - 0.01), 0.0);  // the palm 1 cm below the rim
+  EXPECT_EQ(sim.arm_state().last_result, ArmResult::kCollision);
+  EXPECT_NE(sim.arm_state().fault_message.find("palm"), std::string::npos) << sim.arm_state().fault_message;
+}
+
 TEST(Simulation, GripperStopsOnContactWithACube) {
   Simulation sim(load_world("cubes"), 0);
   const size_t cube = object_index(sim.world(), "cube");
@@ -169,18 +227,29 @@ TEST(Simulation, AHandleBehindTheMugIsAbsentFromTheDepthImage) {
   EXPECT_LT(behind, 5);
 }
 
-TEST(Simulation, TheSaltShakerInTheBasketIsHiddenFromTheCamera) {
+// The basket's near wall hides a shaker standing against it; one at the far wall shows its top.
+TEST(Simulation, TheBasketsNearWallHidesTheSaltShakerFromTheCamera) {
   Simulation sim(load_world("basket"), 0);
-  RenderOutput ideal;
-  sim.render(&ideal);
   const size_t shaker = object_index(sim.world(), "salt_shaker");
-  int visible = 0, basket = 0;
-  for (int16_t id : ideal.id) {
-    visible += id == static_cast<int16_t>(shaker);
-    basket += id == static_cast<int16_t>(object_index(sim.world(), "basket"));
-  }
-  EXPECT_EQ(visible, 0);
-  EXPECT_GT(basket, 1000);
+  const size_t basket = object_index(sim.world(), "basket");
+  const SimObject& b = sim.world().objects[basket];
+  const auto pixels = [&](double x_in_basket) {
+    // The camera looks from +x: the near wall is the basket's +x wall.
+    Isometry3 X_BasketShaker = Isometry3::Identity();
+    X_BasketShaker.translation() = Vector3(x_in_basket, 0.0, b.inner_min.z());
+    sim.mutable_world().objects[shaker].X_BaseObject = b.X_BaseObject * X_BasketShaker;
+    RenderOutput ideal;
+    sim.render(&ideal);
+    int visible = 0, of_basket = 0;
+    for (int16_t id : ideal.id) {
+      visible += id == static_cast<int16_t>(shaker);
+      of_basket += id == static_cast<int16_t>(basket);
+    }
+    EXPECT_GT(of_basket, 1000);
+    return visible;
+  };
+  EXPECT_EQ(pixels(b.inner_max.x() - 0.0215), 0);
+  EXPECT_GT(pixels(b.inner_min.x() + 0.022), 50);
 }
 
 // libapriltag finds the wrist tag in the colour image of every shipped scene, where the truth

@@ -38,6 +38,8 @@ uint8_t to_msg(ArmResult result) {
       return ids::ArmState_Constants::RESULT_REJECTED;
     case ArmResult::kCollision:
       return ids::ArmState_Constants::RESULT_COLLISION;
+    case ArmResult::kContact:
+      return ids::ArmState_Constants::RESULT_CONTACT;
   }
   return ids::ArmState_Constants::RESULT_NONE;
 }
@@ -147,6 +149,7 @@ struct SimService::Impl {
     }
     input.linear_speed = command.max_linear_speed();
     input.angular_speed = command.max_angular_speed();
+    input.stop_on_contact = command.stop_on_contact();
     sim->command_arm(input);
     context.diagnostics.count("commands/arm");
     if (sim->arm_state().last_command == command.command_id() && sim->arm_state().last_result == ArmResult::kRejected) {

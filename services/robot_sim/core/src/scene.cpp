@@ -101,7 +101,17 @@ struct Builder {
         }
         object.type = "basket";
         object.mesh = std::make_shared<TriangleMesh>(mesh::make_basket(size, b.wall_thickness()));
-        object.contact = {ContactVolume::box(Vector3(0, 0, 0.5 * size.z()), 0.5 * size)};
+        // The floor and the four walls, as make_basket builds them: the fingers go inside, and
+        // driving one into a wall or the floor is a collision (the basket is fixed).
+        const double w = b.wall_thickness(), zc = 0.5 * size.z();
+        object.contact = {
+            ContactVolume::box(Vector3(0, 0, 0.5 * w), 0.5 * Vector3(size.x(), size.y(), w)),
+            ContactVolume::box(Vector3(0.5 * (size.x() - w), 0, zc), 0.5 * Vector3(w, size.y(), size.z())),
+            ContactVolume::box(Vector3(-0.5 * (size.x() - w), 0, zc), 0.5 * Vector3(w, size.y(), size.z())),
+            ContactVolume::box(Vector3(0, 0.5 * (size.y() - w), zc), 0.5 * Vector3(size.x() - 2 * w, w, size.z())),
+            ContactVolume::box(Vector3(0, -0.5 * (size.y() - w), zc), 0.5 * Vector3(size.x() - 2 * w, w, size.z()))};
+        object.inner_min = Vector3(-0.5 * size.x() + w, -0.5 * size.y() + w, w);
+        object.inner_max = Vector3(0.5 * size.x() - w, 0.5 * size.y() - w, size.z());
         object.centroid_in_object = Vector3(0, 0, 0.5 * size.z());
         object.fixed = true;  // fingers go inside it; its walls are obstacles, not pushable
         break;
@@ -149,6 +159,17 @@ ContactVolume ContactVolume::cylinder(double radius, double height) {
   v.radius = radius;
   v.height = height;
   return v;
+}
+
+double SimObject::footprint_radius() const {
+  double radius = 0.0;
+  for (const auto& part : contact) {
+    radius = std::max(radius, part.kind == ContactVolume::Kind::kCylinder
+                                  ? part.radius
+                                  : std::hypot(std::abs(part.center.x()) + part.half_extents.x(),
+                                               std::abs(part.center.y()) + part.half_extents.y()));
+  }
+  return radius;
 }
 
 double SimObject::height() const {
@@ -243,11 +264,39 @@ World build_world(const SceneFile& file, uint32_t seed, MeshCache& meshes) {
   world.table.color = to_color(t.color(), world.table.color, t.has_color());
   world.table.reflectivity = t.reflectivity();
 
+  // Objects inside a basket: their pose in the basket's frame, composed with the basket's once
+  // every random pose is drawn (the basket's own included).
+  struct Inside {
+    size_t container;
+    Isometry3 X_ContainerObject;
+  };
+  std::map<size_t, Inside> inside;
+  const auto fits_inside = [&](size_t o, const Inside& in, double clearance) {
+    const SimObject& c = world.objects[in.container];
+    const double r = world.objects[o].footprint_radius() + clearance;
+    const Vector3 p = in.X_ContainerObject.translation();
+    return p.x() - r >= c.inner_min.x() && p.x() + r <= c.inner_max.x() && p.y() - r >= c.inner_min.y() &&
+           p.y() + r <= c.inner_max.y();
+  };
   for (int i = 0; i < scene.object_size(); ++i) {
     const std::string field = "object[" + std::to_string(i) + "]";
-    SimObject object = builder.make_object(scene.object(i), field);
+    const pb::SceneObject& spec = scene.object(i);
+    SimObject object = builder.make_object(spec, field);
     if (world.find(object.id)) config.fail(field + ".id", "id '" + object.id + "' is used twice");
-    builder.rest_on(object, scene.object(i), world, field);
+    if (!spec.inside().empty()) {
+      const SimObject* container = world.find(spec.inside());
+      if (!container) config.fail(field + ".inside", "no object '" + spec.inside() + "' listed before it");
+      if (!container->is_container()) config.fail(field + ".inside", "'" + spec.inside() + "' is not a basket");
+      Inside in{static_cast<size_t>(container - world.objects.data()), Isometry3::Identity()};
+      const double yaw = spec.pose().has_quaternion() ? yaw_of(object.X_BaseObject.linear()) : spec.pose().rpy().z();
+      in.X_ContainerObject.linear() = rotation_z(yaw);
+      in.X_ContainerObject.translation() = Vector3(spec.pose().translation().x(), spec.pose().translation().y(),
+                                                   container->inner_min.z());
+      world.objects.push_back(std::move(object));
+      inside.emplace(world.objects.size() - 1, in);
+      continue;
+    }
+    builder.rest_on(object, spec, world, field);
     world.objects.push_back(std::move(object));
   }
 
@@ -259,9 +308,49 @@ World build_world(const SceneFile& file, uint32_t seed, MeshCache& meshes) {
     if (rp.yaw_min() > rp.yaw_max()) config.fail(field + ".yaw_max", "must be >= yaw_min");
     std::uniform_real_distribution<double> jitter(-rp.xy_jitter(), rp.xy_jitter());
     std::uniform_real_distribution<double> yaw(rp.yaw_min(), rp.yaw_max());
+    const size_t index = static_cast<size_t>(object - world.objects.data());
+    const auto in = inside.find(index);
+    if (rp.anywhere_inside() && in == inside.end()) {
+      config.fail(field + ".anywhere_inside", "'" + rp.object_id() + "' is not inside a basket");
+    }
+    if (rp.anywhere_inside()) {
+      // Uniform over the floor where the footprint clears the walls and the other objects inside
+      // (where they are now); the draws come from the scene's stream, so a seed gives one layout.
+      const SimObject& c = world.objects[in->second.container];
+      const double r = object->footprint_radius() + rp.clearance();
+      if (c.inner_max.x() - c.inner_min.x() < 2 * r || c.inner_max.y() - c.inner_min.y() < 2 * r) {
+        config.fail(field + ".object_id", "'" + rp.object_id() + "' does not fit in '" + c.id + "'");
+      }
+      std::uniform_real_distribution<double> ux(c.inner_min.x() + r, c.inner_max.x() - r);
+      std::uniform_real_distribution<double> uy(c.inner_min.y() + r, c.inner_max.y() - r);
+      bool placed = false;
+      for (int attempt = 0; attempt < 10000 && !placed; ++attempt) {
+        const Vector3 p(ux(builder.rng), uy(builder.rng), c.inner_min.z());
+        placed = true;
+        for (const auto& [other, other_in] : inside) {
+          if (other == index || other_in.container != in->second.container) continue;
+          const double gap = (other_in.X_ContainerObject.translation() - p).head<2>().norm();
+          if (gap < r + world.objects[other].footprint_radius()) placed = false;
+        }
+        if (placed) in->second.X_ContainerObject.translation() = p;
+      }
+      if (!placed) config.fail(field + ".object_id", "no room for '" + rp.object_id() + "' in '" + c.id + "'");
+      in->second.X_ContainerObject.linear() = rotation_z(yaw(builder.rng)) * in->second.X_ContainerObject.linear();
+      continue;
+    }
     const double dx = jitter(builder.rng), dy = jitter(builder.rng), a = yaw(builder.rng);
-    object->X_BaseObject.translation() += Vector3(dx, dy, 0);
-    object->X_BaseObject.linear() = rotation_z(a) * object->X_BaseObject.linear();
+    Isometry3& X = in == inside.end() ? object->X_BaseObject : in->second.X_ContainerObject;
+    X.translation() += Vector3(dx, dy, 0);
+    X.linear() = rotation_z(a) * X.linear();
+  }
+  for (const auto& [index, in] : inside) {
+    // Drawn poses fit by construction; the scene file's own must too.
+    if (!fits_inside(index, in, 0.0)) {
+      config.fail("object[" + std::to_string(index) + "].pose", "'" + world.objects[index].id +
+                                                                   "' does not fit on the floor of '" +
+                                                                   world.objects[in.container].id + "' there");
+    }
+    world.objects[index].X_BaseObject = world.objects[in.container].X_BaseObject * in.X_ContainerObject;
   }
 
   for (int i = 0; i < scene.random_layout_size(); ++i) {

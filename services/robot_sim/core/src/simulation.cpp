@@ -256,6 +256,7 @@ void Simulation::command_arm(const ArmCommandInput& command) {
   arm_elapsed_ = 0.0;
   arm_active_ = command.id;
   arm_moving_ = true;
+  arm_stop_on_contact_ = command.stop_on_contact;
   arm_fault_ = false;
   arm_fault_message_.clear();
 }
@@ -298,7 +299,7 @@ std::array<Simulation::FingerBox, 2> Simulation::finger_boxes(const Isometry3& X
 
 bool Simulation::resolve_contacts(const Isometry3& X_BaseTool, double width, bool allow_push, std::string* fault,
                                   Compressions* compressions, bool* moved) {
-  compressions->left = compressions->right = 0.0;
+  compressions->left = compressions->right = compressions->tip = 0.0;
   compressions->object.assign(world_.objects.size(), {0.0, 0.0});
   compressions->allowance.assign(world_.objects.size(), 0.0);
   const auto boxes = finger_boxes(X_BaseTool, width);
@@ -312,6 +313,9 @@ bool Simulation::resolve_contacts(const Isometry3& X_BaseTool, double width, boo
     for (const auto& s : samples) {
       const Vector3 p = box.X_BaseFinger * s.p;
       const double allowed = s.tip ? kTipCompression : 1e-4;
+      if (s.tip && table.contains_xy(p.x(), p.y())) {
+        compressions->tip = std::max(compressions->tip, std::min(table.top_z - p.z(), kTipCompression));
+      }
       if (p.z() < table.top_z - allowed && table.contains_xy(p.x(), p.y())) {
         *fault = std::string(k == 0 ? "left" : "right") + " finger hit the table";
         return false;
@@ -320,8 +324,8 @@ bool Simulation::resolve_contacts(const Isometry3& X_BaseTool, double width, boo
     for (size_t o = 0; o < world_.objects.size(); ++o) {
       SimObject& object = world_.objects[o];
       const Isometry3 X_OB = object.X_BaseObject.inverse();
-      double pad_depth = 0.0, rigid_depth = 0.0;
-      Vector3 pad_normal = Vector3::Zero(), rigid_normal = Vector3::Zero();
+      double pad_depth = 0.0, rigid_depth = 0.0, tip_depth = 0.0;
+      Vector3 pad_normal = Vector3::Zero(), rigid_normal = Vector3::Zero(), tip_normal = Vector3::Zero();
       for (const auto& s : samples) {
         Vector3 n;
         const double sd = signed_distance(object.contact, X_OB * (box.X_BaseFinger * s.p), &n);
@@ -329,12 +333,16 @@ bool Simulation::resolve_contacts(const Isometry3& X_BaseTool, double width, boo
         if (s.pad && -sd > pad_depth) {
           pad_depth = -sd;
           pad_normal = object.X_BaseObject.linear() * n;
-        } else if (!s.pad && -sd > rigid_depth) {
+        } else if (s.tip && -sd > tip_depth) {
+          tip_depth = -sd;
+          tip_normal = object.X_BaseObject.linear() * n;
+        } else if (!s.pad && !s.tip && -sd > rigid_depth) {
           rigid_depth = -sd;
           rigid_normal = object.X_BaseObject.linear() * n;
         }
       }
-      if (pad_depth <= 0 && rigid_depth <= 0) continue;
+      if (pad_depth <= 0 && rigid_depth <= 0 && tip_depth <= 0) continue;
+      compressions->tip = std::max(compressions->tip, std::min(tip_depth, kTipCompression));
       // The pad yields until the contact force overcomes the object's friction, and never
       // further than its elastomer: deeper, the finger behind it pushes.
       const double allowance =
@@ -344,6 +352,11 @@ bool Simulation::resolve_contacts(const Isometry3& X_BaseTool, double width, boo
       if (rigid_depth > kRigidAllowance) {
         excess = rigid_depth - kRigidAllowance;
         normal = rigid_normal;
+      }
+      // The fingertip's elastomer yields kTipCompression; deeper, the finger behind it pushes.
+      if (tip_depth > kTipCompression && tip_depth - kTipCompression > excess) {
+        excess = tip_depth - kTipCompression;
+        normal = tip_normal;
       }
       if (pad_depth > allowance && pad_depth - allowance > excess) {
         excess = pad_depth - allowance;
@@ -369,6 +382,27 @@ bool Simulation::resolve_contacts(const Isometry3& X_BaseTool, double width, boo
       object.X_BaseObject.translation() += push.normalized() * excess;
       *moved = true;
       if (object.displacement() > kDisturbedThreshold) disturbed_[o] = true;
+    }
+  }
+  // The palm (wider than a basket's inside) is rigid: it may not enter a fixed object. Sampled
+  // on a 7 x 3 x 2 grid over its box (tool frame: z from -0.03 to 0, the fingers below it).
+  const auto& g = world_.robot.gripper;
+  const Vector3 palm_half(0.5 * (g.max_width + 2 * g.finger_thickness + 0.02), 0.025, 0.015);
+  for (size_t o = 0; o < world_.objects.size(); ++o) {
+    const SimObject& object = world_.objects[o];
+    if (!object.fixed) continue;
+    const Isometry3 X_OT = object.X_BaseObject.inverse() * X_BaseTool;
+    for (int i = 0; i < 7; ++i) {
+      for (int j = 0; j < 3; ++j) {
+        for (int k = 0; k < 2; ++k) {
+          const Vector3 p_Tool(palm_half.x() * (i / 3.0 - 1.0), palm_half.y() * (j - 1.0), -0.015 + palm_half.z() * (2 * k - 1));
+          Vector3 n;
+          if (signed_distance(object.contact, X_OT * p_Tool, &n) < -kRigidAllowance) {
+            *fault = "the palm hit " + object.id;
+            return false;
+          }
+        }
+      }
     }
   }
   if (grasped_) {
@@ -482,7 +516,16 @@ StepEvents Simulation::step(double dt) {
       arm_velocity_ = (proposed.translation() - X_BaseTool_.translation()) / dt;
       X_BaseTool_ = proposed;
       if (grasped_) moved = true;
-      if (s >= 1.0) {
+      const bool touched = std::max({pads.left, pads.right, pads.tip}) >= kGuardCompression;
+      if (arm_stop_on_contact_ && touched && s < 1.0) {
+        // A guarded move ends at the first touch, where it is.
+        arm_moving_ = false;
+        arm_last_ = arm_active_;
+        arm_active_ = 0;
+        arm_result_ = ArmResult::kContact;
+        arm_velocity_.setZero();
+        events.arm_finished = true;
+      } else if (s >= 1.0) {
         arm_moving_ = false;
         arm_last_ = arm_active_;
         arm_active_ = 0;

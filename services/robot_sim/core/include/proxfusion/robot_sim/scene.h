@@ -79,6 +79,13 @@ struct SimObject {
   /// A mesh's handle (measure_handle), also the last part of `contact`; not found otherwise.
   MeshHandle handle;
   Vector3 centroid_in_object = Vector3::Zero();  ///< volume centroid
+  /// A basket's inside: the box between its walls, from the floor's top to the rim (object
+  /// frame, m). Empty (min > max) for every other shape.
+  Vector3 inner_min = Vector3::Constant(1.0), inner_max = Vector3::Constant(-1.0);
+  bool is_container() const { return (inner_min.array() < inner_max.array()).all(); }
+  /// The radius of the object's footprint about its frame's z axis (m): what must clear a
+  /// basket's walls and its neighbours when it is placed inside.
+  double footprint_radius() const;
 
   Vector3 centroid_in_base() const { return X_BaseObject * centroid_in_object; }
   /// Distance moved in the table plane since it was last set down (m).

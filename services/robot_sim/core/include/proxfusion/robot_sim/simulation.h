@@ -6,7 +6,12 @@
 //
 // Physics, kept to what the paper's experiments need:
 //  - the tool follows Cartesian targets in a straight line and a slerp, at the commanded speeds
-//    (capped by the robot's limits), both parts arriving together;
+//    (capped by the robot's limits), both parts arriving together; a guarded move stops where a
+//    pad or a fingertip first touches something;
+//  - the fingertips have an elastomer too (kTipCompression): a tip may press that far into any
+//    surface (the table, a basket's floor, an object's top) before it pushes or faults;
+//  - the palm (a box as wide as the open gripper, above the fingers) may not enter a fixed
+//    object: it cannot go into a basket, only the fingers can;
 //  - fingers are boxes with an elastomer pad on the inner face. A pad pressed into a movable
 //    object compresses; past `push_compression` (scaled by the object's mass and friction) the
 //    object slides away in the table plane by the excess, and ground truth marks it disturbed.
@@ -43,7 +48,7 @@
 namespace proxfusion::sim {
 
 enum class ArmStatus { kIdle = 0, kMoving = 1, kFault = 2 };
-enum class ArmResult { kNone = 0, kSucceeded = 1, kPreempted = 2, kRejected = 3, kCollision = 4 };
+enum class ArmResult { kNone = 0, kSucceeded = 1, kPreempted = 2, kRejected = 3, kCollision = 4, kContact = 5 };
 enum class GripperResult { kNone = 0, kReached = 1, kContact = 2, kPreempted = 3, kRejected = 4 };
 
 struct ArmCommandInput {
@@ -51,7 +56,13 @@ struct ArmCommandInput {
   Isometry3 X_BaseTool_target = Isometry3::Identity();
   double linear_speed = 0.0;   ///< m/s; <= 0: the robot's default
   double angular_speed = 0.0;  ///< rad/s; <= 0: the robot's default
+  /// Guarded: stop (kContact) in the first step where a pad or a fingertip is pressed by at
+  /// least kGuardCompression, short of the target.
+  bool stop_on_contact = false;
 };
+
+/// A guarded move stops when a pad or a fingertip is compressed this much (m).
+constexpr double kGuardCompression = 0.0002;
 
 struct GripperCommandInput {
   uint64_t id = 0;
@@ -151,6 +162,7 @@ class Simulation {
   // Pad compressions (m) at a configuration: the largest over objects, and per object.
   struct Compressions {
     double left = 0.0, right = 0.0;
+    double tip = 0.0;  // the deeper fingertip's
     std::vector<std::array<double, 2>> object;  // [object][0 left, 1 right]
     std::vector<double> allowance;              // [object]: the compression that would push it
   };
@@ -177,6 +189,7 @@ class Simulation {
   double arm_duration_ = 0.0, arm_elapsed_ = 0.0;
   bool arm_moving_ = false;
   bool arm_fault_ = false;
+  bool arm_stop_on_contact_ = false;
   uint64_t arm_active_ = 0, arm_last_ = 0;
   ArmResult arm_result_ = ArmResult::kNone;
   std::string arm_fault_message_;
