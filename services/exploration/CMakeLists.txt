@@ -1,7 +1,7 @@
 # exploration: motion behaviours that use the fingers (Algorithm 1's find_object_centroid).
 proxfusion_add_library(exploration_core
   SOURCES core/src/find_object_centroid.cpp core/src/behaviour.cpp core/src/handle_search.cpp
-          core/src/grasp_and_turn.cpp
+          core/src/grasp_and_turn.cpp core/src/region_search.cpp
   PUBLIC_INCLUDE "${CMAKE_CURRENT_SOURCE_DIR}/core/include"
   PUBLIC_LINK proxfusion_common proxfusion_robot_model
   PRIVATE_LINK proxfusion_proto)
@@ -9,7 +9,7 @@ proxfusion_add_library(exploration_core
 if(PROXFUSION_BUILD_TESTS)
   # The behaviour against the simulator itself (no DDS): robot_sim_core is a test-only dependency.
   proxfusion_add_test(exploration_core_test SOURCES test/find_object_centroid_test.cpp test/handle_search_test.cpp
-    test/grasp_and_turn_test.cpp
+    test/grasp_and_turn_test.cpp test/region_search_test.cpp
     LINK exploration_core robot_sim_core proxfusion_proto LABELS unit TIMEOUT 300)
 endif()
 

@@ -87,6 +87,7 @@ class CupHand : public Hand {
     X_ = X;
     return MotionOutcome::kReached;
   }
+  MotionOutcome guarded_move_to(const Isometry3& X, double speed) override { return move_to(X, speed); }
   MotionOutcome set_gripper(double width, bool, double) override {
     width_ = width;
     return MotionOutcome::kReached;

@@ -14,18 +14,26 @@ class SimHand : public Hand {
  public:
   explicit SimHand(sim::Simulation& sim) : sim_(sim) {}
 
-  MotionOutcome move_to(const Isometry3& X_BaseTool, double speed) override {
+  MotionOutcome move_to(const Isometry3& X_BaseTool, double speed) override { return move(X_BaseTool, speed, false); }
+  MotionOutcome guarded_move_to(const Isometry3& X_BaseTool, double speed) override {
+    return move(X_BaseTool, speed, true);
+  }
+  MotionOutcome move(const Isometry3& X_BaseTool, double speed, bool guarded) {
     sim::ArmCommandInput command;
     command.id = ++id_;
     command.X_BaseTool_target = X_BaseTool;
     command.linear_speed = speed;
+    command.stop_on_contact = guarded;
     sim_.command_arm(command);
     run();
     ++moves;
     switch (sim_.arm_state().last_result) {
       case sim::ArmResult::kSucceeded:
         return MotionOutcome::kReached;
+      case sim::ArmResult::kContact:
+        return MotionOutcome::kContact;
       case sim::ArmResult::kCollision:
+        ++collisions;
         return MotionOutcome::kCollision;
       case sim::ArmResult::kRejected:
         return MotionOutcome::kRejected;
@@ -76,6 +84,7 @@ class SimHand : public Hand {
   void report(const std::string& phase, int attempt) override { phases.push_back(phase); }
 
   int moves = 0;
+  int collisions = 0;
   std::vector<std::string> phases;
 
  private:

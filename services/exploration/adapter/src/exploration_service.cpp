@@ -14,6 +14,7 @@
 #include "proxfusion/exploration/find_object_centroid.h"
 #include "proxfusion/exploration/grasp_and_turn.h"
 #include "proxfusion/exploration/handle_search.h"
+#include "proxfusion/exploration/region_search.h"
 #include "proxfusion/msgs/convert.h"
 #include "proxfusion/robot/gripper_model.h"
 #include "proxfusion/transport/goal_protocol.h"
@@ -74,12 +75,17 @@ class DdsHand : public Hand {
   }
 
   // ---- the Hand, used by the worker thread
-  MotionOutcome move_to(const Isometry3& X_BaseTool, double speed) override {
+  MotionOutcome move_to(const Isometry3& X_BaseTool, double speed) override { return move(X_BaseTool, speed, false); }
+  MotionOutcome guarded_move_to(const Isometry3& X_BaseTool, double speed) override {
+    return move(X_BaseTool, speed, true);
+  }
+  MotionOutcome move(const Isometry3& X_BaseTool, double speed, bool guarded) {
     ids::ArmCommand command;
     const uint64_t id = next_id();
     command.command_id(id);
     command.target_tool_pose(msgs::to_pose(X_BaseTool));
     command.max_linear_speed(speed);
+    command.stop_on_contact(guarded);
     publish_when_matched(arm_pub_, command, "the arm driver");
     std::unique_lock<std::mutex> lock(board_.mutex());
     wait(lock, config_.motion_timeout_s(), "the arm to finish a motion",
@@ -90,6 +96,8 @@ class DdsHand : public Hand {
         return MotionOutcome::kReached;
       case ids::ArmState_Constants::RESULT_COLLISION:
         return MotionOutcome::kCollision;
+      case ids::ArmState_Constants::RESULT_CONTACT:
+        return MotionOutcome::kContact;
       case ids::ArmState_Constants::RESULT_REJECTED:
         return MotionOutcome::kRejected;
       default:
@@ -307,6 +315,7 @@ struct ExplorationService::Impl {
     registry.add(std::make_unique<FindHandleBehaviour>(handle_search_parameters(config)));
     registry.add(std::make_unique<ScanObjectBehaviour>(handle_search_parameters(config)));
     registry.add(std::make_unique<GraspAndTurnBehaviour>(grasp_parameters(config)));
+    registry.add(std::make_unique<SearchRegionBehaviour>(region_search_parameters(config), TouchRecogniser{}));
   }
 
   ~Impl() {

@@ -1,6 +1,10 @@
 #include "proxfusion/exploration/behaviour.h"
 
+#include <cmath>
+#include <limits>
 #include <stdexcept>
+
+#include "proxfusion/exploration/readings.h"
 
 namespace proxfusion::exploration {
 
@@ -32,6 +36,32 @@ std::string check_request(const BehaviourRegistry& registry, const BehaviourRequ
     if (!std::isfinite(value)) return "parameter '" + name + "' is not finite";
   }
   return behaviour->check(request);
+}
+
+}  // namespace proxfusion::exploration
+
+namespace proxfusion::exploration {
+
+AveragedReading average_readings(const std::vector<FingerReading>& samples) {
+  if (samples.empty()) throw std::invalid_argument("average_readings: no samples");
+  AveragedReading a;
+  for (int i = 0; i < robot::kSensorCount; ++i) {
+    double sum = 0.0;
+    int n = 0;
+    for (const auto& s : samples) {
+      if (s.contact[i]) a.contact[i] = a.any_contact = true;
+      if (s.valid[i]) {
+        sum += s.x[i];
+        ++n;
+      }
+    }
+    a.valid[i] = 2 * n > static_cast<int>(samples.size());
+    a.x[i] = a.valid[i] ? sum / n : std::numeric_limits<double>::infinity();
+  }
+  a.S = samples.back().S;
+  a.gripper_width = samples.back().gripper_width;
+  a.stamp = samples.back().stamp;
+  return a;
 }
 
 }  // namespace proxfusion::exploration

@@ -6,42 +6,13 @@
 #include <stdexcept>
 
 #include "exploration.pb.h"
+#include "proxfusion/exploration/readings.h"
 
 namespace proxfusion::exploration {
 
 namespace {
 
-// One reading per sensor at a hand position: the mean of the valid samples (a sensor counts as
-// valid when most samples are), contact when any sample saw it.
-struct Averaged {
-  std::array<double, robot::kSensorCount> x{};
-  std::array<bool, robot::kSensorCount> valid{};
-  bool any_contact = false;
-  std::array<Isometry3, robot::kSensorCount> S;
-  double gripper_width = 0.0;
-  StampNs stamp = 0;
-};
-
-Averaged average(const std::vector<FingerReading>& samples) {
-  Averaged a;
-  for (int i = 0; i < robot::kSensorCount; ++i) {
-    double sum = 0.0;
-    int n = 0;
-    for (const auto& s : samples) {
-      if (s.contact[i]) a.any_contact = true;
-      if (s.valid[i]) {
-        sum += s.x[i];
-        ++n;
-      }
-    }
-    a.valid[i] = 2 * n > static_cast<int>(samples.size());
-    a.x[i] = a.valid[i] ? sum / n : std::numeric_limits<double>::infinity();
-  }
-  a.S = samples.back().S;
-  a.gripper_width = samples.back().gripper_width;
-  a.stamp = samples.back().stamp;
-  return a;
-}
+using Averaged = AveragedReading;
 
 bool is_inner(int sensor) { return !robot::is_tip(sensor); }
 
@@ -111,7 +82,7 @@ HandleSearchResult find_handle(Hand& hand, const Vector3& estimate, const Handle
     }
   };
   const auto read = [&](const char* when) {
-    const Averaged a = average(hand.finger_samples(std::max(1, p.samples_per_step)));
+    const Averaged a = average_readings(hand.finger_samples(std::max(1, p.samples_per_step)));
     if (a.any_contact) {
       // Something touches a pad or a tip: going on would push the cup.
       result.contacts = 1;

@@ -45,6 +45,9 @@ class Hand {
   virtual ~Hand() = default;
   /// Moves the tool to X_BaseTool at `speed` m/s and waits until the arm reports the end.
   virtual MotionOutcome move_to(const Isometry3& X_BaseTool, double speed) = 0;
+  /// The same as a guarded move: it stops where a fingertip or a pad first touches anything
+  /// (kContact, short of the target) and otherwise returns what move_to does.
+  virtual MotionOutcome guarded_move_to(const Isometry3& X_BaseTool, double speed) = 0;
   /// Sets the gripper opening (m) and waits until it stops (kReached or kContact).
   virtual MotionOutcome set_gripper(double width, bool stop_on_contact, double speed) = 0;
   /// A finger sample taken after the last completed motion.
