@@ -1,7 +1,7 @@
 # coordinator: sequences the experiments across the services and writes the reports.
 proxfusion_add_library(coordinator_core
   SOURCES core/src/scene_calibration_report.cpp core/src/cube_selection.cpp core/src/scene_calibration.cpp
-          core/src/handle_experiment.cpp core/src/handle_report.cpp
+          core/src/handle_experiment.cpp core/src/handle_report.cpp core/src/plot.cpp
   PUBLIC_INCLUDE "${CMAKE_CURRENT_SOURCE_DIR}/core/include"
   PUBLIC_LINK proxfusion_common proxfusion_proto proxfusion_mesh
   PRIVATE_LINK opencv_core opencv_imgproc opencv_imgcodecs)

@@ -5,11 +5,11 @@
 #include <cstring>
 #include <fstream>
 #include <iomanip>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <stdexcept>
 
+#include "plot.h"
 #include "proxfusion/mesh/surface_distance.h"
 #include "proxfusion/mesh/triangle_mesh.h"
 
@@ -100,12 +100,9 @@ void draw_merged_cloud(const MergedCloud& cloud, const CupGeometry& cup, const s
   const int panel = 500;
   const double span = 0.2, scale = panel / span;
   const Vector3 centre = cup.X_BaseCup.translation();
-  cv::Mat image(panel + 60, 2 * panel, CV_8UC3, cv::Scalar(250, 250, 250));
-  // Top view: base x up the image, base y to the left. Side view: base x to the right, z up.
-  const auto top = [&](const Vector3& p) {
-    return cv::Point(static_cast<int>(panel / 2 - (p.y() - centre.y()) * scale),
-                     static_cast<int>(panel / 2 + 30 - (p.x() - centre.x()) * scale));
-  };
+  cv::Mat image = plot::canvas(2 * panel, panel + 60);
+  // Top view as every report's; side view: base x to the right, z up.
+  const plot::TopView top{centre, scale, cv::Point(panel / 2, panel / 2 + 30)};
   const auto side = [&](const Vector3& p) {
     return cv::Point(static_cast<int>(panel + panel / 2 + (p.x() - centre.x()) * scale),
                      static_cast<int>(panel + 30 - 60 - (p.z() - centre.z()) * scale));
@@ -131,16 +128,13 @@ void draw_merged_cloud(const MergedCloud& cloud, const CupGeometry& cup, const s
   draw(cloud.left, kLeftBgr, 2);
   draw(cloud.right, kRightBgr, 2);
   cv::line(image, cv::Point(panel, 30), cv::Point(panel, panel + 30), cv::Scalar(200, 200, 200));
-  cv::putText(image, "from above (base x up, y left)", cv::Point(10, 22), cv::FONT_HERSHEY_SIMPLEX, 0.5,
-              cv::Scalar(30, 30, 30), 1, cv::LINE_AA);
-  cv::putText(image, "from the side (base x right, z up)", cv::Point(panel + 10, 22), cv::FONT_HERSHEY_SIMPLEX, 0.5,
-              cv::Scalar(30, 30, 30), 1, cv::LINE_AA);
+  plot::caption(image, "from above (base x up, y left)", cv::Point(10, 22));
+  plot::caption(image, "from the side (base x right, z up)", cv::Point(panel + 10, 22));
   std::ostringstream legend;
   legend << "grey: camera (" << cloud.camera.size() << "), pink: left finger (" << cloud.left.size()
          << "), cyan: right finger (" << cloud.right.size() << "); green: true mesh; 20 cm across";
-  cv::putText(image, legend.str(), cv::Point(10, panel + 50), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(60, 60, 60), 1,
-              cv::LINE_AA);
-  if (!cv::imwrite(path, image)) throw std::runtime_error("cannot write " + path);
+  plot::caption(image, legend.str(), cv::Point(10, panel + 50), 0.45, plot::kSoftInk);
+  plot::write_png(image, path);
 }
 
 std::string format_handle_table(const pb::HandleSearchReport& report) {
@@ -195,18 +189,16 @@ std::string format_handle_table(const pb::HandleSearchReport& report) {
 void draw_bearings(const pb::HandleSearchReport& report, const std::string& path) {
   const int size = 600, margin = 50;
   const double scale = (size - 2 * margin) / 360.0;  // px per degree
-  cv::Mat image(size, size, CV_8UC3, cv::Scalar(250, 250, 250));
+  cv::Mat image = plot::canvas(size, size);
   const auto pixel = [&](double true_deg, double estimate_deg) {
     return cv::Point(static_cast<int>(margin + (true_deg + 180.0) * scale),
                      static_cast<int>(size - margin - (estimate_deg + 180.0) * scale));
   };
   for (int d = -180; d <= 180; d += 45) {
-    cv::line(image, pixel(d, -180), pixel(d, 180), cv::Scalar(225, 225, 225));
-    cv::line(image, pixel(-180, d), pixel(180, d), cv::Scalar(225, 225, 225));
-    cv::putText(image, std::to_string(d), pixel(d, -180) + cv::Point(-10, 16), cv::FONT_HERSHEY_SIMPLEX, 0.35,
-                cv::Scalar(90, 90, 90), 1, cv::LINE_AA);
-    cv::putText(image, std::to_string(d), pixel(-180, d) + cv::Point(-38, 4), cv::FONT_HERSHEY_SIMPLEX, 0.35,
-                cv::Scalar(90, 90, 90), 1, cv::LINE_AA);
+    cv::line(image, pixel(d, -180), pixel(d, 180), plot::kGrid);
+    cv::line(image, pixel(-180, d), pixel(180, d), plot::kGrid);
+    plot::caption(image, std::to_string(d), pixel(d, -180) + cv::Point(-10, 16), 0.35, cv::Scalar(90, 90, 90));
+    plot::caption(image, std::to_string(d), pixel(-180, d) + cv::Point(-38, 4), 0.35, cv::Scalar(90, 90, 90));
   }
   cv::line(image, pixel(-180, -180), pixel(180, 180), cv::Scalar(170, 200, 170));
   const cv::Scalar vision_colour(200, 90, 30), proximity_colour(150, 60, 230), wrong(30, 30, 220);
@@ -232,11 +224,10 @@ void draw_bearings(const pb::HandleSearchReport& report, const std::string& path
     plot(t.vision(), vision_colour, 0);
     plot(t.proximity(), proximity_colour, 8);
   }
-  cv::putText(image, "Table II: true handle bearing (x) vs estimate (y), degrees", cv::Point(10, 22),
-              cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(30, 30, 30), 1, cv::LINE_AA);
-  cv::putText(image, "blue: RGB-D, pink: proximity; x at the bottom: not found, red ring: wrong", cv::Point(10, 40),
-              cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(60, 60, 60), 1, cv::LINE_AA);
-  if (!cv::imwrite(path, image)) throw std::runtime_error("cannot write " + path);
+  plot::caption(image, "Table II: true handle bearing (x) vs estimate (y), degrees", cv::Point(10, 22));
+  plot::caption(image, "blue: RGB-D, pink: proximity; x at the bottom: not found, red ring: wrong", cv::Point(10, 40),
+                0.4, plot::kSoftInk);
+  plot::write_png(image, path);
 }
 
 }  // namespace proxfusion::coordinator

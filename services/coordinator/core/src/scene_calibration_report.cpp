@@ -6,10 +6,11 @@
 #include <cmath>
 #include <fstream>
 #include <iomanip>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <stdexcept>
+
+#include "plot.h"
 
 namespace proxfusion::coordinator {
 
@@ -144,10 +145,10 @@ void draw_offsets(const pb::SeedRun& run, bool corrected, const std::string& pat
   const int size = 640;
   const double x_min = 0.30, x_max = 0.90, y_min = -0.35, y_max = 0.35;
   const double scale = size / std::max(x_max - x_min, y_max - y_min);
-  cv::Mat image(size, size, CV_8UC3, cv::Scalar(245, 245, 245));
-  const auto pixel = [&](double x, double y) {
-    return cv::Point(static_cast<int>((y_max - y) * scale), static_cast<int>((x_max - x) * scale));
-  };
+  cv::Mat image = plot::canvas(size, size, cv::Scalar(245, 245, 245));
+  // The corner (x_max, y_max) at the picture's top left.
+  const plot::TopView view{Vector3(x_max, y_max, 0.0), scale, cv::Point(0, 0)};
+  const auto pixel = [&](double x, double y) { return view(Vector3(x, y, 0.0)); };
   for (double x = 0.3; x <= 0.9 + 1e-9; x += 0.1)
     cv::line(image, pixel(x, y_min), pixel(x, y_max), cv::Scalar(220, 220, 220));
   for (double y = -0.3; y <= 0.3 + 1e-9; y += 0.1)
@@ -170,11 +171,10 @@ void draw_offsets(const pb::SeedRun& run, bool corrected, const std::string& pat
   std::ostringstream title;
   title << (corrected ? "after calibration" : "before calibration") << ", seed " << run.seed() << ": mean offset "
         << std::fixed << std::setprecision(2) << (n ? 100.0 * sum / n : 0.0) << " cm";
-  cv::putText(image, title.str(), cv::Point(10, 22), cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(30, 30, 30), 1,
-              cv::LINE_AA);
-  cv::putText(image, "squares: true cubes (green: touched), dots: vision centroids; grid 10 cm, base x up, y left",
-              cv::Point(10, size - 12), cv::FONT_HERSHEY_SIMPLEX, 0.38, cv::Scalar(60, 60, 60), 1, cv::LINE_AA);
-  if (!cv::imwrite(path, image)) throw std::runtime_error("cannot write " + path);
+  plot::caption(image, title.str(), cv::Point(10, 22), 0.55);
+  plot::caption(image, "squares: true cubes (green: touched), dots: vision centroids; grid 10 cm, base x up, y left",
+                cv::Point(10, size - 12), 0.38, plot::kSoftInk);
+  plot::write_png(image, path);
 }
 
 }  // namespace proxfusion::coordinator
