@@ -121,6 +121,8 @@ TEST_F(AdapterTest, ObjectsArriveInTheBaseFrameThroughTheRawExtrinsics) {
     EXPECT_GT(o.point_count(), 100u);
     EXPECT_GT(o.extent().x(), 0.015);
     EXPECT_LT(o.extent().x(), 0.05);
+    // A cube's box centre is within its half size of its visible points' centroid.
+    EXPECT_LT((msgs::to_eigen(o.box_center()) - msgs::to_eigen(o.centroid())).norm(), 0.0125 * std::sqrt(3.0));
     EXPECT_TRUE(msgs::is_valid(o.pose()));
     if (o.label() == "wooden_cube") {
       EXPECT_TRUE(o.recognized_this_frame());

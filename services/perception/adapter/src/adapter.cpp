@@ -212,6 +212,7 @@ void PerceptionAdapter::on_cloud(const sensor_msgs::msg::PointCloud2& msg) {
     d.pose(msgs::to_pose(o.pose));
     d.centroid(msgs::to_point(o.centroid));
     d.extent(msgs::to_vector3(o.extent));
+    d.box_center(msgs::to_point(o.box_center));
     d.point_count(static_cast<uint32_t>(o.point_count));
     d.centroid_camera(msgs::to_point(o.centroid_camera));
     d.handle_visible(o.handle.visible);

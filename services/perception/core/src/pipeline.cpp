@@ -116,6 +116,7 @@ FrameResult Pipeline::process(const Cloud& cloud, StampNs stamp, const Isometry3
     object.point_count = out_stats.count;
     object.centroid = out_stats.centroid;
     object.extent = out_stats.extent();
+    object.box_center = 0.5 * (out_stats.min + out_stats.max);
     if (track.has_pose) {
       object.pose_camera = track.pose;
       object.pose = X_OutCamera * track.pose;
@@ -164,6 +165,7 @@ FrameResult Pipeline::process(const Cloud& cloud, StampNs stamp, const Isometry3
       object.point_count = out_stats.count;
       object.centroid = out_stats.centroid;
       object.extent = out_stats.extent();
+      object.box_center = 0.5 * (out_stats.min + out_stats.max);
       object.centroid_camera = point_stats(object_points[i]).centroid;
     }
     if (object.handle.visible) {

@@ -40,7 +40,9 @@ struct ObjectResult {
   Isometry3 pose_camera = Isometry3::Identity();  ///< X_CameraModel; unknown: at the centroid
   // output frame (X_OutCamera applied)
   Vector3 centroid = Vector3::Zero();
-  Vector3 extent = Vector3::Zero();  ///< axis-aligned in the output frame
+  Vector3 extent = Vector3::Zero();      ///< axis-aligned in the output frame
+  Vector3 box_center = Vector3::Zero();  ///< the centre of those bounds (a container's: its middle, unlike
+                                         ///< the centroid, which leans to the side the camera sees)
   Isometry3 pose = Isometry3::Identity();
   size_t point_count = 0;
   bool handle_checked = false;                ///< the label's model has a handle
