@@ -62,6 +62,8 @@ VisionFrame to_frame(const ids::DetectedObjectArray& m) {
     VisionFrame::Object object{o.track_id(), o.label(), msgs::to_eigen(o.centroid()),
                                msgs::to_eigen(o.centroid_camera())};
     object.model_origin = msgs::to_eigen(o.pose().position());
+    object.box_center = msgs::to_eigen(o.box_center());
+    object.extent = msgs::to_eigen(o.extent());
     object.handle_visible = o.handle_visible();
     object.handle_position = msgs::to_eigen(o.handle_position());
     object.handle_angle = o.handle_angle();
@@ -257,6 +259,8 @@ class DdsLab : public Lab {
     goal.estimate(msgs::to_point(call.estimate));
     goal.object_size(call.object_size);
     goal.timeout(call.timeout_s);
+    goal.region_min(msgs::to_point(call.region_min));
+    goal.region_max(msgs::to_point(call.region_max));
     for (const auto& [name, value] : call.parameters) {
       ids::NamedValue v;
       v.name(name);
@@ -282,6 +286,17 @@ class DdsLab : public Lab {
     for (const auto& p : r.contact_points()) reply.contact_points.push_back(msgs::to_eigen(p));
     for (const auto& p : r.scan()) {
       reply.scan.push_back({msgs::to_eigen(p.point()), static_cast<int>(p.finger()), static_cast<int>(p.sensor())});
+    }
+    for (const auto& o : r.objects()) {
+      FoundObject found;
+      found.label = o.label();
+      found.confidence = o.confidence();
+      found.X_BaseModel = msgs::to_eigen(o.pose());
+      found.centre = msgs::to_eigen(o.centre());
+      found.extent = msgs::to_eigen(o.extent());
+      found.top = o.top();
+      for (const auto& p : o.points()) found.points.push_back(msgs::to_eigen(p));
+      reply.objects.push_back(std::move(found));
     }
     return reply;
   }

@@ -55,6 +55,8 @@ struct VisionFrame {
     std::string label;
     Vector3 p_Base = Vector3::Zero();           ///< centroid through the extrinsics perception used
     Vector3 p_Camera = Vector3::Zero();         ///< the same centroid, camera optical frame
+    Vector3 box_center = Vector3::Zero();       ///< base: the centre of its points' axis-aligned bounds
+    Vector3 extent = Vector3::Zero();           ///< m, the size of those bounds (base axes)
     Vector3 model_origin = Vector3::Zero();     ///< the recognised model's origin, base (a mug's: its axis, bottom)
     bool handle_visible = false;                ///< a mug's handle seen in this frame
     Vector3 handle_position = Vector3::Zero();  ///< mean of its points, base frame
@@ -84,6 +86,8 @@ struct BehaviourCall {
   double object_size = 0.0;
   double timeout_s = 0.0;
   std::map<std::string, double> parameters;
+  Vector3 region_min = Vector3::Zero();  ///< a box in base, for region behaviours (search_region)
+  Vector3 region_max = Vector3::Zero();
 };
 
 /// A proximity reading of a scan: S_i + x_i, base frame.
@@ -91,6 +95,17 @@ struct ScanSample {
   Vector3 p_Base = Vector3::Zero();
   int finger = 0;  ///< 0 left, 1 right
   int sensor = 0;
+};
+
+/// An object a behaviour found with the fingers (search_region), base frame.
+struct FoundObject {
+  std::string label = "unknown";                  ///< the recognised model, or "unknown"
+  double confidence = 0.0;                        ///< 0..1
+  Isometry3 X_BaseModel = Isometry3::Identity();  ///< when recognised
+  Vector3 centre = Vector3::Zero();               ///< its axis in x, y; z midway between its support and its top
+  Vector3 extent = Vector3::Zero();               ///< m, axis-aligned in base
+  double top = 0.0;                               ///< base z of its highest point
+  std::vector<Vector3> points;                    ///< the proximity points that outline it
 };
 
 struct BehaviourReply {
@@ -101,6 +116,7 @@ struct BehaviourReply {
   std::map<std::string, double> values;
   std::vector<Vector3> contact_points;
   std::vector<ScanSample> scan;
+  std::vector<FoundObject> objects;
   int attempts = 0;
   int server_restarts = 0;  ///< exploration restarts the goal survived
 };
