@@ -1,5 +1,6 @@
 #include "proxfusion/coordinator/coordinator_service.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <deque>
@@ -15,6 +16,8 @@
 #include "proxfusion/coordinator/handle_experiment.h"
 #include "proxfusion/coordinator/handle_report.h"
 #include "proxfusion/coordinator/lab.h"
+#include "proxfusion/coordinator/occluded_report.h"
+#include "proxfusion/coordinator/occluded_search.h"
 #include "proxfusion/coordinator/scene_calibration.h"
 #include "proxfusion/coordinator/scene_calibration_report.h"
 #include "proxfusion/msgs/convert.h"
@@ -359,9 +362,13 @@ class DdsLab : public Lab {
     progress_pub_.publish(m);
     // One line a seed (Table I) and a trial (Table II) on the console, for the person running the
     // main job; every step goes to the log.
-    if (p.phase == "seed_done" || p.phase == "trial" || p.phase == "retry" || p.phase == "skipped") {
-      std::cout << (p.experiment == "handle_search" ? "[table 2] trial " : "[table 1] seed ") << p.seed_index + 1 << "/"
-                << p.seed_count << " (seed " << p.seed << "): " << p.phase << ": " << p.message << "\n"
+    if (p.phase == "seed_done" || p.phase == "trial" || p.phase == "retry" || p.phase == "skipped" ||
+        p.phase == "search_done") {
+      const char* what = p.experiment == "handle_search"     ? "[table 2] trial "
+                         : p.experiment == "occluded_search" ? "[occluded] search "
+                                                             : "[table 1] seed ";
+      std::cout << what << p.seed_index + 1 << "/" << p.seed_count << " (seed " << p.seed << "): " << p.phase << ": "
+                << p.message << "\n"
                 << std::flush;
     }
     if (p.finished) {
@@ -493,20 +500,47 @@ struct CoordinatorService::Impl {
 
   // The main job's knobs (tools/demo.sh): PROXFUSION_HANDLE_TRIALS, PROXFUSION_HANDLE_SEEDS and
   // PROXFUSION_HANDLE_SCENE replace handle_search's trials_per_seed, seeds and scene;
-  // PROXFUSION_TABLE1=off skips Table I. A bad value is an error at start (exit 2), like a bad
+  // PROXFUSION_TABLE1=off skips Table I, PROXFUSION_TABLE2=off Table II and
+  // PROXFUSION_OCCLUDED=off the occluded search; PROXFUSION_OCCLUDED_SEEDS replaces the seeds of
+  // every occluded scene and PROXFUSION_OCCLUDED_SCENES keeps only the scenes it names (a name
+  // the config does not list is added, its region from vision). Seed lists are comma-separated
+  // numbers and ranges ("1,2,3", "1-20"). A bad value is an error at start (exit 2), like a bad
   // config.
   static pb::CoordinatorConfig with_environment(pb::CoordinatorConfig config) {
-    const auto positive = [](const std::string& text, const char* name) {
+    // A whole number in 1..100000, or 0 when `text` is not one.
+    const auto whole = [](const std::string& text) -> uint32_t {
       size_t used = 0;
       unsigned long value = 0;
       try {
         value = std::stoul(text, &used);
       } catch (const std::exception&) {
-        used = 0;
+        return 0;
       }
-      if (used != text.size() || value == 0 || value > 100000)
-        throw ConfigError(std::string(name) + "=" + text + ": expected a positive whole number");
-      return static_cast<uint32_t>(value);
+      return used == text.size() && value <= 100000 ? static_cast<uint32_t>(value) : 0;
+    };
+    const auto positive = [&](const std::string& text, const std::string& name) {
+      const uint32_t value = whole(text);
+      if (value == 0) throw ConfigError(name + "=" + text + ": expected a positive whole number");
+      return value;
+    };
+    const auto seed_list = [&](const std::string& text, const std::string& name) {
+      std::vector<uint32_t> seeds;
+      const auto bad = [&](const std::string& why) { return ConfigError(name + "=" + text + ": " + why); };
+      std::stringstream list(text);
+      for (std::string item; std::getline(list, item, ',');) {
+        const size_t dash = item.find('-');
+        const uint32_t first = whole(item.substr(0, dash));
+        const uint32_t last = dash == std::string::npos ? first : whole(item.substr(dash + 1));
+        if (first == 0 || last == 0) throw bad("'" + item + "' is not a seed (1, 2, ...) or a range of them (1-20)");
+        if (last < first || last - first >= 10000) throw bad("the range " + item + " runs backwards or is too long");
+        for (uint32_t seed = first; seed <= last; ++seed) seeds.push_back(seed);
+      }
+      if (seeds.empty()) throw bad("expected seeds such as 1,2,3 or 1-20");
+      return seeds;
+    };
+    const auto on_off = [](const std::string& text, const std::string& name) {
+      if (text != "on" && text != "off") throw ConfigError(name + "=" + text + ": expected on or off");
+      return text == "on";
     };
     if (const std::string trials = env_or("PROXFUSION_HANDLE_TRIALS", ""); !trials.empty()) {
       config.mutable_handle_search()->set_trials_per_seed(positive(trials, "PROXFUSION_HANDLE_TRIALS"));
@@ -515,14 +549,43 @@ struct CoordinatorService::Impl {
       config.mutable_handle_search()->set_scene(scene);
     }
     if (const std::string table1 = env_or("PROXFUSION_TABLE1", ""); !table1.empty()) {
-      if (table1 != "on" && table1 != "off") throw ConfigError("PROXFUSION_TABLE1=" + table1 + ": expected on or off");
-      config.set_run_scene_calibration(table1 == "on");
+      config.set_run_scene_calibration(on_off(table1, "PROXFUSION_TABLE1"));
     }
     if (const std::string seeds = env_or("PROXFUSION_HANDLE_SEEDS", ""); !seeds.empty()) {
       auto* h = config.mutable_handle_search();
       h->clear_seeds();
-      std::stringstream list(seeds);
-      for (std::string item; std::getline(list, item, ',');) h->add_seeds(positive(item, "PROXFUSION_HANDLE_SEEDS"));
+      for (uint32_t seed : seed_list(seeds, "PROXFUSION_HANDLE_SEEDS")) h->add_seeds(seed);
+    }
+    if (const std::string table2 = env_or("PROXFUSION_TABLE2", ""); !table2.empty()) {
+      if (!on_off(table2, "PROXFUSION_TABLE2")) config.clear_handle_search();
+    }
+    if (const std::string scenes = env_or("PROXFUSION_OCCLUDED_SCENES", ""); !scenes.empty()) {
+      auto* o = config.mutable_occluded_search();
+      pb::OccludedSearchExperiment kept = *o;
+      kept.clear_scenes();
+      std::stringstream list(scenes);
+      for (std::string name; std::getline(list, name, ',');) {
+        if (name.empty()) throw ConfigError("PROXFUSION_OCCLUDED_SCENES=" + scenes + ": an empty scene name");
+        const auto listed = std::find_if(o->scenes().begin(), o->scenes().end(),
+                                         [&](const pb::OccludedScene& s) { return s.scene() == name; });
+        if (listed != o->scenes().end()) {
+          *kept.add_scenes() = *listed;
+        } else {
+          kept.add_scenes()->set_scene(name);
+        }
+      }
+      *o = kept;
+    }
+    if (const std::string seeds = env_or("PROXFUSION_OCCLUDED_SEEDS", "");
+        !seeds.empty() && config.has_occluded_search()) {
+      const std::vector<uint32_t> list = seed_list(seeds, "PROXFUSION_OCCLUDED_SEEDS");
+      for (auto& scene : *config.mutable_occluded_search()->mutable_scenes()) {
+        scene.clear_seeds();
+        for (uint32_t seed : list) scene.add_seeds(seed);
+      }
+    }
+    if (const std::string occluded = env_or("PROXFUSION_OCCLUDED", ""); !occluded.empty()) {
+      if (!on_off(occluded, "PROXFUSION_OCCLUDED")) config.clear_occluded_search();
     }
     return config;
   }
@@ -538,6 +601,7 @@ struct CoordinatorService::Impl {
     // Table II reports Table I from its store without running it again.
     const DurableStore table1_store(state_dir + "/experiment.state.textproto");
     const DurableStore table2_store(state_dir + "/handle_search.state.textproto");
+    const DurableStore occluded_store(state_dir + "/occluded_search.state.textproto");
     uint32_t failures = 0;
     std::string failure_message;
     if (config.run_scene_calibration()) {
@@ -565,7 +629,7 @@ struct CoordinatorService::Impl {
       }
       lab.progress({"scene_calibration", "finished", "report in " + report_dir, 0,
                     static_cast<uint32_t>(report.seeds_size()), static_cast<uint32_t>(report.seeds_size()), 0,
-                    !config.has_handle_search()});
+                    !config.has_handle_search() && !config.has_occluded_search()});
     }
 
     if (config.has_handle_search()) {
@@ -589,10 +653,32 @@ struct CoordinatorService::Impl {
         failure_message += (failure_message.empty() ? "" : "; ") + std::to_string(table2.failed_trials()) +
                            " handle trial(s) failed every try";
       }
-      lab.progress(
-          {"handle_search", "finished", "report in " + report_dir, 0, table2.trials(), table2.trials(), 0, true});
+      lab.progress({"handle_search", "finished", "report in " + report_dir, 0, table2.trials(), table2.trials(), 0,
+                    !config.has_occluded_search()});
     }
-    for (const DurableStore* store : {&table1_store, &table2_store}) {
+
+    if (config.has_occluded_search()) {
+      const pb::OccludedSearchReport occluded =
+          run_occluded_search(lab, config.occluded_search(), config.scene_calibration(), occluded_store, report_dir);
+      std::string written = report_dir + "/occluded_search.json";
+      try {
+        make_dirs(report_dir);
+        write_json(occluded, written);
+        if (config.occluded_search().draw_searches()) written += ", " + report_dir + "/occluded_search/*.png";
+      } catch (const std::exception& error) {
+        PF_LOG(Error) << "cannot write the report: " << error.what();
+        context.diagnostics.count("report/write_failed");
+      }
+      std::cout << "\n" << format_occluded_table(occluded) << "  report: " << written << "\n" << std::flush;
+      if (occluded.failed_searches() > 0) {
+        failures += occluded.failed_searches();
+        failure_message += (failure_message.empty() ? "" : "; ") + std::to_string(occluded.failed_searches()) +
+                           " occluded search(es) failed every try";
+      }
+      lab.progress({"occluded_search", "finished", "report in " + report_dir, 0, occluded.searches(),
+                    occluded.searches(), 0, true});
+    }
+    for (const DurableStore* store : {&table1_store, &table2_store, &occluded_store}) {
       try {
         store->remove();  // the job is over; the next run starts from scratch
       } catch (const std::exception& error) {
