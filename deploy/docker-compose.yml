@@ -135,13 +135,18 @@ services:
     restart: on-failure
     command: ["--override", "/opt/proxfusion/deploy/config/coordinator.compose.textproto"]
     # The experiments' knobs (tools/compose-demo.sh sets them; empty: the config's values):
-    # Table II's trials per seed, its seeds ("1, 2"), its scene (mug, mug_dark), and Table I on/off.
+    # Table II's trials per seed, its seeds ("1, 2"), its scene (mug, mug_dark), Table I and
+    # Table II on/off, the occluded search on/off, its seeds ("1-20") and scenes.
     environment:
       <<: *environment
       PROXFUSION_HANDLE_TRIALS: "${PROXFUSION_HANDLE_TRIALS:-}"
       PROXFUSION_HANDLE_SEEDS: "${PROXFUSION_HANDLE_SEEDS:-}"
       PROXFUSION_HANDLE_SCENE: "${PROXFUSION_HANDLE_SCENE:-}"
       PROXFUSION_TABLE1: "${PROXFUSION_TABLE1:-}"
+      PROXFUSION_TABLE2: "${PROXFUSION_TABLE2:-}"
+      PROXFUSION_OCCLUDED: "${PROXFUSION_OCCLUDED:-}"
+      PROXFUSION_OCCLUDED_SEEDS: "${PROXFUSION_OCCLUDED_SEEDS:-}"
+      PROXFUSION_OCCLUDED_SCENES: "${PROXFUSION_OCCLUDED_SCENES:-}"
     depends_on:
       calibration: { condition: service_healthy }
       exploration: { condition: service_healthy }

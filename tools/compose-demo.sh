@@ -9,10 +9,16 @@
 #   --trials N          Table II trials per seed (default 32: deploy/config/coordinator.textproto)
 #   --handle-seeds L    Table II seeds, comma-separated (default 1)
 #   --handle-scene S    Table II's scene (default mug; mug_dark)
-#   --table2-only       skip Table I (each Table II seed still calibrates on the cubes first)
+#   --table2-only       only Table II (each Table II seed still calibrates on the cubes first)
+#   --occluded-only     only the occluded search (it calibrates on the cubes once first)
+#   --occluded-seeds L  the occluded search's seeds for each of its scenes (e.g. 1-20)
+#   --occluded-scenes L only these occluded scenes (e.g. basket,basket_empty)
+#   --no-occluded       skip the occluded search
 #   --seeds L           Table I seeds, comma-separated (default 1,2,3)
 # (the same as PROXFUSION_HANDLE_TRIALS, PROXFUSION_HANDLE_SEEDS, PROXFUSION_HANDLE_SCENE,
-# PROXFUSION_TABLE1=off and PROXFUSION_DEMO_SEEDS in the environment).
+# PROXFUSION_TABLE1=off, PROXFUSION_TABLE2=off, PROXFUSION_OCCLUDED=on|off,
+# PROXFUSION_OCCLUDED_SEEDS, PROXFUSION_OCCLUDED_SCENES and PROXFUSION_DEMO_SEEDS in the
+# environment).
 #
 # The compose demo runs Table I on seeds 1-3 by default, to keep it short (the process demo runs
 # 1-5). PROXFUSION_DDS_PROFILE picks the DDS profile (default lan; loopback and local work too),
@@ -31,7 +37,11 @@ while [ $# -gt 0 ]; do
     --trials) need "$@"; export PROXFUSION_HANDLE_TRIALS="$2"; shift 2 ;;
     --handle-seeds) need "$@"; export PROXFUSION_HANDLE_SEEDS="$2"; shift 2 ;;
     --handle-scene) need "$@"; export PROXFUSION_HANDLE_SCENE="$2"; shift 2 ;;
-    --table2-only) export PROXFUSION_TABLE1=off; shift ;;
+    --table2-only) export PROXFUSION_TABLE1=off PROXFUSION_OCCLUDED=off; shift ;;
+    --occluded-only) export PROXFUSION_TABLE1=off PROXFUSION_TABLE2=off PROXFUSION_OCCLUDED=on; shift ;;
+    --occluded-seeds) need "$@"; export PROXFUSION_OCCLUDED_SEEDS="$2"; shift 2 ;;
+    --occluded-scenes) need "$@"; export PROXFUSION_OCCLUDED_SCENES="$2"; shift 2 ;;
+    --no-occluded) export PROXFUSION_OCCLUDED=off; shift ;;
     --seeds) need "$@"; export PROXFUSION_DEMO_SEEDS="$2"; shift 2 ;;
     *) echo "compose-demo: unknown argument $1 (see the head of $0)" >&2; exit 2 ;;
   esac
@@ -101,12 +111,14 @@ while :; do
 done
 stamp "coordinator finished"
 
-# Both tables as the coordinator printed them (each ends with its "report:" line).
-docker logs "$coordinator" 2>/dev/null | sed -n '/^Table I/,/^  report:/p'
+# The tables as the coordinator printed them (each ends with its "report:" line).
+docker logs "$coordinator" 2>/dev/null | sed -n -E '/^(Table I|Occluded search)/,/^  report:/p'
 rm -rf "$OUT"
 docker cp "$coordinator:/var/lib/proxfusion/reports" "$OUT"
 stamp "reports in $OUT/: $(ls "$OUT" | tr '\n' ' ')"
-for report in table1.json table2.json; do
+for report in table1.json table2.json occluded_search.json; do
   if [ "${PROXFUSION_TABLE1:-on}" = off ] && [ "$report" = table1.json ]; then continue; fi
+  if [ "${PROXFUSION_TABLE2:-on}" = off ] && [ "$report" = table2.json ]; then continue; fi
+  if [ "${PROXFUSION_OCCLUDED:-on}" = off ] && [ "$report" = occluded_search.json ]; then continue; fi
   [ -s "$OUT/$report" ] || { echo "compose-demo: no $report in the reports" >&2; exit 1; }
 done

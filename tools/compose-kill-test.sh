@@ -31,6 +31,8 @@ OUT="${PROXFUSION_KILL_OUT:-reports-kill-$PROFILE}"
 export COMPOSE_PROJECT_NAME="${COMPOSE_PROJECT_NAME:-proxfusion-kill}"
 export PROXFUSION_DDS_PROFILE="$PROFILE"
 export PROXFUSION_DOMAIN_ID="${PROXFUSION_DOMAIN_ID:-7}"
+# The kills are measured on Table I; the occluded search would only lengthen the run.
+export PROXFUSION_OCCLUDED="${PROXFUSION_OCCLUDED:-off}"
 
 dir="$BUILD_DIR/compose-kill"
 mkdir -p "$dir"
