@@ -415,7 +415,12 @@ TEST(OccludedSearch, ScenesMakeRowsAndRecognitionCountsAmongTheCandidates) {
   EXPECT_EQ(report.rows(3).false_detections(), 0u);
   EXPECT_DOUBLE_EQ(report.rows(3).found_percent(), 0.0) << "nothing to find";
   // What the console shows at the end of the main job.
-  std::cout << format_occluded_table(report);
+  const std::string table = format_occluded_table(report);
+  std::cout << table;
+  EXPECT_NE(table.find("within 2.0 cm"), std::string::npos) << table;
+  EXPECT_NE(table.find("basket_empty                1       0     0        -"), std::string::npos)
+      << "no found rate where there is nothing to find\n"
+      << table;
   draw_occluded_search(report.records(1), {}, dir + "/two.png");
   EXPECT_TRUE(std::ifstream(dir + "/two.png").good());
 }

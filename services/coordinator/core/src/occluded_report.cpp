@@ -50,21 +50,26 @@ std::string format_occluded_table(const pb::OccludedSearchReport& report) {
     recognised << row.recognised() << "/" << row.recognition_candidates();
     if (row.recognition_candidates() > 0)
       recognised << " (" << std::fixed << std::setprecision(0) << row.recognition_percent() << " %)";
-    std::ostringstream error;
+    std::ostringstream found, error;
+    if (row.objects() > 0)
+      found << std::fixed << std::setprecision(1) << row.found_percent();
+    else
+      found << "-";  // nothing to find: read the false detections
     if (row.matched() > 0)
       error << std::fixed << std::setprecision(2) << row.position_error_mean_cm() << " / "
             << row.position_error_median_cm();
     else
       error << "-";
     out << "  " << std::left << std::setw(20) << row.scene() << std::right << std::setw(9) << row.searches()
-        << std::setw(8) << row.objects() << std::setw(6) << row.found() << std::fixed << std::setprecision(1)
-        << std::setw(9) << row.found_percent() << std::setw(24) << error.str() << std::setprecision(2) << std::setw(13)
-        << row.extent_error_mean_cm() << std::setw(12) << row.false_detections() << std::setw(11)
-        << row.objects_disturbed() << std::setw(14) << recognised.str() << std::setprecision(1) << std::setw(10)
-        << row.descents_mean() << std::setw(10) << row.search_time_mean_s() << "\n";
+        << std::setw(8) << row.objects() << std::setw(6) << row.found() << std::setw(9) << found.str() << std::setw(24)
+        << error.str() << std::fixed << std::setprecision(2) << std::setw(13) << row.extent_error_mean_cm()
+        << std::setw(12) << row.false_detections() << std::setw(11) << row.objects_disturbed() << std::setw(14)
+        << recognised.str() << std::setprecision(1) << std::setw(10) << row.descents_mean() << std::setw(10)
+        << row.search_time_mean_s() << "\n";
   }
-  out << "  found: centre within 2 cm of the truth's; errors over the objects a report was matched to; "
-         "recognised: of the found candidates; time: mean per completed search\n";
+  out << "  found: centre within " << std::setprecision(1) << report.found_distance_cm()
+      << " cm of the truth's; errors over the objects a report was matched to; recognised: of the found "
+         "candidates; time: mean per completed search\n";
   out << "  targets (issue 13): found >= 95 %, mean error <= 1 cm, 0 false detections in the empty basket, "
          "0 disturbed, recognition >= 80 %\n";
   if (report.has_calibration()) {
@@ -91,10 +96,10 @@ void draw_occluded_search(const pb::OccludedSearchRecord& record, const std::vec
     low = low.cwiseMin(pb::to_eigen(record.true_inner_min()));
     high = high.cwiseMax(pb::to_eigen(record.true_inner_max()));
   }
-  const int size = 600;
+  const int size = 600, width = 760;
   const double span = std::max({high.x() - low.x(), high.y() - low.y(), 0.05}) + 0.08;
-  cv::Mat image = plot::canvas(size, size + 70);
-  const plot::TopView view{0.5 * (low + high), size / span, cv::Point(size / 2, size / 2 + 30)};
+  cv::Mat image = plot::canvas(width, size + 100);
+  const plot::TopView view{0.5 * (low + high), size / span, cv::Point(width / 2, size / 2 + 30)};
 
   if (record.has_true_inner_min())
     outline(image, view, pb::to_eigen(record.true_inner_min()), pb::to_eigen(record.true_inner_max()), kWalls, 2);
@@ -107,7 +112,10 @@ void draw_occluded_search(const pb::OccludedSearchRecord& record, const std::vec
     } else {
       outline(image, view, centre - 0.5 * extent, centre + 0.5 * extent, kTruth, 2);
     }
-    plot::caption(image, t.label(), view(centre) + cv::Point(view.pixels(0.5 * extent.y()) + 4, -4), 0.4, kTruth);
+    // True labels above the object, reported ones below it (base x is up the picture).
+    plot::caption(image, t.label(),
+                  view(centre) + cv::Point(-view.pixels(0.5 * extent.y()), -view.pixels(0.5 * extent.x()) - 10), 0.4,
+                  kTruth);
   }
   for (const auto& d : record.descent_points()) {
     const DescentStyle& style = kDescentStyles[std::min<uint32_t>(d.kind(), 3)];
@@ -120,7 +128,9 @@ void draw_occluded_search(const pb::OccludedSearchRecord& record, const std::vec
     cv::drawMarker(image, view(centre), colour, cv::MARKER_TILTED_CROSS, 8, 1, cv::LINE_AA);
     std::ostringstream label;
     label << f.label() << " " << std::fixed << std::setprecision(2) << f.confidence();
-    plot::caption(image, label.str(), view(centre) + cv::Point(view.pixels(0.5 * extent.y()) + 4, 12), 0.4, colour);
+    plot::caption(image, label.str(),
+                  view(centre) + cv::Point(-view.pixels(0.5 * extent.y()), view.pixels(0.5 * extent.x()) + 14), 0.4,
+                  colour);
   }
 
   uint32_t found = 0;
@@ -132,17 +142,18 @@ void draw_occluded_search(const pb::OccludedSearchRecord& record, const std::vec
   if (!record.failure().empty()) title << ": FAILED";
   plot::caption(image, title.str(), cv::Point(10, 22));
   plot::caption(image,
-                "grey: true inner walls, blue: region searched (" + record.region_source() +
-                    "), lilac: finger points; green: true objects, purple: reported (red: false)",
-                cv::Point(10, size + 40), 0.38, plot::kSoftInk);
+                "grey: true inner walls, blue: region searched (" + record.region_source() + "), lilac: finger points",
+                cv::Point(10, size + 45), 0.38, plot::kSoftInk);
+  plot::caption(image, "green: true objects, purple: reported (red: a false detection); descents by kind:",
+                cv::Point(10, size + 63), 0.38, plot::kSoftInk);
   int x = 10;
   for (const auto& style : kDescentStyles) {
-    cv::drawMarker(image, cv::Point(x + 5, size + 56), style.colour, style.marker, 9, 2, cv::LINE_AA);
-    plot::caption(image, style.name, cv::Point(x + 14, size + 60), 0.38, plot::kSoftInk);
+    cv::drawMarker(image, cv::Point(x + 5, size + 80), style.colour, style.marker, 9, 2, cv::LINE_AA);
+    plot::caption(image, style.name, cv::Point(x + 14, size + 84), 0.38, plot::kSoftInk);
     x += 30 + 8 * static_cast<int>(std::string(style.name).size());
   }
   plot::caption(image, "base x up, y left; " + std::to_string(static_cast<int>(std::lround(100 * span))) + " cm across",
-                cv::Point(x + 10, size + 60), 0.38, plot::kSoftInk);
+                cv::Point(x + 10, size + 84), 0.38, plot::kSoftInk);
   plot::write_png(image, path);
 }
 

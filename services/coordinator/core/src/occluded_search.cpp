@@ -537,6 +537,7 @@ pb::OccludedSearchReport run_occluded_search(Lab& lab, const pb::OccludedSearchE
 
   pb::OccludedSearchReport report;
   report.set_experiment(kExperiment);
+  report.set_found_distance_cm(100.0 * e.found_distance());
   for (const auto& r : state.finished()) {
     pb::OccludedSearchRecord& reported = *report.add_records() = r;
     if (carried_over.count({r.scene(), r.seed()})) reported.set_carried_over(true);
