@@ -10,9 +10,11 @@
 #include <fstream>
 #include <functional>
 #include <iostream>
+#include <iterator>
 
 #include "proxfusion/common/filesystem.h"
 #include "proxfusion/coordinator/occluded_report.h"
+#include "proxfusion/coordinator/scene_calibration_report.h"
 
 namespace proxfusion::coordinator {
 namespace {
@@ -388,6 +390,13 @@ TEST(OccludedSearch, FindsTheShakerInsideTheRegionVisionGives) {
   const std::string table = format_occluded_table(report);
   EXPECT_NE(table.find("basket"), std::string::npos) << table;
   EXPECT_EQ(table.find("FAILED"), std::string::npos) << table;
+  // The JSON report as the other reports: snake_case names, counts as numbers.
+  write_json(report, dir + "/occluded_search.json");
+  std::ifstream in(dir + "/occluded_search.json");
+  const std::string json((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(json.find("\"searches\": 3"), std::string::npos) << json.substr(0, 400);
+  EXPECT_NE(json.find("\"found_percent\": 100"), std::string::npos);
+  EXPECT_NE(json.find("\"descent_points\""), std::string::npos);
 }
 
 TEST(OccludedSearch, ScenesMakeRowsAndRecognitionCountsAmongTheCandidates) {
