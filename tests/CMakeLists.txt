@@ -38,6 +38,11 @@ proxfusion_add_test(handle_experiment_test SOURCES integration/handle_experiment
   DEPENDS robot_sim camera_capture artag_extrinsics perception finger_sensing calibration exploration coordinator
   TIMEOUT 600)
 
+proxfusion_add_test(occluded_search_test SOURCES integration/occluded_search_test.cpp
+  LINK proxfusion_test_harness proxfusion_proto LABELS integration
+  DEPENDS robot_sim camera_capture artag_extrinsics perception finger_sensing calibration exploration coordinator
+  TIMEOUT 500)
+
 proxfusion_add_test(finger_sim_integration_test SOURCES integration/finger_sim_integration_test.cpp
   LINK proxfusion_test_harness proxfusion_robot_model LABELS integration DEPENDS robot_sim finger_sensing TIMEOUT 300)
 

@@ -2,7 +2,7 @@
 proxfusion_add_library(coordinator_core
   SOURCES core/src/scene_calibration_report.cpp core/src/cube_selection.cpp core/src/scene_calibration.cpp
           core/src/handle_experiment.cpp core/src/handle_report.cpp core/src/plot.cpp core/src/occluded_search.cpp
-          core/src/occluded_report.cpp
+          core/src/occluded_report.cpp core/src/progress.cpp
   PUBLIC_INCLUDE "${CMAKE_CURRENT_SOURCE_DIR}/core/include"
   PUBLIC_LINK proxfusion_common proxfusion_proto proxfusion_mesh
   PRIVATE_LINK opencv_core opencv_imgproc opencv_imgcodecs)

@@ -156,7 +156,7 @@ TEST(SceneFile, ObjectsInsideABasketStandOnItsFloorClearOfTheWallsAndEachOther) 
       }
       if (inside.size() == 2) {
         const double gap = (inside[0]->X_BaseObject.translation() - inside[1]->X_BaseObject.translation()).norm();
-        EXPECT_GE(gap, inside[0]->footprint_radius() + inside[1]->footprint_radius() + 0.004 - 1e-9) << seed;
+        EXPECT_GE(gap, inside[0]->footprint_radius() + inside[1]->footprint_radius() + 0.04 - 1e-9) << seed;  // basket_two: object_gap
       }
     }
   }

@@ -1,4 +1,5 @@
 #include "proxfusion/coordinator/handle_experiment.h"
+#include "progress.h"
 
 #include <google/protobuf/text_format.h>
 
@@ -315,30 +316,9 @@ pb::HandleSearchReport run_handle_search(Lab& lab, const pb::HandleSearchExperim
   if (seeds.empty()) seeds = {1};
   const std::string fingerprint = fingerprint_of(e, calibration);
   pb::HandleSearchState state;
-  std::string why;
-  switch (store.load(&state, &why)) {
-    case DurableStore::LoadStatus::kLoaded:
-      if (state.config_fingerprint() != fingerprint) {
-        PF_LOG(Info) << store.path() << " holds another configuration's trials: starting over";
-        state.Clear();
-      } else {
-        PF_LOG(Info) << "resuming the handle search after " << state.finished_size() << " trial(s)";
-      }
-      break;
-    case DurableStore::LoadStatus::kCorruptMovedAside:
-      PF_LOG(Error) << why << "; starting over";
-      break;
-    case DurableStore::LoadStatus::kMissing:
-      break;
-  }
+  load_progress(store, &state, [&] { return state.config_fingerprint() == fingerprint; }, "the handle search");
   state.set_config_fingerprint(fingerprint);
-  const auto save = [&] {
-    try {
-      store.save(state);
-    } catch (const std::exception& error) {
-      PF_LOG(Error) << "cannot save the handle search's progress: " << error.what();
-    }
-  };
+  const auto save = [&] { save_progress(store, state, "the handle search"); };
   const uint32_t per_seed = e.trials_per_seed();
   const auto total = static_cast<uint32_t>(seeds.size() * per_seed);
   for (size_t s = 0; s < seeds.size(); ++s) {

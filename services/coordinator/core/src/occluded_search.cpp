@@ -1,4 +1,5 @@
 #include "proxfusion/coordinator/occluded_search.h"
+#include "progress.h"
 
 #include <google/protobuf/text_format.h>
 
@@ -429,30 +430,9 @@ pb::OccludedSearchReport run_occluded_search(Lab& lab, const pb::OccludedSearchE
 
   const std::string fingerprint = fingerprint_of(e, calibration);
   pb::OccludedSearchState state;
-  std::string why;
-  switch (store.load(&state, &why)) {
-    case DurableStore::LoadStatus::kLoaded:
-      if (state.config_fingerprint() != fingerprint) {
-        PF_LOG(Info) << store.path() << " holds another configuration's searches: starting over";
-        state.Clear();
-      } else {
-        PF_LOG(Info) << "resuming the occluded search after " << state.finished_size() << " search(es)";
-      }
-      break;
-    case DurableStore::LoadStatus::kCorruptMovedAside:
-      PF_LOG(Error) << why << "; starting over";
-      break;
-    case DurableStore::LoadStatus::kMissing:
-      break;
-  }
+  load_progress(store, &state, [&] { return state.config_fingerprint() == fingerprint; }, "the occluded search");
   state.set_config_fingerprint(fingerprint);
-  const auto save = [&] {
-    try {
-      store.save(state);
-    } catch (const std::exception& error) {
-      PF_LOG(Error) << "cannot save the occluded search's progress: " << error.what();
-    }
-  };
+  const auto save = [&] { save_progress(store, state, "the occluded search"); };
   const auto finished = [&](const std::string& scene, uint32_t seed) {
     for (const auto& r : state.finished()) {
       if (r.scene() == scene && r.seed() == seed) return true;

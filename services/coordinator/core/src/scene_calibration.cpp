@@ -1,4 +1,5 @@
 #include "proxfusion/coordinator/scene_calibration.h"
+#include "progress.h"
 
 #include <google/protobuf/text_format.h>
 
@@ -204,32 +205,13 @@ pb::SceneCalibrationReport run_scene_calibration(Lab& lab, const pb::SceneCalibr
   std::string fingerprint;
   google::protobuf::TextFormat::PrintToString(e, &fingerprint);
   pb::ExperimentState state;
-  std::string why;
-  switch (store.load(&state, &why)) {
-    case DurableStore::LoadStatus::kLoaded:
-      if (state.experiment() != kExperiment || state.config_fingerprint() != fingerprint) {
-        PF_LOG(Info) << store.path() << " holds another experiment's progress: starting over";
-        state.Clear();
-      } else {
-        PF_LOG(Info) << "resuming: " << state.finished_size() << " seed(s) finished before";
-      }
-      break;
-    case DurableStore::LoadStatus::kCorruptMovedAside:
-      PF_LOG(Error) << why << "; starting over";
-      break;
-    case DurableStore::LoadStatus::kMissing:
-      break;
-  }
+  load_progress(
+      store, &state,
+      [&] { return state.experiment() == kExperiment && state.config_fingerprint() == fingerprint; },
+      "the scene calibration");
   state.set_experiment(kExperiment);
   state.set_config_fingerprint(fingerprint);
-  const auto save = [&] {
-    try {
-      store.save(state);
-    } catch (const std::exception& error) {
-      // The experiment goes on; only a restart would lose the progress since the last save.
-      PF_LOG(Error) << "cannot save the experiment's progress: " << error.what();
-    }
-  };
+  const auto save = [&] { save_progress(store, state, "the scene calibration"); };
   std::set<uint32_t> carried_over;  // seeds an earlier process finished
   for (uint32_t i = 0; i < count; ++i) {
     const uint32_t seed = seeds[i];

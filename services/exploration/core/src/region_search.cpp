@@ -70,8 +70,21 @@ class RegionSearch {
   bool fits_walls(const Vector2& q, double yaw, double width) const;
   // One guarded descent and the retreat above the rim.
   Descent descend(const Vector2& q, double yaw, double width, DescentKind planned);
+  // Lowers the hand at q from from_tip_z (where it is) towards `lowest`, in guarded steps.
+  struct Lowering {
+    double tip_z = 0.0;                 // where the fingertips stopped (base z)
+    bool touched = false;               // a sensor reported contact, or the guard stopped it
+    bool unseen_touch = false;          // the guard stopped it with no tip seeing the surface
+    bool tip_seen = false;              // a tip sensor saw a surface on the way
+    bool inner_seen = false;            // an inner sensor saw something between the pads
+    double lowest_surface = kNaN;       // base z of the lowest surface a tip saw
+    std::vector<double> surfaces;       // what each tip saw at the stop (NaN: nothing)
+  };
+  Lowering lower(const Vector2& q, double yaw, double from_tip_z, double lowest);
   void move(const Isometry3& X, double speed);
   void keep(const AveragedReading& a);
+  // Straddles the object at `centre` (reach: its half size so far) from the bearings of a round.
+  void outline(const Vector2& centre, double reach, int round);
   // Where the hand cannot straddle an object (in a corner), one fingertip over points round it,
   // the other finger towards the middle: which of them lie over its top outlines it from above.
   void probe_top(const Vector2& centre);
@@ -80,7 +93,8 @@ class RegionSearch {
   // Groups of at least `min_points` object points.
   std::vector<std::vector<SeenPoint>> clusters(int min_points) const;
   void learn_bottom();
-  FoundObject describe(const std::vector<SeenPoint>& cluster) const;
+  // What the points say of an object; labelled when `label` and a recogniser is given.
+  FoundObject describe(const std::vector<SeenPoint>& cluster, bool label) const;
 
   Hand& hand_;
   const SearchRegion& region_;
@@ -153,6 +167,67 @@ bool RegionSearch::fits(const Vector2& q, double yaw, double width) const {
   return true;
 }
 
+RegionSearch::Lowering RegionSearch::lower(const Vector2& q, double yaw, double from_tip_z, double lowest) {
+  Lowering l;
+  double tip_z = from_tip_z;
+  for (int step = 0; step < 200; ++step) {
+    const AveragedReading a = average_readings(hand_.finger_samples(std::max(1, p_.samples_per_step)));
+    keep(a);
+    if (a.any_contact) l.touched = true;
+    // What the tips see below them (base z), and the nearest.
+    double nearest_tip = std::numeric_limits<double>::infinity();
+    l.surfaces.clear();
+    for (int tip : {robot::kLeftTip, robot::kRightTip}) {
+      if (!a.valid[tip]) {
+        l.surfaces.push_back(kNaN);
+        continue;
+      }
+      nearest_tip = std::min(nearest_tip, a.x[tip]);
+      const double z = a.point(tip).z();
+      l.surfaces.push_back(z);
+      l.lowest_surface = std::isnan(l.lowest_surface) ? z : std::min(l.lowest_surface, z);
+    }
+    // Something between the fingers, inside the region: an object's side (the pads look at
+    // each other across a gap wider than they see, so anything they see is in between).
+    bool too_near = false;
+    for (int i = 0; i < robot::kSensorCount; ++i) {
+      if (robot::is_tip(i) || !a.valid[i]) continue;
+      const Vector2 local = to_local(a.point(i));
+      if (std::abs(local.x()) > region_.half.x() - p_.wall_band ||
+          std::abs(local.y()) > region_.half.y() - p_.wall_band) {
+        continue;
+      }
+      l.inner_seen = true;
+      too_near = too_near || a.x[i] < p_.pad_clearance;
+    }
+    l.tip_seen = l.tip_seen || std::isfinite(nearest_tip);
+    if (l.touched || too_near || nearest_tip <= p_.eps_surface + 1e-4) break;
+    double dz = std::isfinite(nearest_tip) ? std::min(p_.descend_step, nearest_tip - p_.eps_surface) : p_.descend_step;
+    dz = std::min(dz, tip_z - lowest);
+    if (dz < 0.001) break;  // as low as it may go
+    tip_z -= dz;
+    ++result_.motions;
+    const MotionOutcome outcome = hand_.guarded_move_to(tool_at(q, yaw, tip_z), p_.slow_speed);
+    if (outcome == MotionOutcome::kContact) {
+      // Stopped at a touch the sensors did not see coming (an edge off their axes).
+      l.touched = l.unseen_touch = true;
+      tip_z = hand_.tool_pose().translation().z() - p_.gripper.finger_length;
+      keep(average_readings(hand_.finger_samples(std::max(1, p_.samples_per_step))));
+      break;
+    }
+    if (outcome == MotionOutcome::kCollision) {
+      result_.message = "the arm reported a collision while lowering the fingers";
+      throw Stop{};
+    }
+    if (outcome != MotionOutcome::kReached) {
+      result_.message = "the arm did not take a motion while lowering the fingers";
+      throw Stop{};
+    }
+  }
+  l.tip_z = tip_z;
+  return l;
+}
+
 Descent RegionSearch::descend(const Vector2& q, double yaw, double width, DescentKind planned) {
   Descent d;
   d.yaw = region_.yaw + yaw;
@@ -169,67 +244,64 @@ Descent RegionSearch::descend(const Vector2& q, double yaw, double width, Descen
     result_.message = "the gripper cannot open to " + std::to_string(width) + " m";
     throw Stop{};
   }
-  double tip_z = travel_tip_z();
-  bool inner_seen = false;
-  for (int step = 0; step < 200; ++step) {
-    const AveragedReading a = average_readings(hand_.finger_samples(std::max(1, p_.samples_per_step)));
-    keep(a);
-    if (a.any_contact) d.touched = true;
-    // What the tips see below them (base z), and the nearest.
-    double nearest_tip = std::numeric_limits<double>::infinity();
-    d.surfaces.clear();
-    for (int tip : {robot::kLeftTip, robot::kRightTip}) {
-      if (!a.valid[tip]) {
-        d.surfaces.push_back(kNaN);
-        continue;
+  Lowering l = lower(q, yaw, travel_tip_z(), lowest_tip_z());
+  bool inner_seen = l.inner_seen;
+  d.touched = l.touched;
+  d.surfaces = l.surfaces;
+  d.lowest_surface = l.lowest_surface;
+  if (l.unseen_touch) {
+    // Something under a finger's corner, off its tip sensor's axis. As the paper's grippers
+    // did, move sideways and lower again, so the tip sensors pass over what was touched and see
+    // its top: a finger's width across the closing axis either way, then part of its thickness
+    // along it. The first lowering whose tips see a surface (or that goes 1 cm below the touch)
+    // ends it.
+    const double touch_z = l.tip_z;
+    const Vector2 a(std::cos(yaw), std::sin(yaw)), b(-std::sin(yaw), std::cos(yaw));
+    const auto& g = p_.gripper;
+    for (const Vector2& shift : {Vector2(0.5 * g.finger_width * b), Vector2(-0.5 * g.finger_width * b),
+                                 Vector2(0.6 * g.finger_thickness * a), Vector2(-0.6 * g.finger_thickness * a)}) {
+      if (!fits_walls(q + shift, yaw, width)) continue;
+      const double start = std::min(travel_tip_z(), touch_z + 0.02);
+      move(tool_at(q, yaw, start), p_.slow_speed);
+      move(tool_at(q + shift, yaw, start), p_.slow_speed);
+      const Lowering again = lower(q + shift, yaw, start, std::max(lowest_tip_z(), touch_z - 0.01));
+      inner_seen = inner_seen || again.inner_seen;
+      for (double z : again.surfaces) d.surfaces.push_back(z);
+      if (std::isfinite(again.lowest_surface)) {
+        d.lowest_surface = std::isnan(d.lowest_surface) ? again.lowest_surface
+                                                        : std::min(d.lowest_surface, again.lowest_surface);
       }
-      nearest_tip = std::min(nearest_tip, a.x[tip]);
-      const double z = a.point(tip).z();
-      d.surfaces.push_back(z);
-      d.lowest_surface = std::isnan(d.lowest_surface) ? z : std::min(d.lowest_surface, z);
-    }
-    // Something between the fingers, inside the region: an object's side (the pads look at
-    // each other across a gap wider than they see, so anything they see is in between).
-    bool too_near = false;
-    for (int i = 0; i < robot::kSensorCount; ++i) {
-      if (robot::is_tip(i) || !a.valid[i]) continue;
-      const Vector2 l = to_local(a.point(i));
-      if (std::abs(l.x()) > region_.half.x() - p_.wall_band || std::abs(l.y()) > region_.half.y() - p_.wall_band) {
-        continue;
-      }
-      inner_seen = true;
-      too_near = too_near || a.x[i] < p_.pad_clearance;
-    }
-    if (d.touched || too_near || nearest_tip <= p_.eps_surface + 1e-4) break;
-    double dz = std::isfinite(nearest_tip) ? std::min(p_.descend_step, nearest_tip - p_.eps_surface) : p_.descend_step;
-    dz = std::min(dz, tip_z - lowest_tip_z());
-    if (dz < 0.001) break;  // as low as it may go
-    tip_z -= dz;
-    ++result_.motions;
-    const MotionOutcome outcome = hand_.guarded_move_to(tool_at(q, yaw, tip_z), p_.slow_speed);
-    if (outcome == MotionOutcome::kContact) {
-      // Stopped at a touch the sensors did not see coming (an edge off their axes): where the
-      // hand is now, read once more and go back up.
-      d.touched = true;
-      tip_z = hand_.tool_pose().translation().z() - p_.gripper.finger_length;
-      keep(average_readings(hand_.finger_samples(std::max(1, p_.samples_per_step))));
-      break;
-    }
-    if (outcome == MotionOutcome::kCollision) {
-      result_.message = "the arm reported a collision while lowering the fingers";
-      throw Stop{};
-    }
-    if (outcome != MotionOutcome::kReached) {
-      result_.message = "the arm did not take a motion while lowering the fingers";
-      throw Stop{};
+      move(tool_at(q + shift, yaw, start), p_.slow_speed);
+      if (again.tip_seen && !again.unseen_touch) break;
     }
   }
-  d.tool_xy = Vector3(xy.x(), xy.y(), tip_z);
+  d.tool_xy = Vector3(xy.x(), xy.y(), l.tip_z);
   if (d.touched) ++result_.touches;
   if (inner_seen && planned != DescentKind::kOutline) d.kind = DescentKind::kInnerDetection;
   // Straight up, clear of the rim, before any sideways move.
   move(tool_at(q, yaw, travel_tip_z()), p_.slow_speed);
   return d;
+}
+
+void RegionSearch::outline(const Vector2& centre, double reach, int round) {
+  const auto& g = p_.gripper;
+  const double width = std::clamp(2.0 * (reach + p_.outline_gap), p_.open_width, g.max_width - 0.005);
+  // Near a wall the hand may not fit round the centre (a false bottom's points lie under a
+  // finger, off the object's axis): it moves towards the middle, up to 2 cm.
+  const Vector2 inward = centre.norm() > 1e-6 ? Vector2(-centre.normalized()) : Vector2::Zero();
+  int straddled = 0;
+  for (int k = round; k < p_.outline_yaws; k += 2) {
+    if (static_cast<int>(result_.descents.size()) >= p_.max_descents) return;
+    const double bearing = M_PI * k / std::max(1, p_.outline_yaws);
+    for (double shift = 0.0; shift <= 0.0201; shift += 0.005) {
+      if (!fits(centre + shift * inward, bearing, width)) continue;
+      result_.descents.push_back(descend(centre + shift * inward, bearing, width, DescentKind::kOutline));
+      ++straddled;
+      break;
+    }
+  }
+  // In a corner no straddle fits: probe its top from above instead (once).
+  if (straddled == 0 && round == 0 && p_.outline_yaws > 0) probe_top(centre);
 }
 
 void RegionSearch::probe_top(const Vector2& centre) {
@@ -319,7 +391,7 @@ void RegionSearch::learn_bottom() {
   result_.bottom_learnt = true;
 }
 
-FoundObject RegionSearch::describe(const std::vector<SeenPoint>& cluster) const {
+FoundObject RegionSearch::describe(const std::vector<SeenPoint>& cluster, bool label) const {
   FoundObject o;
   std::vector<Eigen::Vector2d> sides;
   Vector3 lo = Vector3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
@@ -347,11 +419,11 @@ FoundObject RegionSearch::describe(const std::vector<SeenPoint>& cluster) const 
   o.top = top;
   o.centre = Vector3(centre.x(), centre.y(), 0.5 * (bottom_z_ + top));
   o.extent = Vector3(size.x(), size.y(), top - bottom_z_);
-  if (recognise_) {
-    const TouchLabel label = recognise_(o.points, bottom_z_);
-    o.label = label.label;
-    o.confidence = label.confidence;
-    o.X_BaseModel = label.X_BaseModel;
+  if (label && recognise_) {
+    const TouchLabel touch = recognise_(o.points, bottom_z_);
+    o.label = touch.label;
+    o.confidence = touch.confidence;
+    o.X_BaseModel = touch.X_BaseModel;
   }
   return o;
 }
@@ -398,33 +470,20 @@ RegionSearchResult RegionSearch::run() {
       for (double s : d.surfaces) high = high || (std::isfinite(s) && s > bottom_z_ + p_.false_bottom_margin);
       if (high) d.kind = DescentKind::kFalseBottom;
     }
-    // 3. Outline each object: straddle it from up to outline_yaws bearings. A false bottom
-    //    gives a point or two per reading: two points are worth a look.
-    for (const auto& cluster : clusters(2)) {
-      Vector2 centre = Vector2::Zero();
-      for (const auto& s : cluster) centre += to_local(s.p_Base);
-      centre /= static_cast<double>(cluster.size());
-      double reach = 0.0;
-      for (const auto& s : cluster) reach = std::max(reach, (to_local(s.p_Base) - centre).norm());
-      const double width = std::clamp(2.0 * (reach + p_.outline_gap), p_.open_width, g.max_width - 0.005);
-      // Near a wall the hand may not fit round the points' centre (a false bottom's points lie
-      // under a finger, off the object's axis): it moves towards the middle, up to 2 cm.
-      const Vector2 inward = centre.norm() > 1e-6 ? Vector2(-centre.normalized()) : Vector2::Zero();
-      int straddled = 0;
-      for (int k = 0; k < p_.outline_yaws; ++k) {
-        if (static_cast<int>(result_.descents.size()) >= p_.max_descents) break;
-        const double bearing = M_PI * k / std::max(1, p_.outline_yaws);
-        for (double shift = 0.0; shift <= 0.0201; shift += 0.005) {
-          if (!fits(centre + shift * inward, bearing, width)) continue;
-          result_.descents.push_back(descend(centre + shift * inward, bearing, width, DescentKind::kOutline));
-          ++straddled;
-          break;
-        }
+    // 3. Outline each object: straddle it from up to outline_yaws bearings, in two rounds:
+    //    the even bearings about the centre of its points so far, then the odd ones about the
+    //    centre its outline gives by then. A false bottom gives a point or two per reading: two
+    //    points are worth a look.
+    for (int round = 0; round < 2; ++round) {
+      for (const auto& cluster : clusters(2)) {
+        const FoundObject seen = describe(cluster, false);
+        const Vector2 centre = to_local(seen.centre);
+        const double reach = 0.5 * std::max(seen.extent.x(), seen.extent.y());
+        outline(centre, reach, round);
       }
-      if (straddled == 0 && p_.outline_yaws > 0) probe_top(centre);
     }
     // 4. What was found.
-    for (const auto& cluster : clusters(p_.min_object_points)) result_.objects.push_back(describe(cluster));
+    for (const auto& cluster : clusters(p_.min_object_points)) result_.objects.push_back(describe(cluster, true));
     for (const auto& d : result_.descents) {
       result_.false_bottoms += d.kind == DescentKind::kFalseBottom;
       result_.inner_detections += d.kind == DescentKind::kInnerDetection;

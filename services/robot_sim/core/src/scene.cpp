@@ -330,7 +330,8 @@ World build_world(const SceneFile& file, uint32_t seed, MeshCache& meshes) {
         for (const auto& [other, other_in] : inside) {
           if (other == index || other_in.container != in->second.container) continue;
           const double gap = (other_in.X_ContainerObject.translation() - p).head<2>().norm();
-          if (gap < r + world.objects[other].footprint_radius()) placed = false;
+          const double object_gap = rp.object_gap() >= 0 ? rp.object_gap() : rp.clearance();
+          if (gap < object->footprint_radius() + object_gap + world.objects[other].footprint_radius()) placed = false;
         }
         if (placed) in->second.X_ContainerObject.translation() = p;
       }

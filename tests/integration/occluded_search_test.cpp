@@ -1,0 +1,71 @@
+// The occluded search across every service over loopback DDS: robot_sim (the basket with the
+// salt shaker on its floor), camera_capture, artag_extrinsics and perception (the basket's box
+// from the camera), finger_sensing, exploration (search_region) and the coordinator, each its
+// real executable. One search: the shaker found by the fingers, nothing pushed.
+#include <google/protobuf/util/json_util.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "proxfusion/testing/test_system.h"
+#include "report.pb.h"
+
+namespace proxfusion {
+namespace {
+
+using namespace std::chrono_literals;
+
+TEST(OccludedSearch, OneSearchOfTheBasketFindsTheShakerWithoutPushingAnything) {
+  testing::TestSystem system("occluded_search");
+  const std::string dir = system.log_dir();
+  system.start_service("robot_sim", "robot_sim", "robot_sim.textproto");
+  system.start_service("camera_capture", "camera_capture", "camera_capture.textproto");
+  system.start_service("artag_extrinsics", "artag_extrinsics", "artag_extrinsics.textproto");
+  system.start_service("perception", "perception", "perception.textproto");
+  system.start_service("finger_sensing", "finger_sensing", "finger_sensing.textproto");
+  system.start_service("calibration", "calibration", "calibration.textproto", "state_dir: \"" + dir + "/state\"\n");
+  system.start_service("exploration", "exploration", "exploration.textproto");
+  // No calibration first: the basket's region from the raw (AR-tag) extrinsics, a few cm off,
+  // which the region's margin and the guarded descents must survive.
+  const std::string config = system.write_file("coordinator.textproto", R"(
+service { instance: "test" }
+run_scene_calibration: false
+scene_calibration {
+  tag_pose_position { x: 0.55 y: 0.0 z: 0.25 }
+  home_position { x: 0.30 y: 0.42 z: 0.32 }
+}
+occluded_search {
+  calibrate_first: false
+  scenes { scene: "basket" seeds: [2] }
+}
+exit_when_done: true
+report_dir: ")" + dir + R"(/reports"
+state_dir: ")" + dir + R"(/state"
+)");
+  auto& coordinator = system.start("coordinator", "coordinator", {"--config", config});
+  ASSERT_TRUE(system.wait_for([&] { return !coordinator.running(); }, 400s, true)) << system.logs();
+  EXPECT_EQ(coordinator.exit_code(), 0) << system.logs();
+
+  std::ifstream in(dir + "/reports/occluded_search.json");
+  std::ostringstream json;
+  json << in.rdbuf();
+  pb::OccludedSearchReport report;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(json.str(), &report).ok()) << json.str();
+  ASSERT_EQ(report.searches(), 1u) << json.str();
+  EXPECT_EQ(report.failed_searches(), 0u) << json.str();
+  ASSERT_EQ(report.records_size(), 1);
+  const auto& record = report.records(0);
+  EXPECT_EQ(record.region_source(), "vision");
+  EXPECT_GE(record.descents(), 8u);
+  ASSERT_EQ(record.targets_size(), 1);
+  EXPECT_TRUE(record.targets(0).found()) << record.DebugString();
+  EXPECT_LT(record.targets(0).position_error_cm(), 2.0);
+  EXPECT_EQ(record.false_detections(), 0u);
+  EXPECT_EQ(record.objects_disturbed(), 0u);
+  EXPECT_EQ(record.collisions(), 0u);
+  std::cout << json.str().substr(0, 1200) << "\n";
+}
+
+}  // namespace
+}  // namespace proxfusion
