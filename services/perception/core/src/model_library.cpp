@@ -208,6 +208,16 @@ ModelLibrary build_library(const pb::ModelLibrarySpec& spec, const std::string& 
                          std::to_string(size.z()) + " m";
           break;
         }
+        case pb::ModelSource::kCylinder: {
+          const pb::CylinderShape& c = source.cylinder();
+          const mesh::TriangleMesh cylinder = mesh::make_cylinder(
+              c.radius() * source.scale(), c.height() * source.scale(), static_cast<int>(c.segments()));
+          model = build_mesh_model(source.name(), cylinder, views, library, source.has_handle(),
+                                   source.keypoint_spacing_m());
+          model.source =
+              "cylinder radius " + std::to_string(c.radius()) + " m, height " + std::to_string(c.height()) + " m";
+          break;
+        }
         case pb::ModelSource::kPcdFile: {
           const std::string path = locate(source.pcd_file());
           Eigen::Vector3f origin = Eigen::Vector3f::Zero();
@@ -224,8 +234,10 @@ ModelLibrary build_library(const pb::ModelLibrarySpec& spec, const std::string& 
           break;
         }
         case pb::ModelSource::SHAPE_NOT_SET:
-          throw LibraryError("has no mesh_file, pcd_file or box");
+          throw LibraryError("has no mesh_file, pcd_file, box or cylinder");
       }
+      // A recorded view has no back: free space behind it is unknown, so touch leaves it out.
+      model.touch = source.has_touch() ? source.touch() : source.shape_case() != pb::ModelSource::kPcdFile;
     } catch (const std::exception& error) {
       throw LibraryError("model '" + source.name() + "': " + error.what());
     }
@@ -255,6 +267,7 @@ void save_library(const ModelLibrary& library, const std::string& path) {
     out->set_has_handle(model.has_handle);
     out->set_body_radius_m(model.body_radius);
     to_proto(model.body_axis_point, out->mutable_body_axis_point());
+    out->set_touch(model.touch);
   }
   std::ofstream stream(path, std::ios::binary | std::ios::trunc);
   if (!stream || !file.SerializeToOstream(&stream) || !stream.flush()) {
@@ -305,6 +318,7 @@ ModelLibrary load_library(const std::string& path) {
     model.has_handle = in.has_handle();
     model.body_radius = in.body_radius_m();
     model.body_axis_point = to_eigen(in.body_axis_point());
+    model.touch = in.touch();
     library.models.push_back(std::move(model));
   }
   if (library.models.empty()) throw LibraryError("'" + path + "' holds no model");

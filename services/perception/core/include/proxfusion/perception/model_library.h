@@ -31,6 +31,9 @@ struct Model {
   bool has_handle = false;
   double body_radius = 0.0;                   ///< has_handle: body radius about the axis (m)
   Vector3 body_axis_point = Vector3::Zero();  ///< has_handle: a point of the vertical body axis
+  /// Touch recognition (touch_recognition.h) tries this model when no candidates are named: the
+  /// dense surface covers the model all round above its bottom (mesh and primitive models).
+  bool touch = true;
   double diameter() const { return (max_corner - min_corner).norm(); }
 };
 
