@@ -1,5 +1,5 @@
 # perception: table segmentation, clustering, recognition, tracking and vision handle detection
-# (issue 5, paper §IV.A-C and §VI.B).
+# (issue 5, paper §IV.A-C and §VI.B); recognition of the fingers' proximity clouds (issue 13).
 #
 #   perception_core     the algorithms; PCL only inside core/src/{segmentation,recognition,pcd_io}.cpp
 #   perception_adapter  PointCloud2/TransformStamped <-> core, the Node wiring (no PCL)
@@ -9,7 +9,7 @@
 proxfusion_add_library(perception_core
   SOURCES core/src/cloud.cpp core/src/table.cpp core/src/clustering.cpp core/src/tracker.cpp core/src/handle.cpp
           core/src/pipeline.cpp core/src/model_library.cpp core/src/settings.cpp core/src/report.cpp
-          core/src/segmentation.cpp core/src/recognition.cpp core/src/pcd_io.cpp
+          core/src/segmentation.cpp core/src/recognition.cpp core/src/pcd_io.cpp core/src/touch_recognition.cpp
   PUBLIC_LINK proxfusion_common proxfusion_mesh
   PRIVATE_LINK proxfusion_proto ${PCL_LIBRARIES}
   PUBLIC_INCLUDE "${CMAKE_CURRENT_SOURCE_DIR}/core/include")
