@@ -41,9 +41,10 @@ add_custom_command(
 add_custom_target(perception_models ALL DEPENDS "${PERCEPTION_MODELS_FILE}")
 
 if(PROXFUSION_BUILD_TESTS OR PROXFUSION_BUILD_BENCHMARKS)
-  # Synthetic scenes (ray-cast table, boxes and meshes) shared by tests and benchmarks.
+  # Synthetic scenes (ray-cast table, boxes and meshes) and finger proximity clouds, shared by
+  # tests and benchmarks.
   proxfusion_add_library(perception_test_support
-    SOURCES test/support/synthetic_scene.cpp
+    SOURCES test/support/synthetic_scene.cpp test/support/finger_cloud.cpp
     PUBLIC_LINK perception_core
     PUBLIC_INCLUDE "${CMAKE_CURRENT_SOURCE_DIR}/test")
 endif()
@@ -51,7 +52,7 @@ endif()
 if(PROXFUSION_BUILD_TESTS)
   proxfusion_add_test(perception_core_test
     SOURCES test/segmentation_test.cpp test/recognition_test.cpp test/synthetic_scene_test.cpp test/tracker_test.cpp
-            test/handle_test.cpp test/settings_test.cpp
+            test/handle_test.cpp test/settings_test.cpp test/touch_recognition_test.cpp
     LINK perception_test_support proxfusion_proto
     LABELS unit
     DEPENDS perception_models)
