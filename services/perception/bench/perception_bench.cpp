@@ -7,22 +7,32 @@
 //   BM_Stream30Hz/F/B        the adapter fed F clouds at 30 Hz (wall clock) from another thread on the
 //                            in-process transport, recognising at most B objects per frame (0: all):
 //                            frames processed, dropped (a newer one arrived first) and latency
+//   BM_TouchRecognize/...    touch recognition of a synthetic finger cloud of N points of the shaker,
+//                            can or mug against those three: with a TouchRecognizer made once
+//                            (prepared) or recognize_from_touch (one_shot: preparing the three too)
+//   BM_TouchPrepare          a TouchRecognizer for the whole library
 // Run: build/bin/perception_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <atomic>
+#include <memory>
 #include <mutex>
+#include <random>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include "perception.pb.h"
 #include "proxfusion/perception/adapter.h"
 #include "proxfusion/perception/model_library.h"
 #include "proxfusion/perception/pcd_io.h"
 #include "proxfusion/perception/pipeline.h"
+#include "proxfusion/perception/touch_recognition.h"
 #include "proxfusion/transport/fake_node.h"
 #include "proxfusion/transport/qos.h"
 #include "support/cloud_msg.h"
+#include "support/finger_cloud.h"
 #include "support/synthetic_scene.h"
 
 namespace proxfusion::perception {
@@ -241,6 +251,55 @@ void BM_Stream30Hz(benchmark::State& state) {
   state.counters["labelled_last_frame"] = labelled;
 }
 BENCHMARK(BM_Stream30Hz)->Args({150, 2})->Args({150, 0})->Iterations(1)->Unit(benchmark::kMillisecond);
+
+const std::vector<std::string> kTouchCandidates = {"salt_shaker", "005_tomato_soup_can", "025_mug"};
+
+// Finger clouds of candidate `which` (kTouchCandidates order), `count` points each, seeded.
+std::vector<testing::FingerCloud> finger_clouds(int which, int count) {
+  static const auto shaker = std::make_shared<const mesh::TriangleMesh>(mesh::make_cylinder(0.02, 0.08, 32));
+  static const auto can = std::make_shared<const mesh::TriangleMesh>(
+      mesh::load_obj(std::string(PROXFUSION_SHARED_DATA_DIR) + "/ycb/005_tomato_soup_can/tomato_soup_can_visual.obj"));
+  static const auto mug = std::make_shared<const mesh::TriangleMesh>(mug_mesh());
+  const mesh::MeshBvh shape(which == 0 ? shaker : which == 1 ? can : mug);
+  std::mt19937_64 rng(static_cast<uint64_t>(100 + which));
+  testing::FingerCloudShape how;
+  how.count = count;
+  std::vector<testing::FingerCloud> clouds;
+  for (int i = 0; i < 16; ++i) clouds.push_back(testing::finger_cloud(shape, how, rng));
+  return clouds;
+}
+
+void BM_TouchRecognize(benchmark::State& state, bool prepared) {
+  const int which = static_cast<int>(state.range(0));
+  const std::vector<testing::FingerCloud> clouds = finger_clouds(which, static_cast<int>(state.range(1)));
+  const auto recognizer = prepared ? std::make_unique<const TouchRecognizer>(library()) : nullptr;
+  size_t i = 0;
+  int right = 0, total = 0;
+  for (auto _ : state) {
+    const testing::FingerCloud& cloud = clouds[i++ % clouds.size()];
+    const std::vector<TouchMatch> matches =
+        recognizer ? recognizer->recognize(kTouchCandidates, cloud.points, cloud.support_z)
+                   : recognize_from_touch(*library(), kTouchCandidates, cloud.points, cloud.support_z);
+    right += matches.front().label == kTouchCandidates[static_cast<size_t>(which)] ? 1 : 0;
+    ++total;
+    benchmark::DoNotOptimize(matches);
+  }
+  state.counters["right"] = static_cast<double>(right) / std::max(1, total);
+  state.SetLabel(kTouchCandidates[static_cast<size_t>(which)]);
+}
+BENCHMARK_CAPTURE(BM_TouchRecognize, prepared, true)
+    ->ArgsProduct({{0, 1, 2}, {40, 150, 300}})
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_TouchRecognize, one_shot, false)->ArgsProduct({{0, 1, 2}, {150}})->Unit(benchmark::kMillisecond);
+
+void BM_TouchPrepare(benchmark::State& state) {
+  for (auto _ : state) {
+    const TouchRecognizer recognizer(library());
+    benchmark::DoNotOptimize(&recognizer);
+  }
+  state.counters["models"] = static_cast<double>(library()->models.size());
+}
+BENCHMARK(BM_TouchPrepare)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace proxfusion::perception
