@@ -84,8 +84,10 @@ struct TouchMatch {
   Isometry3 X_BaseModel = Isometry3::Identity();
   /// Rotationally symmetric model: the yaw of X_BaseModel is 0 and says nothing.
   bool symmetric = false;
-  /// The score: lower is better (see touch_recognition.h's header comment); about 1 for a right
-  /// fit with noise as in noise_m.
+  /// The score, lower is better (the terms are in the header comment and the settings). A right
+  /// fit with noise as in noise_m costs about 1-2; a best cost above 2 x good_fit_cost means no
+  /// candidate fits (an object outside the library: a 6 cm box costs 15 or more), whatever the
+  /// confidences say (with one candidate its confidence is always 1).
   double cost = 0.0;
   double rms_m = 0.0;  ///< RMS distance of the points to the posed surface, each capped at the outlier distance
   double inlier_fraction = 0.0;  ///< points within the outlier distance of the posed surface
