@@ -1,5 +1,5 @@
 # perception: table segmentation, clustering, recognition, tracking and vision handle detection
-# (issue 5, paper §IV.A-C and §VI.B).
+# (issue 5, paper §IV.A-C and §VI.B); recognition of the fingers' proximity clouds (issue 13).
 #
 #   perception_core     the algorithms; PCL only inside core/src/{segmentation,recognition,pcd_io}.cpp
 #   perception_adapter  PointCloud2/TransformStamped <-> core, the Node wiring (no PCL)
@@ -9,7 +9,7 @@
 proxfusion_add_library(perception_core
   SOURCES core/src/cloud.cpp core/src/table.cpp core/src/clustering.cpp core/src/tracker.cpp core/src/handle.cpp
           core/src/pipeline.cpp core/src/model_library.cpp core/src/settings.cpp core/src/report.cpp
-          core/src/segmentation.cpp core/src/recognition.cpp core/src/pcd_io.cpp
+          core/src/segmentation.cpp core/src/recognition.cpp core/src/pcd_io.cpp core/src/touch_recognition.cpp
   PUBLIC_LINK proxfusion_common proxfusion_mesh
   PRIVATE_LINK proxfusion_proto ${PCL_LIBRARIES}
   PUBLIC_INCLUDE "${CMAKE_CURRENT_SOURCE_DIR}/core/include")
@@ -41,9 +41,10 @@ add_custom_command(
 add_custom_target(perception_models ALL DEPENDS "${PERCEPTION_MODELS_FILE}")
 
 if(PROXFUSION_BUILD_TESTS OR PROXFUSION_BUILD_BENCHMARKS)
-  # Synthetic scenes (ray-cast table, boxes and meshes) shared by tests and benchmarks.
+  # Synthetic scenes (ray-cast table, boxes and meshes) and finger proximity clouds, shared by
+  # tests and benchmarks.
   proxfusion_add_library(perception_test_support
-    SOURCES test/support/synthetic_scene.cpp
+    SOURCES test/support/synthetic_scene.cpp test/support/finger_cloud.cpp
     PUBLIC_LINK perception_core
     PUBLIC_INCLUDE "${CMAKE_CURRENT_SOURCE_DIR}/test")
 endif()
@@ -51,7 +52,7 @@ endif()
 if(PROXFUSION_BUILD_TESTS)
   proxfusion_add_test(perception_core_test
     SOURCES test/segmentation_test.cpp test/recognition_test.cpp test/synthetic_scene_test.cpp test/tracker_test.cpp
-            test/handle_test.cpp test/settings_test.cpp
+            test/handle_test.cpp test/settings_test.cpp test/touch_recognition_test.cpp
     LINK perception_test_support proxfusion_proto
     LABELS unit
     DEPENDS perception_models)
