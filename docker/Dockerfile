@@ -68,6 +68,8 @@ ENTRYPOINT ["calibration", "--config", "/opt/proxfusion/deploy/config/calibratio
 
 FROM runtime AS exploration
 COPY bin/exploration /usr/local/bin/
+# search_region's touch recognition reads the same model library (deploy/config/exploration.textproto).
+COPY share/proxfusion /opt/proxfusion/build/share/proxfusion
 HEALTHCHECK --interval=5s --timeout=15s --start-period=60s --retries=5 CMD ["proxfusion-probe", "health", "exploration", "--max-age", "5", "--timeout", "8"]
 ENTRYPOINT ["exploration", "--config", "/opt/proxfusion/deploy/config/exploration.textproto"]
 

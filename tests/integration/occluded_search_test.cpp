@@ -26,17 +26,21 @@ TEST(OccludedSearch, OneSearchOfTheBasketFindsTheShakerWithoutPushingAnything) {
   system.start_service("finger_sensing", "finger_sensing", "finger_sensing.textproto");
   system.start_service("calibration", "calibration", "calibration.textproto", "state_dir: \"" + dir + "/state\"\n");
   system.start_service("exploration", "exploration", "exploration.textproto");
-  // No calibration first: the basket's region from the raw (AR-tag) extrinsics, a few cm off,
-  // which the region's margin and the guarded descents must survive.
+  // One Table I seed on the cubes first (3 cubes), as the main job does: through the raw AR-tag
+  // extrinsics the basket's box is ~3 cm off, more than the region's 1 cm margin.
   const std::string config = system.write_file("coordinator.textproto", R"(
 service { instance: "test" }
 run_scene_calibration: false
 scene_calibration {
+  cubes_to_verify: 3
+  cube_size: 0.025
   tag_pose_position { x: 0.55 y: 0.0 z: 0.25 }
   home_position { x: 0.30 y: 0.42 z: 0.32 }
+  goal_timeout_s: 60
+  cube_labels: "wooden_cube"
 }
 occluded_search {
-  calibrate_first: false
+  calibrate_first: true
   scenes { scene: "basket" seeds: [2] }
 }
 exit_when_done: true
@@ -57,10 +61,14 @@ state_dir: ")" + dir + R"(/state"
   ASSERT_EQ(report.records_size(), 1);
   const auto& record = report.records(0);
   EXPECT_EQ(record.region_source(), "vision");
+  EXPECT_LT(record.region_error_cm(), 1.0);
+  ASSERT_TRUE(report.has_calibration());
+  EXPECT_LT(report.calibration().offset_after_cm(), 0.8);
   EXPECT_GE(record.descents(), 8u);
   ASSERT_EQ(record.targets_size(), 1);
   EXPECT_TRUE(record.targets(0).found()) << record.DebugString();
   EXPECT_LT(record.targets(0).position_error_cm(), 2.0);
+  EXPECT_EQ(record.targets(0).reported_label(), "salt_shaker");
   EXPECT_EQ(record.false_detections(), 0u);
   EXPECT_EQ(record.objects_disturbed(), 0u);
   EXPECT_EQ(record.collisions(), 0u);

@@ -12,7 +12,9 @@
 #include <sstream>
 
 #include "exploration.pb.h"
+#include "proxfusion/common/diagnostics.h"
 #include "sim_hand.h"
+#include "touch_labels.h"
 
 namespace proxfusion::exploration {
 namespace {
@@ -253,18 +255,27 @@ namespace {
 TEST(RegionSearch, DISABLED_ManySeeds) {
   const char* env = std::getenv("PROXFUSION_SEARCH_SEEDS");
   const int seeds = env ? std::atoi(env) : 20;
+  pb::ExplorationConfig config;
+  config.set_touch_models_file(PERCEPTION_MODELS_FILE);
+  for (const char* c : {"salt_shaker", "005_tomato_soup_can", "025_mug"}) config.add_touch_candidates(c);
+  Diagnostics diagnostics;
+  const TouchRecogniser recognise = make_touch_recogniser(config, "", diagnostics);
   for (const char* scene : {"basket", "basket_two", "basket_soup_can", "basket_empty"}) {
-    int targets = 0, found = 0, false_detections = 0, collisions = 0, disturbed = 0, descents = 0;
+    int targets = 0, found = 0, false_detections = 0, collisions = 0, disturbed = 0, descents = 0, labelled = 0;
     double error_sum = 0.0;
     for (int seed = 1; seed <= seeds; ++seed) {
       BasketTrial t(scene, static_cast<uint32_t>(seed));
-      const RegionSearchResult r = search_region(t.hand, t.region(false), t.p);
+      const RegionSearchResult r = search_region(t.hand, t.region(false), t.p, recognise);
       descents += static_cast<int>(r.descents.size());
       collisions += static_cast<int>(t.sim.collisions());
       std::vector<bool> used(r.objects.size(), false);
       for (size_t i = 1; i < t.sim.world().objects.size(); ++i) {
         ++targets;
         disturbed += t.sim.disturbed(i);
+        if (t.sim.disturbed(i)) {
+          std::printf("  %s seed %d: %s pushed %.1f mm\n%s", scene, seed, t.sim.world().objects[i].id.c_str(),
+                      1000 * t.sim.world().objects[i].displacement(), summary(r).c_str());
+        }
         const auto& o = t.sim.world().objects[i];
         const Vector3 truth = o.X_BaseObject * o.centroid_in_object;
         double best = 1e9;
@@ -275,6 +286,7 @@ TEST(RegionSearch, DISABLED_ManySeeds) {
         }
         if (best < 0.02) {
           ++found;
+          labelled += r.objects[best_k].label == o.label;
           used[best_k] = true;
           error_sum += best;
         } else {
@@ -284,10 +296,10 @@ TEST(RegionSearch, DISABLED_ManySeeds) {
       }
       for (bool u : used) false_detections += !u;
     }
-    std::printf("%-16s %d seeds: found %d/%d, mean error %.2f cm, false detections %d, disturbed %d, collisions %d, "
-                "descents %.1f per search\n",
-                scene, seeds, found, targets, found ? 100 * error_sum / found : 0.0, false_detections, disturbed,
-                collisions, static_cast<double>(descents) / seeds);
+    std::printf("%-16s %d seeds: found %d/%d, mean error %.2f cm, labelled right %d, false detections %d, "
+                "disturbed %d, collisions %d, descents %.1f per search\n",
+                scene, seeds, found, targets, found ? 100 * error_sum / found : 0.0, labelled, false_detections,
+                disturbed, collisions, static_cast<double>(descents) / seeds);
   }
 }
 

@@ -287,6 +287,16 @@ void search_once(Lab& lab, const pb::OccludedSearchExperiment& e, const pb::Scen
   if (poses.reset_simulation()) lab.reset_scene(seed, scene.scene());
   const auto start = std::chrono::steady_clock::now();
 
+  // 0. The wrist tag to the camera: the region is seen through this moment's extrinsics (a
+  //    fresh system, or a restarted tag service, has none; perception then reports in the
+  //    camera's frame).
+  StampNs extrinsics_from = 0;
+  if (scene.region_source() != pb::OccludedScene::CONFIG) {
+    progress("extrinsics", "the wrist tag to the camera");
+    const StampNs at_tag = lab.move_arm(pb::to_eigen(poses.tag_pose_position()), poses.tag_pose_yaw());
+    extrinsics_from = lab.settled_extrinsics(at_tag, poses.extrinsics_frames()).second;
+  }
+
   // 1. The arm out of the camera's view; the truth of this moment scores the search.
   const StampNs at_home = lab.move_arm(pb::to_eigen(poses.home_position()), poses.home_yaw());
   const GroundTruth before = lab.ground_truth(at_home);
@@ -313,7 +323,7 @@ void search_once(Lab& lab, const pb::OccludedSearchExperiment& e, const pb::Scen
     record->set_region_source("vision");
     progress("vision", "the container from up to " + std::to_string(e.vision_frames()) + " frames");
     std::optional<TablePlane> table;
-    const VisionContainer seen = vision_container(lab.vision(at_home, 0, e.vision_frames(), &table), table, e);
+    const VisionContainer seen = vision_container(lab.vision(at_home, extrinsics_from, e.vision_frames(), &table), table, e);
     record->set_vision_frames(seen.frames);
     if (!seen.seen) throw LabError("vision did not see the container");
     region = region_from_vision(seen, e);

@@ -15,6 +15,7 @@
 #include "proxfusion/exploration/grasp_and_turn.h"
 #include "proxfusion/exploration/handle_search.h"
 #include "proxfusion/exploration/region_search.h"
+#include "touch_labels.h"
 #include "proxfusion/msgs/convert.h"
 #include "proxfusion/robot/gripper_model.h"
 #include "proxfusion/transport/goal_protocol.h"
@@ -315,7 +316,9 @@ struct ExplorationService::Impl {
     registry.add(std::make_unique<FindHandleBehaviour>(handle_search_parameters(config)));
     registry.add(std::make_unique<ScanObjectBehaviour>(handle_search_parameters(config)));
     registry.add(std::make_unique<GraspAndTurnBehaviour>(grasp_parameters(config)));
-    registry.add(std::make_unique<SearchRegionBehaviour>(region_search_parameters(config), TouchRecogniser{}));
+    registry.add(std::make_unique<SearchRegionBehaviour>(
+        region_search_parameters(config),
+        make_touch_recogniser(config, directory_of(context.config_path), context.diagnostics)));
   }
 
   ~Impl() {

@@ -424,6 +424,10 @@ FoundObject RegionSearch::describe(const std::vector<SeenPoint>& cluster, bool l
     o.label = touch.label;
     o.confidence = touch.confidence;
     o.X_BaseModel = touch.X_BaseModel;
+    if (touch.recognised()) {
+      o.centre = touch.centre;
+      o.extent = touch.extent;
+    }
   }
   return o;
 }

@@ -299,7 +299,7 @@ std::array<Simulation::FingerBox, 2> Simulation::finger_boxes(const Isometry3& X
 
 bool Simulation::resolve_contacts(const Isometry3& X_BaseTool, double width, bool allow_push, std::string* fault,
                                   Compressions* compressions, bool* moved) {
-  compressions->left = compressions->right = compressions->tip = 0.0;
+  compressions->left = compressions->right = compressions->tip = compressions->rigid = 0.0;
   compressions->object.assign(world_.objects.size(), {0.0, 0.0});
   compressions->allowance.assign(world_.objects.size(), 0.0);
   const auto boxes = finger_boxes(X_BaseTool, width);
@@ -343,6 +343,7 @@ bool Simulation::resolve_contacts(const Isometry3& X_BaseTool, double width, boo
       }
       if (pad_depth <= 0 && rigid_depth <= 0 && tip_depth <= 0) continue;
       compressions->tip = std::max(compressions->tip, std::min(tip_depth, kTipCompression));
+      compressions->rigid = std::max(compressions->rigid, rigid_depth);
       // The pad yields until the contact force overcomes the object's friction, and never
       // further than its elastomer: deeper, the finger behind it pushes.
       const double allowance =
@@ -516,7 +517,7 @@ StepEvents Simulation::step(double dt) {
       arm_velocity_ = (proposed.translation() - X_BaseTool_.translation()) / dt;
       X_BaseTool_ = proposed;
       if (grasped_) moved = true;
-      const bool touched = std::max({pads.left, pads.right, pads.tip}) >= kGuardCompression;
+      const bool touched = std::max({pads.left, pads.right, pads.tip, pads.rigid}) >= kGuardCompression;
       if (arm_stop_on_contact_ && touched && s < 1.0) {
         // A guarded move ends at the first touch, where it is.
         arm_moving_ = false;

@@ -25,6 +25,8 @@
 //      of its top points), its top the highest point, its extent the points' spread.
 //   5. Recognition from the fingers alone, when a recogniser is given: the object's points, on
 //      the floor it stands on, against the model library's candidates (label, pose, confidence).
+//      A recognised object's centre and extent are then the fitted model's (the whole model
+//      explains the few points better than a circle through some of them).
 // Frames: base (z up); the region is a box turned by `yaw` about base z; units m, rad.
 #include <functional>
 #include <string>
@@ -93,6 +95,11 @@ struct TouchLabel {
   std::string label = "unknown";
   double confidence = 0.0;
   Isometry3 X_BaseModel = Isometry3::Identity();
+  /// The model's axis at half its height (base), and its axis-aligned size in base (m): where a
+  /// recognised object is, from the whole model fitted to the points.
+  Vector3 centre = Vector3::Zero();
+  Vector3 extent = Vector3::Zero();
+  bool recognised() const { return label != "unknown"; }
 };
 using TouchRecogniser = std::function<TouchLabel(const std::vector<Vector3>& points, double support_z)>;
 

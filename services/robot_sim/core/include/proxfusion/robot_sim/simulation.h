@@ -56,8 +56,9 @@ struct ArmCommandInput {
   Isometry3 X_BaseTool_target = Isometry3::Identity();
   double linear_speed = 0.0;   ///< m/s; <= 0: the robot's default
   double angular_speed = 0.0;  ///< rad/s; <= 0: the robot's default
-  /// Guarded: stop (kContact) in the first step where a pad or a fingertip is pressed by at
-  /// least kGuardCompression, short of the target.
+  /// Guarded: stop (kContact) in the first step where a pad or a fingertip is pressed, or a
+  /// finger's rigid face overlaps anything, by at least kGuardCompression, short of the target
+  /// (a rigid face pushes at 0.3 mm: the guard stops it first at the slow speeds).
   bool stop_on_contact = false;
 };
 
@@ -162,7 +163,8 @@ class Simulation {
   // Pad compressions (m) at a configuration: the largest over objects, and per object.
   struct Compressions {
     double left = 0.0, right = 0.0;
-    double tip = 0.0;  // the deeper fingertip's
+    double tip = 0.0;    // the deeper fingertip's
+    double rigid = 0.0;  // the deepest overlap of a finger's rigid faces (its sides, its back)
     std::vector<std::array<double, 2>> object;  // [object][0 left, 1 right]
     std::vector<double> allowance;              // [object]: the compression that would push it
   };
