@@ -240,6 +240,7 @@ TEST(RegionSearchParameters, TheStructsDefaultsAreTheSchemas) {
   EXPECT_EQ(schema.slow_speed, code.slow_speed);
   EXPECT_EQ(schema.samples_per_step, code.samples_per_step);
   EXPECT_EQ(schema.max_descents, code.max_descents);
+  EXPECT_EQ(schema.model_agreement, code.model_agreement);
 }
 
 }  // namespace

@@ -261,7 +261,8 @@ Descent RegionSearch::descend(const Vector2& q, double yaw, double width, Descen
     for (const Vector2& shift : {Vector2(0.5 * g.finger_width * b), Vector2(-0.5 * g.finger_width * b),
                                  Vector2(0.6 * g.finger_thickness * a), Vector2(-0.6 * g.finger_thickness * a)}) {
       if (!fits_walls(q + shift, yaw, width)) continue;
-      const double start = std::min(travel_tip_z(), touch_z + 0.02);
+      // Sideways only above the rim: a taller neighbour may stand beside what was touched.
+      const double start = travel_tip_z();
       move(tool_at(q, yaw, start), p_.slow_speed);
       move(tool_at(q + shift, yaw, start), p_.slow_speed);
       const Lowering again = lower(q + shift, yaw, start, std::max(lowest_tip_z(), touch_z - 0.01));
@@ -424,7 +425,11 @@ FoundObject RegionSearch::describe(const std::vector<SeenPoint>& cluster, bool l
     o.label = touch.label;
     o.confidence = touch.confidence;
     o.X_BaseModel = touch.X_BaseModel;
-    if (touch.recognised()) {
+    // The fitted model's centre and size, when the points' own centre lies within the model's
+    // footprint (its half width, plus model_agreement): a fit to a few points from one side can
+    // slide off, while the points of one side of a large object lie off its axis by its radius.
+    const double footprint = 0.5 * std::min(touch.extent.x(), touch.extent.y());
+    if (touch.recognised() && (touch.centre - o.centre).head<2>().norm() <= footprint + p_.model_agreement) {
       o.centre = touch.centre;
       o.extent = touch.extent;
     }
@@ -534,6 +539,7 @@ RegionSearchParameters region_search_parameters(const pb::ExplorationConfig& con
   p.slow_speed = s.slow_speed();
   p.samples_per_step = static_cast<int>(s.samples_per_step());
   p.max_descents = static_cast<int>(s.max_descents());
+  p.model_agreement = s.model_agreement();
   p.gripper = robot::from_proto(config.gripper());
   return p;
 }

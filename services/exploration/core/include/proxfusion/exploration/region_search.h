@@ -64,6 +64,7 @@ struct RegionSearchParameters {
   double slow_speed = 0.02;             ///< m/s inside
   int samples_per_step = 3;
   int max_descents = 60;                ///< pattern and outlines together
+  double model_agreement = 0.012;       ///< a recognised model's centre replaces the points' within its half width + this (m)
   robot::GripperGeometry gripper;
 };
 
