@@ -43,12 +43,16 @@ DurableStore::LoadStatus DurableStore::load(google::protobuf::Message* message, 
 }
 
 void DurableStore::save(const google::protobuf::Message& message) const {
-  const std::string folder = folder_of(path_);
-  make_dirs(folder);
   std::string text;
   if (!google::protobuf::TextFormat::PrintToString(message, &text)) {
     throw std::runtime_error("cannot encode " + message.GetTypeName() + " for " + path_);
   }
+  save_text(text);
+}
+
+void DurableStore::save_text(const std::string& text) const {
+  const std::string folder = folder_of(path_);
+  make_dirs(folder);
   const std::string temporary = path_ + ".tmp";
   const int fd = open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) fail("write", temporary);

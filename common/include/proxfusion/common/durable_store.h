@@ -30,6 +30,9 @@ class DurableStore {
   /// Replaces the file with `message`; creates missing folders. Throws std::runtime_error naming
   /// the file and the system's reason when it cannot (the previous file stays as it was).
   void save(const google::protobuf::Message& message) const;
+  /// The same for a text the owner formatted itself (e.g. a message under comment lines that
+  /// load() would skip). Throws like save().
+  void save_text(const std::string& text) const;
   /// Deletes the file (no error when it is already gone). Throws when it exists and stays.
   void remove() const;
   const std::string& path() const { return path_; }

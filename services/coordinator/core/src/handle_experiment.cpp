@@ -331,25 +331,9 @@ pb::HandleSearchReport run_handle_search(Lab& lab, const pb::HandleSearchExperim
     bool calibrated = false;
     for (const auto& c : state.calibrations()) calibrated = calibrated || c.seed() == seed;
     if (e.calibrate_first() && !calibrated) {
-      pb::SceneCalibrationExperiment on_cubes = calibration;
-      on_cubes.set_scene(e.calibration_scene());
-      pb::SeedCalibration c;
-      c.set_seed(seed);
-      for (uint32_t attempt = 1;; ++attempt) {
-        try {
-          const pb::SeedRun run = run_scene_calibration_seed(lab, on_cubes, seed, static_cast<uint32_t>(s),
-                                                             static_cast<uint32_t>(seeds.size()));
-          c.set_offset_before_cm(run.rows(0).mean_offset_cm());
-          c.set_offset_after_cm(run.rows(run.rows_size() - 1).mean_offset_cm());
-          c.clear_failure();
-          break;
-        } catch (const LabError& error) {
-          c.set_failure(error.what());
-          PF_LOG(Error) << "calibration before seed " << seed << " failed (try " << attempt << "): " << error.what();
-          if (attempt >= calibration.seed_attempts()) break;  // the trials run on the raw extrinsics
-        }
-      }
-      *state.add_calibrations() = c;
+      *state.add_calibrations() =
+          calibrate_before(lab, calibration, e.calibration_scene(), seed, static_cast<uint32_t>(s),
+                           static_cast<uint32_t>(seeds.size()), "seed " + std::to_string(seed));
       save();
     }
     if (calibration.reset_simulation()) {

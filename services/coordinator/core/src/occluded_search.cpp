@@ -454,24 +454,8 @@ pb::OccludedSearchReport run_occluded_search(Lab& lab, const pb::OccludedSearchE
 
   // Calibrate on the cubes once (unless done before a restart): the searches share the robot.
   if (e.calibrate_first() && !state.has_calibration() && count > 0) {
-    pb::SceneCalibrationExperiment on_cubes = calibration;
-    on_cubes.set_scene(e.calibration_scene());
-    pb::SeedCalibration c;
-    c.set_seed(e.calibration_seed());
-    for (uint32_t attempt = 1;; ++attempt) {
-      try {
-        const pb::SeedRun run = run_scene_calibration_seed(lab, on_cubes, e.calibration_seed(), 0, 1);
-        c.set_offset_before_cm(run.rows(0).mean_offset_cm());
-        c.set_offset_after_cm(run.rows(run.rows_size() - 1).mean_offset_cm());
-        c.clear_failure();
-        break;
-      } catch (const LabError& error) {
-        c.set_failure(error.what());
-        PF_LOG(Error) << "calibration before the occluded search failed (try " << attempt << "): " << error.what();
-        if (attempt >= calibration.seed_attempts()) break;  // the searches run on the raw extrinsics
-      }
-    }
-    *state.mutable_calibration() = c;
+    *state.mutable_calibration() =
+        calibrate_before(lab, calibration, e.calibration_scene(), e.calibration_seed(), 0, 1, "the occluded search");
     save();
   }
 

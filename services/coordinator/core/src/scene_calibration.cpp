@@ -298,4 +298,25 @@ pb::SceneCalibrationReport run_scene_calibration(Lab& lab, const pb::SceneCalibr
   return report;
 }
 
+pb::SeedCalibration calibrate_before(Lab& lab, const pb::SceneCalibrationExperiment& settings, const std::string& scene,
+                                     uint32_t seed, uint32_t index, uint32_t count, const std::string& before_what) {
+  pb::SceneCalibrationExperiment on_scene = settings;
+  on_scene.set_scene(scene);
+  pb::SeedCalibration c;
+  c.set_seed(seed);
+  for (uint32_t attempt = 1;; ++attempt) {
+    try {
+      const pb::SeedRun run = run_scene_calibration_seed(lab, on_scene, seed, index, count);
+      c.set_offset_before_cm(run.rows(0).mean_offset_cm());
+      c.set_offset_after_cm(run.rows(run.rows_size() - 1).mean_offset_cm());
+      c.clear_failure();
+      return c;
+    } catch (const LabError& error) {
+      c.set_failure(error.what());
+      PF_LOG(Error) << "calibration before " << before_what << " failed (try " << attempt << "): " << error.what();
+      if (attempt >= settings.seed_attempts()) return c;  // what follows runs on the raw extrinsics
+    }
+  }
+}
+
 }  // namespace proxfusion::coordinator

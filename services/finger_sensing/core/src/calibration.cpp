@@ -1,7 +1,6 @@
 #include "proxfusion/finger_sensing/calibration.h"
 
 #include <google/protobuf/text_format.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -10,6 +9,7 @@
 
 #include "finger_sensing.pb.h"
 #include "proxfusion/common/config.h"
+#include "proxfusion/common/durable_store.h"
 #include "proxfusion/robot/proximity_model.h"
 
 namespace proxfusion::finger_sensing {
@@ -94,21 +94,9 @@ std::string calibration_to_text(const FingerCalibration& calibration, const std:
 
 void save_calibration_file(const FingerCalibration& calibration, const std::string& path,
                            const std::vector<std::string>& header) {
-  const std::string text = calibration_to_text(calibration, header);
-  const std::string tmp = path + ".tmp." + std::to_string(getpid());
-  {
-    std::ofstream out(tmp, std::ios::trunc);
-    out << text;
-    out.flush();
-    if (!out) {
-      std::remove(tmp.c_str());
-      throw std::runtime_error("cannot write " + tmp);
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error("cannot rename " + tmp + " to " + path);
-  }
+  // Atomic and durable (fsync of the file and its folder): the calibration survives a crash
+  // at any instant as the old or the new file.
+  DurableStore(path).save_text(calibration_to_text(calibration, header));
 }
 
 }  // namespace proxfusion::finger_sensing

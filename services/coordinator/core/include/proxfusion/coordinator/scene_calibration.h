@@ -33,6 +33,13 @@ std::vector<VisionCube> select_cubes(const std::vector<VisionFrame>& frames, con
 pb::SeedRun run_scene_calibration_seed(Lab& lab, const pb::SceneCalibrationExperiment& settings, uint32_t seed,
                                        uint32_t index, uint32_t count);
 
+/// One Table I seed on `scene` before another experiment (which shares the robot, so the
+/// correction holds for it): tried up to settings.seed_attempts times; its offsets before and
+/// after, or the last try's failure (the experiment then runs on the raw extrinsics). Throws
+/// LabStopped when stopping.
+pb::SeedCalibration calibrate_before(Lab& lab, const pb::SceneCalibrationExperiment& settings, const std::string& scene,
+                                     uint32_t seed, uint32_t index, uint32_t count, const std::string& before_what);
+
 /// Every seed (the settings' seeds, 1-5 when none), resuming from `progress_store`; returns the
 /// report (rows over the completed seeds; failed seeds listed). The store is left in place with
 /// every seed finished (a rerun reports them without running them again); the caller removes it
