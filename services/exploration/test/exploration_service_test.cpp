@@ -65,7 +65,8 @@ TEST(ExplorationService, AnUnknownBehaviourOrABadRequestIsRejectedWithTheReason)
   ASSERT_TRUE(unknown);
   EXPECT_EQ(unknown->status(), ids::GoalStatus_Constants::REJECTED);
   EXPECT_EQ(unknown->message(),
-            "unknown behaviour 'juggle' (known: find_handle, find_object_centroid, grasp_and_turn, scan_object, search_region)");
+            "unknown behaviour 'juggle' (known: find_handle, find_object_centroid, grasp_and_turn, scan_object, "
+            "search_region)");
   f.send("g/s/2", "find_object_centroid", 0.5);
   const auto* bad = f.wait_result("g/s/2");
   ASSERT_TRUE(bad);

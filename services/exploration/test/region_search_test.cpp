@@ -102,14 +102,15 @@ TEST(RegionSearch, FindsTheShakerAndTellsTheFalseBottomOnItsTopFromTheFloor) {
   EXPECT_NEAR(r.bottom_z, 0.005 - 0.004, 0.003);
   ASSERT_EQ(r.objects.size(), 1u) << summary(r);
   EXPECT_LT(t.miss(r, "salt_shaker"), 0.01);
-  EXPECT_NEAR(r.objects[0].top, 0.085, 0.006);       // the shaker's top
+  EXPECT_NEAR(r.objects[0].top, 0.085, 0.006);        // the shaker's top
   EXPECT_NEAR(r.objects[0].extent.z(), 0.08, 0.008);  // its height above the floor
   EXPECT_GE(count(r, DescentKind::kFalseBottom) + count(r, DescentKind::kInnerDetection), 1);
   EXPECT_GE(count(r, DescentKind::kBottom), 4);
   EXPECT_GE(count(r, DescentKind::kOutline), 2);
   // The false bottom: a descent stopped well above the floor, over the shaker.
   bool high_stop = false;
-  for (const auto& d : r.descents) high_stop = high_stop || (d.kind == DescentKind::kFalseBottom && d.tool_xy.z() > 0.06);
+  for (const auto& d : r.descents)
+    high_stop = high_stop || (d.kind == DescentKind::kFalseBottom && d.tool_xy.z() > 0.06);
   EXPECT_TRUE(high_stop) << summary(r);
   t.expect_untouched();
 }
@@ -198,7 +199,8 @@ TEST(RegionSearch, TheBehaviourChecksItsRegionAndReportsEveryDescent) {
   request.region_max = Vector3(region.centre.x() + 0.03, region.centre.y() + 0.03, region.rim_z);
   EXPECT_NE(behaviour.check(request).find("does not fit"), std::string::npos);
   request.region_min = Vector3(region.centre.x() - region.half.x(), region.centre.y() - region.half.y(), region.rim_z);
-  request.region_max = Vector3(region.centre.x() + region.half.x(), region.centre.y() + region.half.y(), region.floor_z);
+  request.region_max =
+      Vector3(region.centre.x() + region.half.x(), region.centre.y() + region.half.y(), region.floor_z);
   EXPECT_NE(behaviour.check(request).find("rim"), std::string::npos);
   std::swap(request.region_min.z(), request.region_max.z());
   EXPECT_EQ(behaviour.check(request), "");
@@ -207,7 +209,8 @@ TEST(RegionSearch, TheBehaviourChecksItsRegionAndReportsEveryDescent) {
   const int descents = static_cast<int>(out.values.at("descents"));
   EXPECT_GE(descents, 8);
   EXPECT_TRUE(out.points.count("descent_000"));
-  EXPECT_TRUE(out.points.count("descent_" + std::string(descents - 1 < 10 ? "00" : "0") + std::to_string(descents - 1)));
+  EXPECT_TRUE(
+      out.points.count("descent_" + std::string(descents - 1 < 10 ? "00" : "0") + std::to_string(descents - 1)));
   EXPECT_EQ(out.values.at("objects"), static_cast<double>(out.objects.size()));
 }
 
@@ -297,10 +300,11 @@ TEST(RegionSearch, DISABLED_ManySeeds) {
       }
       for (bool u : used) false_detections += !u;
     }
-    std::printf("%-16s %d seeds: found %d/%d, mean error %.2f cm, labelled right %d, false detections %d, "
-                "disturbed %d, collisions %d, descents %.1f per search\n",
-                scene, seeds, found, targets, found ? 100 * error_sum / found : 0.0, labelled, false_detections,
-                disturbed, collisions, static_cast<double>(descents) / seeds);
+    std::printf(
+        "%-16s %d seeds: found %d/%d, mean error %.2f cm, labelled right %d, false detections %d, "
+        "disturbed %d, collisions %d, descents %.1f per search\n",
+        scene, seeds, found, targets, found ? 100 * error_sum / found : 0.0, labelled, false_detections, disturbed,
+        collisions, static_cast<double>(descents) / seeds);
   }
 }
 

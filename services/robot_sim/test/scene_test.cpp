@@ -146,7 +146,7 @@ TEST(SceneFile, ObjectsInsideABasketStandOnItsFloorClearOfTheWallsAndEachOther) 
         const Isometry3 X_BasketObject = basket.X_BaseObject.inverse() * o->X_BaseObject;
         const Vector3 p = X_BasketObject.translation();
         EXPECT_NEAR(p.z(), 0.005, 1e-9) << name << " seed " << seed;  // on the 5 mm floor
-        EXPECT_NEAR(X_BasketObject.linear()(2, 2), 1.0, 1e-9);         // upright
+        EXPECT_NEAR(X_BasketObject.linear()(2, 2), 1.0, 1e-9);        // upright
         const double r = o->footprint_radius();
         EXPECT_GE(p.x() - r, basket.inner_min.x() + 0.004 - 1e-9) << o->id << " seed " << seed;
         EXPECT_LE(p.x() + r, basket.inner_max.x() - 0.004 + 1e-9) << o->id << " seed " << seed;
@@ -156,7 +156,8 @@ TEST(SceneFile, ObjectsInsideABasketStandOnItsFloorClearOfTheWallsAndEachOther) 
       }
       if (inside.size() == 2) {
         const double gap = (inside[0]->X_BaseObject.translation() - inside[1]->X_BaseObject.translation()).norm();
-        EXPECT_GE(gap, inside[0]->footprint_radius() + inside[1]->footprint_radius() + 0.04 - 1e-9) << seed;  // basket_two: object_gap
+        EXPECT_GE(gap, inside[0]->footprint_radius() + inside[1]->footprint_radius() + 0.04 - 1e-9)
+            << seed;  // basket_two: object_gap
       }
     }
   }
@@ -168,8 +169,9 @@ TEST(SceneFile, ObjectsInsideABasketStandOnItsFloorClearOfTheWallsAndEachOther) 
   }
   EXPECT_GT(x_max - x_min, 0.08);
   // The basket on the table moves with the seed, and its shaker with it.
-  EXPECT_FALSE(testing::load_world("basket_on_table", 1).objects[0].X_BaseObject.isApprox(
-      testing::load_world("basket_on_table", 2).objects[0].X_BaseObject));
+  EXPECT_FALSE(testing::load_world("basket_on_table", 1)
+                   .objects[0]
+                   .X_BaseObject.isApprox(testing::load_world("basket_on_table", 2).objects[0].X_BaseObject));
 }
 
 TEST(SceneFile, InsideErrorsNameTheField) {
@@ -182,7 +184,8 @@ TEST(SceneFile, InsideErrorsNameTheField) {
        "no object 'bk'"},
       {box + "object { id: \"s\" inside: \"bx\" cylinder { radius: 0.01 height: 0.02 } }", "object[1].inside",
        "not a basket"},
-      {basket + "object { id: \"s\" inside: \"bk\" cylinder { radius: 0.01 height: 0.02 } pose { translation { x: 0.04 } } }",
+      {basket + "object { id: \"s\" inside: \"bk\" cylinder { radius: 0.01 height: 0.02 } pose { translation { x: 0.04 "
+                "} } }",
        "object[1].pose", "does not fit"},
       {basket + "object { id: \"s\" inside: \"bk\" cylinder { radius: 0.06 height: 0.02 } }\n"
                 "random_pose { object_id: \"s\" anywhere_inside: true }",
@@ -192,8 +195,10 @@ TEST(SceneFile, InsideErrorsNameTheField) {
        "random_pose[0].anywhere_inside", "not inside a basket"},
       // Two 5 cm discs on a 9 cm floor: the second cannot clear the first.
       {basket + "object { id: \"s\" inside: \"bk\" cylinder { radius: 0.025 height: 0.02 } }\n" +
-           "object { id: \"t\" inside: \"bk\" cylinder { radius: 0.025 height: 0.02 } pose { translation { x: -0.01 } } }\n"
-           "random_pose { object_id: \"s\" anywhere_inside: true }\nrandom_pose { object_id: \"t\" anywhere_inside: true }",
+           "object { id: \"t\" inside: \"bk\" cylinder { radius: 0.025 height: 0.02 } pose { translation { x: -0.01 } "
+           "} }\n"
+           "random_pose { object_id: \"s\" anywhere_inside: true }\nrandom_pose { object_id: \"t\" anywhere_inside: "
+           "true }",
        "random_pose[0].object_id", "no room"},
   };
   for (const auto& c : cases) {

@@ -1,5 +1,4 @@
 #include "proxfusion/coordinator/handle_experiment.h"
-#include "progress.h"
 
 #include <google/protobuf/text_format.h>
 
@@ -9,6 +8,7 @@
 #include <map>
 #include <random>
 
+#include "progress.h"
 #include "proxfusion/common/filesystem.h"
 #include "proxfusion/common/log.h"
 #include "proxfusion/common/proto_geometry.h"
@@ -312,11 +312,13 @@ pb::MergedCloudFigures run_merged_cloud(Lab& lab, const pb::HandleSearchExperime
 pb::HandleSearchReport run_handle_search(Lab& lab, const pb::HandleSearchExperiment& e,
                                          const pb::SceneCalibrationExperiment& calibration, const DurableStore& store,
                                          const std::string& report_dir) {
+  // Seed 1 when none is given (push_back, not `= {1}`: GCC 12 warns falsely of a bad free there).
   std::vector<uint32_t> seeds(e.seeds().begin(), e.seeds().end());
-  if (seeds.empty()) seeds = {1};
+  if (seeds.empty()) seeds.push_back(1);
   const std::string fingerprint = fingerprint_of(e, calibration);
   pb::HandleSearchState state;
-  load_progress(store, &state, [&] { return state.config_fingerprint() == fingerprint; }, "the handle search");
+  load_progress(
+      store, &state, [&] { return state.config_fingerprint() == fingerprint; }, "the handle search");
   state.set_config_fingerprint(fingerprint);
   const auto save = [&] { save_progress(store, state, "the handle search"); };
   const uint32_t per_seed = e.trials_per_seed();

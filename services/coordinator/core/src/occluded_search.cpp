@@ -1,5 +1,4 @@
 #include "proxfusion/coordinator/occluded_search.h"
-#include "progress.h"
 
 #include <google/protobuf/text_format.h>
 
@@ -11,6 +10,7 @@
 #include <map>
 #include <set>
 
+#include "progress.h"
 #include "proxfusion/common/filesystem.h"
 #include "proxfusion/common/log.h"
 #include "proxfusion/common/proto_geometry.h"
@@ -323,7 +323,8 @@ void search_once(Lab& lab, const pb::OccludedSearchExperiment& e, const pb::Scen
     record->set_region_source("vision");
     progress("vision", "the container from up to " + std::to_string(e.vision_frames()) + " frames");
     std::optional<TablePlane> table;
-    const VisionContainer seen = vision_container(lab.vision(at_home, extrinsics_from, e.vision_frames(), &table), table, e);
+    const VisionContainer seen =
+        vision_container(lab.vision(at_home, extrinsics_from, e.vision_frames(), &table), table, e);
     record->set_vision_frames(seen.frames);
     if (!seen.seen) throw LabError("vision did not see the container");
     region = region_from_vision(seen, e);
@@ -440,7 +441,8 @@ pb::OccludedSearchReport run_occluded_search(Lab& lab, const pb::OccludedSearchE
 
   const std::string fingerprint = fingerprint_of(e, calibration);
   pb::OccludedSearchState state;
-  load_progress(store, &state, [&] { return state.config_fingerprint() == fingerprint; }, "the occluded search");
+  load_progress(
+      store, &state, [&] { return state.config_fingerprint() == fingerprint; }, "the occluded search");
   state.set_config_fingerprint(fingerprint);
   const auto save = [&] { save_progress(store, state, "the occluded search"); };
   const auto finished = [&](const std::string& scene, uint32_t seed) {

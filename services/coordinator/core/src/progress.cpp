@@ -8,8 +8,8 @@
 
 namespace proxfusion::coordinator {
 
-bool load_progress(const DurableStore& store, google::protobuf::Message* state,
-                   const std::function<bool()>& is_current, const std::string& what) {
+bool load_progress(const DurableStore& store, google::protobuf::Message* state, const std::function<bool()>& is_current,
+                   const std::string& what) {
   std::string why;
   switch (store.load(state, &why)) {
     case DurableStore::LoadStatus::kLoaded:

@@ -15,8 +15,8 @@ namespace proxfusion::coordinator {
 /// Loads `state` from `store`. A state `is_current` rejects (another experiment's or another
 /// configuration's) is cleared, and so is a corrupt file (the store moved it aside); each case
 /// is logged, naming `what` ("the handle search", ...). True when it resumes.
-bool load_progress(const DurableStore& store, google::protobuf::Message* state,
-                   const std::function<bool()>& is_current, const std::string& what);
+bool load_progress(const DurableStore& store, google::protobuf::Message* state, const std::function<bool()>& is_current,
+                   const std::string& what);
 
 /// Saves `state`. A failure is logged and the experiment goes on: only a restart would lose the
 /// progress made since the last save.

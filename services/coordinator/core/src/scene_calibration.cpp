@@ -1,5 +1,4 @@
 #include "proxfusion/coordinator/scene_calibration.h"
-#include "progress.h"
 
 #include <google/protobuf/text_format.h>
 
@@ -10,6 +9,7 @@
 #include <random>
 #include <set>
 
+#include "progress.h"
 #include "proxfusion/common/log.h"
 #include "proxfusion/common/proto_geometry.h"
 #include "proxfusion/coordinator/cube_selection.h"
@@ -206,8 +206,7 @@ pb::SceneCalibrationReport run_scene_calibration(Lab& lab, const pb::SceneCalibr
   google::protobuf::TextFormat::PrintToString(e, &fingerprint);
   pb::ExperimentState state;
   load_progress(
-      store, &state,
-      [&] { return state.experiment() == kExperiment && state.config_fingerprint() == fingerprint; },
+      store, &state, [&] { return state.experiment() == kExperiment && state.config_fingerprint() == fingerprint; },
       "the scene calibration");
   state.set_experiment(kExperiment);
   state.set_config_fingerprint(fingerprint);

@@ -15,11 +15,11 @@
 #include "proxfusion/exploration/grasp_and_turn.h"
 #include "proxfusion/exploration/handle_search.h"
 #include "proxfusion/exploration/region_search.h"
-#include "touch_labels.h"
 #include "proxfusion/msgs/convert.h"
 #include "proxfusion/robot/gripper_model.h"
 #include "proxfusion/transport/goal_protocol.h"
 #include "proxfusion/transport/qos.h"
+#include "touch_labels.h"
 
 namespace proxfusion::exploration {
 

@@ -41,7 +41,8 @@ TouchRecogniser make_touch_recogniser(const pb::ExplorationConfig& config, const
       std::vector<perception::TouchMatch> matches;
       for (double dz = -kSupportRange; dz <= kSupportRange + 1e-9; dz += kSupportStep) {
         auto these = recognizer->recognize(candidates, points, support_z + dz);
-        if (matches.empty() || (!these.empty() && these.front().cost < matches.front().cost)) matches = std::move(these);
+        if (matches.empty() || (!these.empty() && these.front().cost < matches.front().cost))
+          matches = std::move(these);
       }
       if (!matches.empty()) {
         const auto& m = matches.front();

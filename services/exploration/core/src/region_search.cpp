@@ -29,7 +29,8 @@ struct SeenPoint {
   // Two inner sensors of one row on opposite fingers, in one reading, see the two sides of what
   // is between the pads: one object.
   bool faces(const SeenPoint& other) const {
-    return reading == other.reading && !tip() && !other.tip() && robot::row_index(sensor) == robot::row_index(other.sensor) &&
+    return reading == other.reading && !tip() && !other.tip() &&
+           robot::row_index(sensor) == robot::row_index(other.sensor) &&
            robot::finger_of(sensor) != robot::finger_of(other.sensor);
   }
 };
@@ -52,8 +53,7 @@ class RegionSearch {
   Vector2 to_base(const Vector2& q) const { return region_.centre + R_ * q; }
   Isometry3 tool_at(const Vector2& q, double yaw, double tip_z) const {
     const Vector2 xy = to_base(q);
-    return robot::tool_pose_pointing_down(Vector3(xy.x(), xy.y(), tip_z + p_.gripper.finger_length),
-                                          region_.yaw + yaw);
+    return robot::tool_pose_pointing_down(Vector3(xy.x(), xy.y(), tip_z + p_.gripper.finger_length), region_.yaw + yaw);
   }
   double travel_tip_z() const { return region_.rim_z + p_.travel_clearance; }
   // The palm stays above the rim: the fingertips go no lower than this.
@@ -72,13 +72,13 @@ class RegionSearch {
   Descent descend(const Vector2& q, double yaw, double width, DescentKind planned);
   // Lowers the hand at q from from_tip_z (where it is) towards `lowest`, in guarded steps.
   struct Lowering {
-    double tip_z = 0.0;                 // where the fingertips stopped (base z)
-    bool touched = false;               // a sensor reported contact, or the guard stopped it
-    bool unseen_touch = false;          // the guard stopped it with no tip seeing the surface
-    bool tip_seen = false;              // a tip sensor saw a surface on the way
-    bool inner_seen = false;            // an inner sensor saw something between the pads
-    double lowest_surface = kNaN;       // base z of the lowest surface a tip saw
-    std::vector<double> surfaces;       // what each tip saw at the stop (NaN: nothing)
+    double tip_z = 0.0;            // where the fingertips stopped (base z)
+    bool touched = false;          // a sensor reported contact, or the guard stopped it
+    bool unseen_touch = false;     // the guard stopped it with no tip seeing the surface
+    bool tip_seen = false;         // a tip sensor saw a surface on the way
+    bool inner_seen = false;       // an inner sensor saw something between the pads
+    double lowest_surface = kNaN;  // base z of the lowest surface a tip saw
+    std::vector<double> surfaces;  // what each tip saw at the stop (NaN: nothing)
   };
   Lowering lower(const Vector2& q, double yaw, double from_tip_z, double lowest);
   void move(const Isometry3& X, double speed);
@@ -138,7 +138,8 @@ bool RegionSearch::fits_walls(const Vector2& q, double yaw, double width) const 
   for (double side : {-1.0, 1.0}) {
     for (double sa : {-1.0, 1.0}) {
       for (double sb : {-1.0, 1.0}) {
-        const Vector2 corner = q + side * offset * a + sa * 0.5 * g.finger_thickness * a + sb * 0.5 * g.finger_width * b;
+        const Vector2 corner =
+            q + side * offset * a + sa * 0.5 * g.finger_thickness * a + sb * 0.5 * g.finger_width * b;
         if (std::abs(corner.x()) > region_.half.x() - p_.wall_margin ||
             std::abs(corner.y()) > region_.half.y() - p_.wall_margin) {
           return false;
@@ -269,8 +270,8 @@ Descent RegionSearch::descend(const Vector2& q, double yaw, double width, Descen
       inner_seen = inner_seen || again.inner_seen;
       for (double z : again.surfaces) d.surfaces.push_back(z);
       if (std::isfinite(again.lowest_surface)) {
-        d.lowest_surface = std::isnan(d.lowest_surface) ? again.lowest_surface
-                                                        : std::min(d.lowest_surface, again.lowest_surface);
+        d.lowest_surface =
+            std::isnan(d.lowest_surface) ? again.lowest_surface : std::min(d.lowest_surface, again.lowest_surface);
       }
       move(tool_at(q + shift, yaw, start), p_.slow_speed);
       if (again.tip_seen && !again.unseen_touch) break;

@@ -290,8 +290,8 @@ World build_world(const SceneFile& file, uint32_t seed, MeshCache& meshes) {
       Inside in{static_cast<size_t>(container - world.objects.data()), Isometry3::Identity()};
       const double yaw = spec.pose().has_quaternion() ? yaw_of(object.X_BaseObject.linear()) : spec.pose().rpy().z();
       in.X_ContainerObject.linear() = rotation_z(yaw);
-      in.X_ContainerObject.translation() = Vector3(spec.pose().translation().x(), spec.pose().translation().y(),
-                                                   container->inner_min.z());
+      in.X_ContainerObject.translation() =
+          Vector3(spec.pose().translation().x(), spec.pose().translation().y(), container->inner_min.z());
       world.objects.push_back(std::move(object));
       inside.emplace(world.objects.size() - 1, in);
       continue;
@@ -348,8 +348,8 @@ World build_world(const SceneFile& file, uint32_t seed, MeshCache& meshes) {
     // Drawn poses fit by construction; the scene file's own must too.
     if (!fits_inside(index, in, 0.0)) {
       config.fail("object[" + std::to_string(index) + "].pose", "'" + world.objects[index].id +
-                                                                   "' does not fit on the floor of '" +
-                                                                   world.objects[in.container].id + "' there");
+                                                                    "' does not fit on the floor of '" +
+                                                                    world.objects[in.container].id + "' there");
     }
     world.objects[index].X_BaseObject = world.objects[in.container].X_BaseObject * in.X_ContainerObject;
   }

@@ -396,7 +396,8 @@ bool Simulation::resolve_contacts(const Isometry3& X_BaseTool, double width, boo
     for (int i = 0; i < 7; ++i) {
       for (int j = 0; j < 3; ++j) {
         for (int k = 0; k < 2; ++k) {
-          const Vector3 p_Tool(palm_half.x() * (i / 3.0 - 1.0), palm_half.y() * (j - 1.0), -0.015 + palm_half.z() * (2 * k - 1));
+          const Vector3 p_Tool(palm_half.x() * (i / 3.0 - 1.0), palm_half.y() * (j - 1.0),
+                               -0.015 + palm_half.z() * (2 * k - 1));
           Vector3 n;
           if (signed_distance(object.contact, X_OT * p_Tool, &n) < -kRigidAllowance) {
             *fault = "the palm hit " + object.id;

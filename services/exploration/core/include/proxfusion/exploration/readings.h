@@ -11,8 +11,8 @@
 namespace proxfusion::exploration {
 
 struct AveragedReading {
-  std::array<double, robot::kSensorCount> x{};     ///< m along each sensor's axis; inf when not valid
-  std::array<bool, robot::kSensorCount> valid{};   ///< most samples valid
+  std::array<double, robot::kSensorCount> x{};      ///< m along each sensor's axis; inf when not valid
+  std::array<bool, robot::kSensorCount> valid{};    ///< most samples valid
   std::array<bool, robot::kSensorCount> contact{};  ///< any sample saw contact
   bool any_contact = false;
   std::array<Isometry3, robot::kSensorCount> S;  ///< X_BaseSensor at the last sample

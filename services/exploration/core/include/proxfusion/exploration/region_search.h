@@ -44,27 +44,28 @@ namespace proxfusion::exploration {
 /// Defaults: the basket scene's 22 x 18 x 13 cm basket and the wide fingers. The schema
 /// (idl/proto/exploration.proto, RegionSearchSettings) holds the same values (a test checks).
 struct RegionSearchParameters {
-  double open_width = 0.08;             ///< pad gap of the pattern's descents (> the sensors' reach: no pad sees the other)
-  double spacing = 0.03;                ///< between rows (m); a 4 cm shaker between rows is seen by one of them
-  double wall_margin = 0.008;           ///< fingers' faces to the inside of the walls
-  double palm_clearance = 0.005;        ///< palm over the rim
-  double travel_clearance = 0.012;      ///< fingertips over the rim when moving sideways
-  double eps_surface = 0.008;           ///< a descent stops this far above a surface a tip sees
-  double descend_step = 0.025;          ///< longest step down where the tips see nothing (they see ~5 cm)
-  double pad_clearance = 0.006;         ///< an inner reading nearer than this stops the descent
-  double false_bottom_margin = 0.012;   ///< a stop this far above the floor is on an object
-  double floor_band = 0.008;            ///< points this near the floor are the floor
-  double wall_band = 0.004;             ///< points this near a wall (or beyond) are the wall
-  double cluster_radius = 0.03;         ///< single-linkage distance in the table plane (joins the pattern's rows)
-  int min_object_points = 6;            ///< fewer points make no object (noise)
-  int outline_yaws = 4;                 ///< bearings tried for outlining an object (0-180 deg)
-  double outline_gap = 0.02;            ///< each pad's gap to the object when straddling it
-  double point_clearance = 0.006;       ///< a finger's footprint keeps this from points seen
-  double fast_speed = 0.10;             ///< m/s above the rim
-  double slow_speed = 0.02;             ///< m/s inside
+  double open_width = 0.08;         ///< pad gap of the pattern's descents (> the sensors' reach: no pad sees the other)
+  double spacing = 0.03;            ///< between rows (m); a 4 cm shaker between rows is seen by one of them
+  double wall_margin = 0.008;       ///< fingers' faces to the inside of the walls
+  double palm_clearance = 0.005;    ///< palm over the rim
+  double travel_clearance = 0.012;  ///< fingertips over the rim when moving sideways
+  double eps_surface = 0.008;       ///< a descent stops this far above a surface a tip sees
+  double descend_step = 0.025;      ///< longest step down where the tips see nothing (they see ~5 cm)
+  double pad_clearance = 0.006;     ///< an inner reading nearer than this stops the descent
+  double false_bottom_margin = 0.012;  ///< a stop this far above the floor is on an object
+  double floor_band = 0.008;           ///< points this near the floor are the floor
+  double wall_band = 0.004;            ///< points this near a wall (or beyond) are the wall
+  double cluster_radius = 0.03;        ///< single-linkage distance in the table plane (joins the pattern's rows)
+  int min_object_points = 6;           ///< fewer points make no object (noise)
+  int outline_yaws = 4;                ///< bearings tried for outlining an object (0-180 deg)
+  double outline_gap = 0.02;           ///< each pad's gap to the object when straddling it
+  double point_clearance = 0.006;      ///< a finger's footprint keeps this from points seen
+  double fast_speed = 0.10;            ///< m/s above the rim
+  double slow_speed = 0.02;            ///< m/s inside
   int samples_per_step = 3;
-  int max_descents = 60;                ///< pattern and outlines together
-  double model_agreement = 0.012;       ///< a recognised model's centre replaces the points' within its half width + this (m)
+  int max_descents = 60;  ///< pattern and outlines together
+  double model_agreement =
+      0.012;  ///< a recognised model's centre replaces the points' within its half width + this (m)
   robot::GripperGeometry gripper;
 };
 
@@ -86,9 +87,9 @@ struct Descent {
   double yaw = 0.0;                   ///< of the closing axis, base
   double width = 0.0;                 ///< pad gap
   DescentKind kind = DescentKind::kBottom;
-  bool touched = false;                   ///< the guarded move stopped on a touch
-  double lowest_surface = 0.0;            ///< base z of the lowest surface the tips saw; NaN: none
-  std::vector<double> surfaces;           ///< base z of what each tip saw at the stop (NaN: nothing)
+  bool touched = false;          ///< the guarded move stopped on a touch
+  double lowest_surface = 0.0;   ///< base z of the lowest surface the tips saw; NaN: none
+  std::vector<double> surfaces;  ///< base z of what each tip saw at the stop (NaN: nothing)
 };
 
 /// What a recogniser says of an object's points (base frame) standing on support_z.

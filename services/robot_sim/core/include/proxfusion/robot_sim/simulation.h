@@ -163,8 +163,8 @@ class Simulation {
   // Pad compressions (m) at a configuration: the largest over objects, and per object.
   struct Compressions {
     double left = 0.0, right = 0.0;
-    double tip = 0.0;    // the deeper fingertip's
-    double rigid = 0.0;  // the deepest overlap of a finger's rigid faces (its sides, its back)
+    double tip = 0.0;                           // the deeper fingertip's
+    double rigid = 0.0;                         // the deepest overlap of a finger's rigid faces (its sides, its back)
     std::vector<std::array<double, 2>> object;  // [object][0 left, 1 right]
     std::vector<double> allowance;              // [object]: the compression that would push it
   };
