@@ -125,7 +125,7 @@ done
 # The compose coordinator exits 0 either way (its restart policy would rerun a non-zero exit);
 # a seed, trial or search that failed every try is in the reports, and makes this exit 5, as the
 # main job does.
-if grep -qE '"failed_seeds": \[|"failed_(trials|searches)": [1-9]' "$OUT"/*.json 2>/dev/null; then
+if grep -qE '"failed_seeds": \[($|[^]])|"failed_(trials|searches)": [1-9]' "$OUT"/*.json 2>/dev/null; then
   echo "compose-demo: some seeds, trials or searches failed every try (see failed_* in $OUT/*.json)" >&2
   exit 5
 fi
