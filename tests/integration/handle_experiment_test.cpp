@@ -20,13 +20,7 @@ using namespace std::chrono_literals;
 TEST(HandleExperiment, TwoTrialsFindTheHandleTurnTheCupAndMergeTheFingersCloudWithTheCameras) {
   testing::TestSystem system("handle_experiment");
   const std::string dir = system.log_dir();
-  system.start_service("robot_sim", "robot_sim", "robot_sim.textproto");
-  system.start_service("camera_capture", "camera_capture", "camera_capture.textproto");
-  system.start_service("artag_extrinsics", "artag_extrinsics", "artag_extrinsics.textproto");
-  system.start_service("perception", "perception", "perception.textproto");
-  system.start_service("finger_sensing", "finger_sensing", "finger_sensing.textproto");
-  system.start_service("calibration", "calibration", "calibration.textproto", "state_dir: \"" + dir + "/state\"\n");
-  system.start_service("exploration", "exploration", "exploration.textproto");
+  system.start_experiment_services();
   const std::string config = system.write_file("coordinator.textproto", R"(
 service { instance: "test" }
 run_scene_calibration: false

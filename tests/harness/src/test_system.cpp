@@ -96,6 +96,16 @@ launch::Process& TestSystem::start_service(const std::string& name, const std::s
   return start(name, executable, args);
 }
 
+void TestSystem::start_experiment_services() {
+  start_service("robot_sim", "robot_sim", "robot_sim.textproto");
+  start_service("camera_capture", "camera_capture", "camera_capture.textproto");
+  start_service("artag_extrinsics", "artag_extrinsics", "artag_extrinsics.textproto");
+  start_service("perception", "perception", "perception.textproto");
+  start_service("finger_sensing", "finger_sensing", "finger_sensing.textproto");
+  start_service("calibration", "calibration", "calibration.textproto", "state_dir: \"" + log_dir_ + "/state\"\n");
+  start_service("exploration", "exploration", "exploration.textproto");
+}
+
 launch::Process& TestSystem::process(const std::string& name) {
   auto it = processes_.find(name);
   if (it == processes_.end() || !it->second) throw std::logic_error("no process " + name);

@@ -40,6 +40,10 @@ class TestSystem {
   /// text `overrides` merged over it (written to the log folder, passed as --override).
   launch::Process& start_service(const std::string& name, const std::string& executable,
                                  const std::string& shipped_config, const std::string& overrides = "");
+  /// Everything an experiment runs on but the coordinator, with their shipped configs: robot_sim,
+  /// camera_capture, artag_extrinsics, perception, finger_sensing, calibration (its state in the
+  /// log folder) and exploration.
+  void start_experiment_services();
   launch::Process& process(const std::string& name);
   /// Stops one process (SIGTERM, then SIGKILL after `grace`); returns its exit code.
   int stop(const std::string& name, std::chrono::milliseconds grace = std::chrono::seconds(5));
