@@ -2,6 +2,9 @@
 """Table I runs side by side: for each run's reports/table1.json (tools/reality_gap_table1.sh),
 per row the mean and sd over seeds of each seed's average offset, and the largest offset of any
 cube in any seed; then disturbed cubes, collisions and the touch error (touched vs true centroid).
+Offsets are given twice: against the cubes' true centres (world), and against the same centres in
+the arm's own frame (arm: where touch finds them, the paper's measure). They differ by the
+simulated arm's kinematic error, which the summary prints too.
 
   tools/reality_gap_summary.py LABEL=DIR [LABEL=DIR ...]
 """
@@ -17,13 +20,19 @@ def load(directory):
         return json.load(f)
 
 
-def row_stats(report, k):
+def row_stats(report, k, frame):
     means, maxima = [], []
     for run in report.get("runs", []):
         for row in run.get("rows", []):
             if row.get("cubesVerified", row.get("cubes_verified", 0)) == k:
-                means.append(row.get("meanOffsetCm", row.get("mean_offset_cm", 0.0)))
-                maxima.append(row.get("maxOffsetCm", row.get("max_offset_cm", 0.0)))
+                world_mean = row.get("meanOffsetCm", row.get("mean_offset_cm", 0.0))
+                world_max = row.get("maxOffsetCm", row.get("max_offset_cm", 0.0))
+                if frame == "arm":  # reports from before the arm frame: the same numbers
+                    means.append(row.get("mean_offset_arm_cm", world_mean))
+                    maxima.append(row.get("max_offset_arm_cm", world_max))
+                else:
+                    means.append(world_mean)
+                    maxima.append(world_max)
     if not means:
         return None
     mean = sum(means) / len(means)
@@ -36,15 +45,21 @@ def main(argv):
     for arg in argv:
         label, _, directory = arg.partition("=")
         runs.append((label, load(directory)))
-    header = "  k  paper " + "".join("| %-24s" % label for label, _ in runs)
-    print(header)
-    print("           " + "".join("| %-24s" % "mean   sd    max (cm)" for _ in runs))
-    for k in range(6):
-        line = "  %d  %5.2f " % (k, PAPER[k])
-        for _, report in runs:
-            s = row_stats(report, k)
-            line += "| %-24s" % ("%5.2f  %4.2f  %5.2f  (n=%d)" % s if s else "-")
-        print(line)
+    for frame, title in (("world", "against the true centres"), ("arm", "in the arm's frame (the paper's measure)")):
+        print("offsets %s" % title)
+        print("  k  paper " + "".join("| %-24s" % label for label, _ in runs))
+        print("           " + "".join("| %-24s" % "mean   sd    max (cm)" for _ in runs))
+        for k in range(6):
+            line = "  %d  %5.2f " % (k, PAPER[k])
+            for _, report in runs:
+                s = row_stats(report, k, frame)
+                line += "| %-24s" % ("%5.2f  %4.2f  %5.2f  (n=%d)" % s if s else "-")
+            print(line)
+    line = "  arm mm   "
+    for _, report in runs:
+        errors = [r.get("arm_error_mm", 0.0) for r in report.get("runs", [])]
+        line += "| %-24s" % ("%.2f (mean of seeds)" % (sum(errors) / len(errors)) if errors else "-")
+    print(line)
     for name, key, alt in (("disturbed", "objectsDisturbed", "objects_disturbed"), ("collisions", "collisions", "collisions")):
         print("  %-9s" % name + "".join("| %-24s" % report.get(key, report.get(alt, 0)) for _, report in runs))
     line = "  touch mm "
@@ -52,6 +67,12 @@ def main(argv):
         errors = [r.get("touchErrorMmMean", r.get("touch_error_mm_mean")) for r in report.get("runs", [])]
         errors = [e for e in errors if e is not None]
         line += "| %-24s" % ("%.2f (mean of seeds)" % (sum(errors) / len(errors)) if errors else "-")
+    print(line)
+    line = "  touch arm"
+    for _, report in runs:
+        errors = [r.get("touch_error_arm_mm_mean") for r in report.get("runs", [])]
+        errors = [e for e in errors if e is not None]
+        line += "| %-24s" % ("%.2f" % (sum(errors) / len(errors)) if errors else "-")
     print(line)
     line = "  searches "
     for _, report in runs:

@@ -13,7 +13,10 @@
 #   --cubes N    cubes verified per seed (default: the shipped config's 5)
 #   --only SRC   the ablation: cubes_real with one source only (camera, arm, fingers or objects:
 #                the cubes' size tolerance and yaw scatter; none: every source off, cubes_real's
-#                bracket on the ideal simulator), written to DIR/scene.textproto
+#                bracket on the ideal simulator), written to DIR/scene.textproto; or one part of
+#                the camera's errors alone: camera_intrinsics (focal, aspect, principal point),
+#                camera_lens (radial distortion), camera_registration (colour to depth),
+#                camera_depth (the range-growing and the fixed-pattern depth errors), camera_flying
 #   --domain N   DDS domain (default 77, away from the demo's 42)
 # Prints the coordinator's table; DIR/reports/table1.json has every seed's rows.
 set -euo pipefail
@@ -44,13 +47,28 @@ out="${out:-/tmp/reality_gap/${scene}${only:+_only_$only}_${order}_${touch}_${vi
 rm -rf "$out"
 mkdir -p "$out"
 if [ -n "$only" ]; then
-  case "$only" in camera|arm|fingers|objects|none) ;; *) echo "reality_gap_table1: --only must be camera, arm, fingers, objects or none" >&2; exit 2 ;; esac
+  case "$only" in
+    camera|arm|fingers|objects|none|camera_intrinsics|camera_lens|camera_registration|camera_depth|camera_flying) ;;
+    *) echo "reality_gap_table1: --only must be camera, camera_intrinsics, camera_lens, camera_registration, camera_depth, camera_flying, arm, fingers, objects or none" >&2; exit 2 ;;
+  esac
   # cubes_real without the other sources (its tag, camera pose and layout stay).
   python3 - "$root/deploy/scenes/cubes_real.textproto" "$out/scene.textproto" "$only" <<'EOF'
 import re, sys
 src, dst, only = sys.argv[1:]
 text = open(src).read()
 text = text.replace('name: "cubes_real"', 'name: "cubes_real_only_%s"' % only)
+# A part of the camera: the camera block with every other part's magnitudes at zero.
+CAMERA_PARTS = {
+    "camera_intrinsics": ("focal_sigma", "aspect_sigma", "principal_point_sigma_px"),
+    "camera_lens": ("k1", "k2", "k3"),
+    "camera_registration": ("registration_sigma_px",),
+    "camera_depth": ("depth_quadratic_sigma", "pattern_sigma_1m"),
+    "camera_flying": ("flying_pixel_fraction",),
+}
+if only in CAMERA_PARTS:
+    zeros = [f for part, fields in CAMERA_PARTS.items() if part != only for f in fields]
+    text = text.replace("  camera {}\n", "  camera { %s }\n" % " ".join("%s: 0" % f for f in zeros))
+    only = "camera"
 for source in ("camera", "arm", "fingers"):
     if source != only:
         text = text.replace("  %s {}\n" % source, "")

@@ -34,6 +34,12 @@ class FakeLab : public Lab {
   int resets = 0;
   std::vector<std::string> phases;
 
+  // An arm whose kinematics are off by a constant: it reports every position `error` away from
+  // the truth, so touch finds each cube there (the cube's centre in the arm's frame).
+  void set_arm_error(const Vector3& error) {
+    for (auto& o : truth_.objects) o.centroid_arm = o.centroid + error;
+  }
+
   BehaviourReply touch(const BehaviourCall& call) const {
     const GroundTruth::Object* nearest = nullptr;
     for (const auto& o : truth_.objects) {
@@ -41,7 +47,8 @@ class FakeLab : public Lab {
     }
     BehaviourReply r;
     r.status = BehaviourReply::Status::kSucceeded;
-    r.points["centroid"] = nearest->centroid + Vector3(0.0003, -0.0002, 0.0001);  // the fingers' error
+    r.points["centroid"] =
+        nearest->centroid_arm.value_or(nearest->centroid) + Vector3(0.0003, -0.0002, 0.0001);  // the fingers' error
     return r;
   }
 
@@ -127,6 +134,40 @@ TEST(SceneCalibration, TheOffsetFallsAsCubesAreVerified) {
   }
   EXPECT_EQ(lab.behaviour_calls, 5);
   EXPECT_LT(run.touch_error_mm_mean(), 0.5);
+}
+
+TEST(SceneCalibration, AnArmErrorStaysInTheWorldOffsetsAndLeavesTheArmFramesOnesSmall) {
+  FakeLab lab;
+  const Vector3 arm_error(0.004, -0.003, 0.002);  // 5.4 mm
+  lab.set_arm_error(arm_error);
+  const pb::SeedRun run = run_scene_calibration_seed(lab, settings({1}), 1, 0, 1);
+  ASSERT_EQ(run.rows_size(), 6);
+  EXPECT_NEAR(run.arm_error_mm(), 1000.0 * arm_error.norm(), 1e-6);
+  for (int k = 3; k <= 5; ++k) {
+    // Calibrated to touch, vision agrees with the arm and so inherits the arm's error.
+    EXPECT_LT(run.rows(k).mean_offset_arm_cm(), 0.1) << "row " << k;
+    EXPECT_NEAR(run.rows(k).mean_offset_cm(), 100.0 * arm_error.norm(), 0.1) << "row " << k;
+  }
+  EXPECT_LT(run.touch_error_arm_mm_mean(), 0.5);
+  EXPECT_NEAR(run.touch_error_mm_mean(), 1000.0 * arm_error.norm(), 0.5);
+  ASSERT_GT(run.cubes_size(), 0);
+  EXPECT_NEAR(run.cubes(0).arm_x() - run.cubes(0).true_x(), arm_error.x(), 1e-9);
+
+  pb::SceneCalibrationReport report;
+  *report.add_runs() = run;
+  for (const auto& row : aggregate_rows({run})) *report.add_rows() = row;
+  EXPECT_NEAR(report.rows(5).mean_offset_arm_cm(), run.rows(5).mean_offset_arm_cm(), 1e-12);
+  EXPECT_NE(format_table(report).find("arm frame"), std::string::npos);
+}
+
+TEST(SceneCalibration, WithoutAnArmErrorBothFramesAgreeAndTheTableHasNoArmColumns) {
+  FakeLab lab;
+  const pb::SeedRun run = run_scene_calibration_seed(lab, settings({1}), 1, 0, 1);
+  for (const auto& row : run.rows()) EXPECT_DOUBLE_EQ(row.mean_offset_arm_cm(), row.mean_offset_cm());
+  EXPECT_EQ(run.arm_error_mm(), 0.0);
+  pb::SceneCalibrationReport report;
+  *report.add_runs() = run;
+  EXPECT_EQ(format_table(report).find("arm frame"), std::string::npos);
 }
 
 TEST(SceneCalibration, ACubeTheFingersDoNotFindIsSkippedAndAnotherVerified) {

@@ -264,6 +264,12 @@ TEST(ArmTruth, ReportedAndTruePosesAreInverses) {
   EXPECT_LT((back.translation() - reported.translation()).norm(), 1e-12);
   EXPECT_TRUE(back.linear().isApprox(reported.linear(), 1e-12));
   EXPECT_NEAR(t.true_width(t.reported_width(0.05)), 0.05, 1e-12);
+  // A point in the arm's frame is where the reported tool centre sits when the true one is on it,
+  // whatever the tool's rotation.
+  const Isometry3 turned = robot::tool_pose_pointing_down(reported.translation(), 1.4);
+  EXPECT_LT((t.reported_position(t.true_pose(turned).translation()) - reported.translation()).norm(), 1e-12);
+  EXPECT_LT((t.reported_position(truth.translation()) - back.translation()).norm(), 1e-15);
+  EXPECT_EQ(ArmTruth().reported_position(Vector3(0.1, 0.2, 0.3)), Vector3(0.1, 0.2, 0.3)) << "no arm errors";
 }
 
 TEST(ArmTruth, DrawnErrorsHaveTheConfiguredSpread) {

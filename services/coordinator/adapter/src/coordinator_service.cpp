@@ -52,6 +52,7 @@ GroundTruth to_truth(const ids::SimGroundTruth& m) {
     object.handle_center = msgs::to_eigen(o.handle_center());
     object.handle_pixels_visible = o.handle_pixels_visible();
     object.extent = msgs::to_eigen(o.extent());
+    object.centroid_arm = msgs::to_eigen(o.centroid_arm());
     t.objects.push_back(object);
   }
   return t;

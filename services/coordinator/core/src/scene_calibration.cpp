@@ -110,7 +110,7 @@ pb::SeedRun run_scene_calibration_seed(Lab& lab, const pb::SceneCalibrationExper
   // Ground truth judges, and only here: which vision object is which true cube.
   std::vector<TruthCube> truth;
   for (const auto& o : truth_now.objects) {
-    if (o.type == "cube") truth.push_back({o.id, o.centroid});
+    if (o.type == "cube") truth.push_back({o.id, o.centroid, o.centroid_arm.value_or(o.centroid)});
   }
   match_to_truth(vision, truth, X_raw, e.match_distance());
   for (const auto& v : vision) {
@@ -122,11 +122,14 @@ pb::SeedRun run_scene_calibration_seed(Lab& lab, const pb::SceneCalibrationExper
   run.set_cubes_seen_by_vision(static_cast<uint32_t>(vision.size()));
   const auto add_row = [&](uint32_t k, const std::string& update, const Isometry3& X) {
     const Offsets o = offsets(vision, truth, X);
+    const Offsets in_arm = offsets(vision, truth, X, TruthFrame::kArm);
     auto* row = run.add_rows();
     row->set_cubes_verified(k);
     row->set_update(update);
     row->set_mean_offset_cm(100.0 * o.mean);
     row->set_max_offset_cm(100.0 * o.max);
+    row->set_mean_offset_arm_cm(100.0 * in_arm.mean);
+    row->set_max_offset_arm_cm(100.0 * in_arm.max);
     progress(
         "measured", k,
         std::to_string(o.count) + " cubes, mean offset " + std::to_string(100.0 * o.mean) + " cm (" + update + ")");
@@ -145,7 +148,7 @@ pb::SeedRun run_scene_calibration_seed(Lab& lab, const pb::SceneCalibrationExper
   std::vector<bool> touched(vision.size(), false), search_failed(vision.size(), false);
   Isometry3 X_current = X_raw;
   uint32_t verified = 0;
-  double touch_error_sum = 0;
+  double touch_error_sum = 0, touch_error_arm_sum = 0;
   int touch_errors = 0;
   while (verified < e.cubes_to_verify()) {
     const auto next = next_cube_to_verify(estimates_raw, touched, search_failed, random_order, verify_order);
@@ -177,7 +180,9 @@ pb::SeedRun run_scene_calibration_seed(Lab& lab, const pb::SceneCalibrationExper
       for (const Vector3& p : found.contact_points) touched_centroid += 0.25 * p;
     }
     if (v.truth_index >= 0) {
-      touch_error_sum += (touched_centroid - truth[static_cast<size_t>(v.truth_index)].centroid).norm();
+      const TruthCube& t = truth[static_cast<size_t>(v.truth_index)];
+      touch_error_sum += (touched_centroid - t.centroid).norm();
+      touch_error_arm_sum += (touched_centroid - t.centroid_arm).norm();
       ++touch_errors;
     }
     const CalibrationState state =
@@ -211,8 +216,17 @@ pb::SeedRun run_scene_calibration_seed(Lab& lab, const pb::SceneCalibrationExper
     c->set_corrected_y(corrected.y());
     c->set_corrected_z(corrected.z());
     c->set_touched(touched[i]);
+    c->set_arm_x(t.centroid_arm.x());
+    c->set_arm_y(t.centroid_arm.y());
+    c->set_arm_z(t.centroid_arm.z());
   }
-  if (touch_errors) run.set_touch_error_mm_mean(1000.0 * touch_error_sum / touch_errors);
+  if (touch_errors) {
+    run.set_touch_error_mm_mean(1000.0 * touch_error_sum / touch_errors);
+    run.set_touch_error_arm_mm_mean(1000.0 * touch_error_arm_sum / touch_errors);
+  }
+  double arm_error_sum = 0;
+  for (const TruthCube& t : truth) arm_error_sum += (t.centroid_arm - t.centroid).norm();
+  if (!truth.empty()) run.set_arm_error_mm(1000.0 * arm_error_sum / static_cast<double>(truth.size()));
   run.set_wall_time_s(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   return run;
 }

@@ -40,12 +40,13 @@ void match_to_truth(std::vector<VisionCube>& vision, const std::vector<TruthCube
 }
 
 Offsets offsets(const std::vector<VisionCube>& vision, const std::vector<TruthCube>& truth,
-                const Isometry3& X_BaseCamera) {
+                const Isometry3& X_BaseCamera, TruthFrame frame) {
   Offsets o;
   double sum = 0.0;
   for (const auto& v : vision) {
     if (v.truth_index < 0) continue;
-    const double d = (X_BaseCamera * v.p_camera - truth[static_cast<size_t>(v.truth_index)].centroid).norm();
+    const TruthCube& t = truth[static_cast<size_t>(v.truth_index)];
+    const double d = (X_BaseCamera * v.p_camera - (frame == TruthFrame::kArm ? t.centroid_arm : t.centroid)).norm();
     sum += d;
     o.max = std::max(o.max, d);
     ++o.count;
@@ -71,29 +72,39 @@ std::vector<pb::TableRow> aggregate_rows(const std::vector<pb::SeedRun>& runs) {
   for (const auto& run : runs) {
     for (const auto& row : run.rows()) max_k = std::max(max_k, row.cubes_verified());
   }
-  std::vector<pb::TableRow> rows;
-  for (uint32_t k = 0; k <= max_k; ++k) {
-    std::vector<double> values;
-    std::string update;
-    for (const auto& run : runs) {
-      for (const auto& row : run.rows()) {
-        if (row.cubes_verified() != k) continue;
-        values.push_back(row.mean_offset_cm());
-        if (update.empty()) update = row.update();
-      }
-    }
-    if (values.empty()) continue;
+  // Mean and sample standard deviation over seeds.
+  const auto mean_sd = [](const std::vector<double>& values) {
     double mean = 0;
     for (double v : values) mean += v;
     mean /= static_cast<double>(values.size());
     double var = 0;
     for (double v : values) var += (v - mean) * (v - mean);
     const double sd = values.size() > 1 ? std::sqrt(var / static_cast<double>(values.size() - 1)) : 0.0;
+    return std::pair{mean, sd};
+  };
+  std::vector<pb::TableRow> rows;
+  for (uint32_t k = 0; k <= max_k; ++k) {
+    std::vector<double> values, values_arm;
+    std::string update;
+    for (const auto& run : runs) {
+      for (const auto& row : run.rows()) {
+        if (row.cubes_verified() != k) continue;
+        values.push_back(row.mean_offset_cm());
+        // A report from before the arm-frame offsets: its world offset is the arm-frame one.
+        values_arm.push_back(row.has_mean_offset_arm_cm() ? row.mean_offset_arm_cm() : row.mean_offset_cm());
+        if (update.empty()) update = row.update();
+      }
+    }
+    if (values.empty()) continue;
+    const auto [mean, sd] = mean_sd(values);
+    const auto [mean_arm, sd_arm] = mean_sd(values_arm);
     pb::TableRow row;
     row.set_cubes_verified(k);
     row.set_update(update);
     row.set_mean_offset_cm(mean);
     row.set_sd_offset_cm(sd);
+    row.set_mean_offset_arm_cm(mean_arm);
+    row.set_sd_offset_arm_cm(sd_arm);
     row.set_seeds(static_cast<uint32_t>(values.size()));
     if (k < paper_table1().size()) row.set_paper_offset_cm(paper_table1()[k]);
     rows.push_back(row);
@@ -110,7 +121,13 @@ std::string format_table(const pb::SceneCalibrationReport& report) {
     for (uint32_t seed : report.failed_seeds()) out << " " << seed;
   }
   out << "; scene " << report.scene() << ")\n";
-  out << "  cubes  update                  mean offset (cm)   sd (cm)   paper (cm)\n";
+  // With a simulated arm error, the offsets in the arm's own frame (the paper's measure) get
+  // columns of their own; without one they are the same numbers.
+  double arm_error_mm = 0;
+  for (const auto& run : report.runs()) arm_error_mm = std::max(arm_error_mm, run.arm_error_mm());
+  const bool arm_columns = arm_error_mm > 0.05;
+  out << "  cubes  update                  mean offset (cm)   sd (cm)   paper (cm)"
+      << (arm_columns ? "   arm frame: mean   sd (cm)" : "") << "\n";
   for (const auto& row : report.rows()) {
     out << "  " << std::setw(5) << row.cubes_verified() << "  " << std::left << std::setw(22) << row.update()
         << std::right << std::fixed << std::setprecision(2) << std::setw(12) << row.mean_offset_cm() << std::setw(13)
@@ -119,7 +136,13 @@ std::string format_table(const pb::SceneCalibrationReport& report) {
       out << row.paper_offset_cm();
     else
       out << "-";
+    if (arm_columns) out << std::setw(18) << row.mean_offset_arm_cm() << std::setw(8) << row.sd_offset_arm_cm();
     out << "\n";
+  }
+  if (arm_columns) {
+    out << "  arm frame: against each cube's centre where the arm measures it (the simulated arm's own error at the "
+           "cubes: up to "
+        << std::setprecision(1) << arm_error_mm << " mm, mean per seed)\n";
   }
   out << "  objects disturbed: " << report.objects_disturbed() << ", collisions: " << report.collisions()
       << ", wall time per seed (median): " << std::setprecision(1) << report.wall_time_per_seed_s_median() << " s\n";

@@ -327,6 +327,7 @@ struct SimService::Impl {
       object.handle_pixels_visible(handle_pixels[i]);
       const auto [lo, hi] = o.mesh->bounds();
       object.extent(msgs::to_vector3(Vector3((hi - lo).cast<double>())));
+      object.centroid_arm(msgs::to_point(world.arm_truth.reported_position(o.centroid_in_base())));
       truth.objects().push_back(object);
     }
     truth.camera_pose(msgs::to_pose(world.X_BaseCamera));

@@ -201,12 +201,16 @@ Isometry3 ArmTruth::true_pose(const Isometry3& reported) const {
 
 Isometry3 ArmTruth::reported_pose(const Isometry3& truth) const {
   if (!enabled) return truth;
-  // p_true = p + offset + G (p - ref)  =>  (I + G) p = p_true - offset + G ref.
   Isometry3 reported = truth;
-  reported.translation() =
-      (Eigen::Matrix3d::Identity() + gradient).lu().solve(truth.translation() - offset + gradient * reference);
+  reported.translation() = reported_position(truth.translation());
   reported.linear() = rotation.transpose() * truth.linear();
   return reported;
+}
+
+Vector3 ArmTruth::reported_position(const Vector3& truth) const {
+  if (!enabled) return truth;
+  // p_true = p + offset + G (p - ref)  =>  (I + G) p = p_true - offset + G ref.
+  return (Eigen::Matrix3d::Identity() + gradient).lu().solve(truth - offset + gradient * reference);
 }
 
 FingerTruth FingerTruth::draw(const pb::FingerErrors* config, int sensors, uint32_t seed) {

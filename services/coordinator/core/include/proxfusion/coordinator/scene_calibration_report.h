@@ -14,7 +14,8 @@ namespace proxfusion::coordinator {
 
 struct TruthCube {
   std::string id;
-  Vector3 centroid = Vector3::Zero();  ///< base frame
+  Vector3 centroid = Vector3::Zero();      ///< base frame
+  Vector3 centroid_arm = Vector3::Zero();  ///< the same point in the arm's own frame (GroundTruth)
 };
 
 struct VisionCube {
@@ -31,6 +32,12 @@ struct VisionCube {
 void match_to_truth(std::vector<VisionCube>& vision, const std::vector<TruthCube>& truth, const Isometry3& X_BaseCamera,
                     double max_distance);
 
+/// Which truth an offset is measured against. kWorld: the cube's true centre. kArm: the same
+/// centre in the arm's own frame, where touch finds it and where a robot acting on vision must
+/// send its tool; the paper's "actual centroid relative to the robot" is this one. The two differ
+/// only by the arm's kinematic error, which no camera calibration can remove.
+enum class TruthFrame { kWorld, kArm };
+
 /// Mean and largest distance (m) from X_BaseCamera * p_camera to the matched true centroids.
 struct Offsets {
   double mean = 0.0;
@@ -38,7 +45,7 @@ struct Offsets {
   size_t count = 0;
 };
 Offsets offsets(const std::vector<VisionCube>& vision, const std::vector<TruthCube>& truth,
-                const Isometry3& X_BaseCamera);
+                const Isometry3& X_BaseCamera, TruthFrame frame = TruthFrame::kWorld);
 
 /// Rows over seeds: for each k, mean and sd of the seeds' mean offsets (cm). The paper's figures
 /// are attached for comparison.
