@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <random>
 
 #include "exploration.pb.h"
@@ -73,6 +74,46 @@ TEST(FindObjectCentroid, StartsWithTheFingersDownBesideACubeWithoutSweepingIt) {
                                      << sim.world().objects[i].displacement();
     }
     EXPECT_EQ(sim.collisions(), 0u) << "going for cube " << other;
+  }
+}
+
+// Cubes that are not what the behaviour is told (issue 14): it is always told 2.5 cm and yaw 0.
+// Another edge length moves where the pads touch, not the centre they bracket (the opposite
+// contacts of a squeeze are symmetric about it). A yaw puts the first contacts on an edge near a
+// corner instead of a face, which the behaviour does not model; the centre must still hold to
+// the 2 mm of the nominal cubes, and nothing may be pushed.
+TEST(FindObjectCentroid, ACubeOfAnotherSizeOrYawThanItWasToldIsCentredWithoutBeingPushed) {
+  // Measured on seed 1 (4 cubes each, 2026-12-18), worst centre error in the table plane:
+  // 2.2 cm at +-10 deg 0.55 mm, 2.8 cm at +-10 deg 0.40 mm. Each alone (7 cubes): 2.2 cm 0.38 mm,
+  // 2.8 cm 0.28 mm, +-5 deg 0.27 mm, +-10 deg 0.54 mm.
+  for (const double edge : {0.022, 0.028}) {
+    const double yaw = 0.175;  // rad: each cube's yaw within +-10 deg
+    sim::MeshCache meshes;
+    sim::SceneFile file = sim::load_scene_file(std::string(PROXFUSION_SOURCE_DIR) + "/deploy/scenes/cubes.textproto");
+    auto* layout = file.scene->mutable_random_layout(0);
+    auto* box = layout->mutable_template_object()->mutable_box();
+    box->set_size_x(edge);
+    box->set_size_y(edge);
+    box->set_size_z(edge);
+    layout->set_yaw_min(-yaw);
+    layout->set_yaw_max(yaw);
+    sim::Simulation sim(sim::build_world(file, 1, meshes), 0);
+    testing::SimHand hand(sim);
+    double worst = 0;
+    for (size_t i = 0; i < 4; ++i) {
+      const Vector3 truth = sim.world().objects[i].centroid_in_base();
+      const Vector3 estimate = truth + Vector3(0.012, -0.008, 0.004);  // vision, off by 1.5 cm
+      const CentroidResult result = find_object_centroid(hand, estimate, 0.025, parameters(sim.world()));
+      ASSERT_TRUE(result.found) << "edge " << edge << " cube " << i << ": " << result.message;
+      const double error = (result.centroid - truth).head<2>().norm();
+      worst = std::max(worst, error);
+      EXPECT_LT(error, 0.002) << "edge " << edge << " cube " << i;
+      EXPECT_LT(std::abs(result.centroid.z() - truth.z()), 0.003) << "edge " << edge << " cube " << i;
+      EXPECT_FALSE(sim.disturbed(i)) << "edge " << edge << " cube " << i << " moved "
+                                     << sim.world().objects[i].displacement();
+    }
+    EXPECT_EQ(sim.collisions(), 0u);
+    std::printf("edge %.1f cm, yaw within +-10 deg: worst centre error %.2f mm\n", 100 * edge, 1000 * worst);
   }
 }
 
