@@ -270,6 +270,13 @@ TEST(ArmTruth, ReportedAndTruePosesAreInverses) {
   EXPECT_LT((t.reported_position(t.true_pose(turned).translation()) - reported.translation()).norm(), 1e-12);
   EXPECT_LT((t.reported_position(truth.translation()) - back.translation()).norm(), 1e-15);
   EXPECT_EQ(ArmTruth().reported_position(Vector3(0.1, 0.2, 0.3)), Vector3(0.1, 0.2, 0.3)) << "no arm errors";
+  // The fingertips 10 cm below the tool: where the arm says they are when they truly are at a
+  // point is where the reported pose puts them.
+  const Vector3 tip_in_tool(0, 0, 0.1);  // +z_tool points down for this pose
+  const Vector3 true_tip = truth * tip_in_tool;
+  const Vector3 lever = reported.linear() * tip_in_tool;
+  EXPECT_LT((t.reported_point(true_tip, lever) - reported * tip_in_tool).norm(), 1e-12);
+  EXPECT_GT((t.reported_point(true_tip, lever) - t.reported_position(true_tip)).norm(), 1e-5) << "the lever turns";
 }
 
 TEST(ArmTruth, DrawnErrorsHaveTheConfiguredSpread) {

@@ -146,6 +146,7 @@ pb::SeedRun run_scene_calibration_seed(Lab& lab, const pb::SceneCalibrationExper
   std::vector<Vector3> estimates_raw;  // base frame through the raw extrinsics: good enough to spread
   for (const auto& v : vision) estimates_raw.push_back(X_raw * v.p_camera);
   std::vector<bool> touched(vision.size(), false), search_failed(vision.size(), false);
+  std::vector<Vector3> touched_centroids(vision.size(), Vector3::Zero());
   Isometry3 X_current = X_raw;
   uint32_t verified = 0;
   double touch_error_sum = 0, touch_error_arm_sum = 0;
@@ -189,6 +190,7 @@ pb::SeedRun run_scene_calibration_seed(Lab& lab, const pb::SceneCalibrationExper
         lab.add_calibration_pair("track_" + std::to_string(v.track_id), v.p_camera, touched_centroid);
     ++verified;
     touched[*next] = true;
+    touched_centroids[*next] = touched_centroid;
     // The corrected extrinsics as the calibration service published them.
     X_current = state.X_BaseCamera_corrected;
     add_row(verified, update_name(state.update), X_current);
@@ -219,6 +221,11 @@ pb::SeedRun run_scene_calibration_seed(Lab& lab, const pb::SceneCalibrationExper
     c->set_arm_x(t.centroid_arm.x());
     c->set_arm_y(t.centroid_arm.y());
     c->set_arm_z(t.centroid_arm.z());
+    if (touched[i]) {
+      c->set_touched_x(touched_centroids[i].x());
+      c->set_touched_y(touched_centroids[i].y());
+      c->set_touched_z(touched_centroids[i].z());
+    }
   }
   if (touch_errors) {
     run.set_touch_error_mm_mean(1000.0 * touch_error_sum / touch_errors);

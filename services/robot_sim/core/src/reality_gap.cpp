@@ -207,6 +207,12 @@ Isometry3 ArmTruth::reported_pose(const Isometry3& truth) const {
   return reported;
 }
 
+Vector3 ArmTruth::reported_point(const Vector3& truth, const Vector3& lever) const {
+  if (!enabled) return truth;
+  // The true hand point is the true tool centre plus the lever turned by the rotation error.
+  return reported_position(truth - rotation * lever) + lever;
+}
+
 Vector3 ArmTruth::reported_position(const Vector3& truth) const {
   if (!enabled) return truth;
   // p_true = p + offset + G (p - ref)  =>  (I + G) p = p_true - offset + G ref.

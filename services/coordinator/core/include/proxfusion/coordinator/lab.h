@@ -40,8 +40,8 @@ struct GroundTruth {
     Vector3 handle_center = Vector3::Zero();  ///< base frame
     uint32_t handle_pixels_visible = 0;       ///< camera pixels on the handle (objects only, no robot)
     Vector3 extent = Vector3::Zero();         ///< m, the shape's axis-aligned size in its own frame
-    /// The centroid in the arm's own frame: where the arm reports its tool centre when that truly
-    /// is on the centroid. It differs from `centroid` by the simulated arm's kinematic error; unset
+    /// The centroid in the arm's own frame: where the arm reports the point between its fingertips
+    /// when that truly is on the centroid. It differs from `centroid` by the simulated arm's kinematic error; unset
     /// means the same as `centroid`.
     std::optional<Vector3> centroid_arm = std::nullopt;
   };

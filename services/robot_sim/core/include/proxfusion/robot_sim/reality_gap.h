@@ -82,10 +82,15 @@ struct ArmTruth {
   Isometry3 true_pose(const Isometry3& reported) const;
   /// What the arm reports when the tool truly is at `truth` (the inverse of true_pose).
   Isometry3 reported_pose(const Isometry3& truth) const;
-  /// A point in the arm's own frame: the tool centre's reported position when it truly is at
-  /// `truth` (base frame, m). The position part of reported_pose, which the tool's rotation does
-  /// not change. This is what touch measures, and what a robot acting on vision must hit.
+  /// The tool centre's reported position when it truly is at `truth` (base frame, m): the
+  /// position part of reported_pose, which the tool's rotation does not change.
   Vector3 reported_position(const Vector3& truth) const;
+  /// A point in the arm's own frame: where the arm reports a point of the hand `lever` from the
+  /// tool centre (base axes, as the arm reports its orientation; the fingertips of a tool
+  /// pointing down: (0, 0, -finger_length)) when that point truly is at `truth`. The rotation
+  /// error turns the lever, so it moves points away from the tool centre. This is what touch
+  /// measures, and what a robot acting on vision must hit.
+  Vector3 reported_point(const Vector3& truth, const Vector3& lever) const;
   double true_width(double reported) const { return (reported - width_offset) / (1.0 + width_scale); }
   double reported_width(double truth) const { return truth * (1.0 + width_scale) + width_offset; }
 };
