@@ -154,7 +154,9 @@ TEST(SceneCalibration, AnArmErrorStaysInTheWorldOffsetsAndLeavesTheArmFramesOnes
   EXPECT_NEAR(run.cubes(0).arm_x() - run.cubes(0).true_x(), arm_error.x(), 1e-9);
   for (const auto& c : run.cubes()) {
     ASSERT_EQ(c.has_touched_x(), c.touched()) << c.id();
-    if (c.touched()) EXPECT_NEAR(c.touched_x() - c.arm_x(), 0.0003, 1e-9) << "the fake fingers' error, " << c.id();
+    if (c.touched()) {
+      EXPECT_NEAR(c.touched_x() - c.arm_x(), 0.0003, 1e-9) << "the fake fingers' error, " << c.id();
+    }
   }
 
   pb::SceneCalibrationReport report;
