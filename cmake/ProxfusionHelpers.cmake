@@ -20,6 +20,7 @@ if(PROXFUSION_WARNINGS_AS_ERRORS)
 endif()
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
+set(PROXFUSION_TEST_TIMEOUT_SCALE 1 CACHE STRING "Factor on every test's ctest timeout (sanitizer builds)")
 
 function(proxfusion_add_library name)
   cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC_LINK;PRIVATE_LINK;PUBLIC_INCLUDE" ${ARGN})
@@ -54,6 +55,8 @@ function(proxfusion_add_test name)
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 120)
   endif()
+  # Instrumented builds (tools/sanitize.sh) run several times slower: their ctest timeouts scale.
+  math(EXPR ARG_TIMEOUT "${ARG_TIMEOUT} * ${PROXFUSION_TEST_TIMEOUT_SCALE}")
   add_test(NAME ${name} COMMAND ${name})
   set_tests_properties(${name} PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}"
     ENVIRONMENT "PROXFUSION_SOURCE_DIR=${PROXFUSION_SOURCE_DIR};PROXFUSION_BIN_DIR=${CMAKE_BINARY_DIR}/bin")

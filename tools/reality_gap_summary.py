@@ -47,43 +47,43 @@ def main(argv):
         runs.append((label, load(directory)))
     for frame, title in (("world", "against the true centres"), ("arm", "in the arm's frame (the paper's measure)")):
         print("offsets %s" % title)
-        print("  k  paper " + "".join("| %-24s" % label for label, _ in runs))
-        print("           " + "".join("| %-24s" % "mean   sd    max (cm)" for _ in runs))
+        print("  k  paper " + "".join("| %-26s" % label for label, _ in runs))
+        print("           " + "".join("| %-26s" % "mean   sd    max (cm)" for _ in runs))
         for k in range(6):
             line = "  %d  %5.2f " % (k, PAPER[k])
             for _, report in runs:
                 s = row_stats(report, k, frame)
-                line += "| %-24s" % ("%5.2f  %4.2f  %5.2f  (n=%d)" % s if s else "-")
+                line += "| %-26s" % ("%5.2f  %4.2f  %5.2f  (n=%d)" % s if s else "-")
             print(line)
     line = "  arm mm   "
     for _, report in runs:
         errors = [r.get("arm_error_mm", 0.0) for r in report.get("runs", [])]
-        line += "| %-24s" % ("%.2f (mean of seeds)" % (sum(errors) / len(errors)) if errors else "-")
+        line += "| %-26s" % ("%.2f (mean of seeds)" % (sum(errors) / len(errors)) if errors else "-")
     print(line)
     for name, key, alt in (("disturbed", "objectsDisturbed", "objects_disturbed"), ("collisions", "collisions", "collisions")):
-        print("  %-9s" % name + "".join("| %-24s" % report.get(key, report.get(alt, 0)) for _, report in runs))
+        print("  %-9s" % name + "".join("| %-26s" % report.get(key, report.get(alt, 0)) for _, report in runs))
     line = "  touch mm "
     for _, report in runs:
         errors = [r.get("touchErrorMmMean", r.get("touch_error_mm_mean")) for r in report.get("runs", [])]
         errors = [e for e in errors if e is not None]
-        line += "| %-24s" % ("%.2f (mean of seeds)" % (sum(errors) / len(errors)) if errors else "-")
+        line += "| %-26s" % ("%.2f (mean of seeds)" % (sum(errors) / len(errors)) if errors else "-")
     print(line)
     line = "  touch arm"
     for _, report in runs:
         errors = [r.get("touch_error_arm_mm_mean") for r in report.get("runs", [])]
         errors = [e for e in errors if e is not None]
-        line += "| %-24s" % ("%.2f" % (sum(errors) / len(errors)) if errors else "-")
+        line += "| %-26s" % ("%.2f" % (sum(errors) / len(errors)) if errors else "-")
     print(line)
     line = "  searches "
     for _, report in runs:
         failed = sum(r.get("searchesFailed", r.get("searches_failed", 0)) for r in report.get("runs", []))
         seen = sum(r.get("cubesSeenByVision", r.get("cubes_seen_by_vision", 0)) for r in report.get("runs", []))
         inscene = sum(r.get("cubesInScene", r.get("cubes_in_scene", 0)) for r in report.get("runs", []))
-        line += "| %-24s" % ("%d failed; seen %d/%d" % (failed, seen, inscene))
+        line += "| %-26s" % ("%d failed; seen %d/%d" % (failed, seen, inscene))
     print(line)
     line = "  seeds    "
     for _, report in runs:
-        line += "| %-24s" % ("%s done, failed %s" % (report.get("seeds_completed", report.get("seedsCompleted", 0)), report.get("failed_seeds", report.get("failedSeeds", []))))
+        line += "| %-26s" % ("%s done, failed %s" % (report.get("seeds_completed", report.get("seedsCompleted", 0)), report.get("failed_seeds", report.get("failedSeeds", []))))
     print(line)
 
 

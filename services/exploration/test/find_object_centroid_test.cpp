@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <random>
 
 #include "exploration.pb.h"
@@ -84,8 +85,9 @@ TEST(FindObjectCentroid, StartsWithTheFingersDownBesideACubeWithoutSweepingIt) {
 // the 2 mm of the nominal cubes, and nothing may be pushed.
 TEST(FindObjectCentroid, ACubeOfAnotherSizeOrYawThanItWasToldIsCentredWithoutBeingPushed) {
   // Measured on seed 1 (4 cubes each, 2026-12-18), worst centre error in the table plane:
-  // 2.2 cm at +-10 deg 0.55 mm, 2.8 cm at +-10 deg 0.40 mm. Each alone (7 cubes): 2.2 cm 0.38 mm,
-  // 2.8 cm 0.28 mm, +-5 deg 0.27 mm, +-10 deg 0.54 mm.
+  // 2.2 cm at +-10 deg 0.16 mm, 2.8 cm at +-10 deg 0.49 mm (before the centre came from the
+  // grasp: 0.55 and 0.40 mm; each alone, 7 cubes: 2.2 cm 0.38, 2.8 cm 0.28, +-5 deg 0.27,
+  // +-10 deg 0.54 mm).
   for (const double edge : {0.022, 0.028}) {
     const double yaw = 0.175;  // rad: each cube's yaw within +-10 deg
     sim::MeshCache meshes;
@@ -188,6 +190,49 @@ TEST(FindObjectCentroidBehaviour, RunsThroughTheRegistryAndNamesItsResults) {
   EXPECT_LT((outcome.points.at("centroid") - truth).norm(), 0.003);
   EXPECT_EQ(outcome.contact_points.size(), 4u);
   EXPECT_EQ(outcome.values.count("table_height"), 1u);
+}
+
+}  // namespace
+}  // namespace proxfusion::exploration
+
+namespace proxfusion::exploration {
+namespace {
+
+// Under the reality gap (cubes_real: the arm's kinematic error, the fingers' drift, cross-talk and
+// incidence law, cubes of +-0.5 mm and +-2 deg): how far find_object_centroid's centre is from
+// the cube's centre in the arm's own frame (where the arm reports the point between its
+// fingertips when that truly is on the centre). Prints per seed; run by hand:
+//   exploration_core_test --gtest_also_run_disabled_tests --gtest_filter='*RealityGap*'
+TEST(FindObjectCentroid, DISABLED_RealityGapCentreErrorInTheArmsFrame) {
+  const int seeds = std::getenv("PROXFUSION_SEEDS") ? std::atoi(std::getenv("PROXFUSION_SEEDS")) : 5;
+  for (uint32_t seed = 1; seed <= static_cast<uint32_t>(seeds); ++seed) {
+    sim::MeshCache meshes;
+    const sim::SceneFile file =
+        sim::load_scene_file(std::string(PROXFUSION_SOURCE_DIR) + "/deploy/scenes/cubes_real.textproto");
+    sim::Simulation sim(sim::build_world(file, seed, meshes), 0);
+    testing::SimHand hand(sim);
+    const Vector3 lever(0, 0, -sim.world().robot.gripper.finger_length);
+    for (size_t i = 0; i < sim.world().objects.size(); ++i) {
+      const Vector3 truth = sim.world().objects[i].centroid_in_base();
+      const Vector3 in_arm = sim.world().arm_truth.reported_point(truth, lever);
+      const CentroidResult result =
+          find_object_centroid(hand, in_arm + Vector3(0.012, -0.008, 0.004), 0.025, parameters(sim.world()));
+      if (!result.found) {
+        std::printf("seed %u cube %zu: not found: %s\n", seed, i, result.message.c_str());
+        continue;
+      }
+      const Vector3 e = 1000.0 * (result.centroid - in_arm);
+      Vector3 com = Vector3::Zero();
+      for (const Vector3& p : result.contact_points) com += 0.25 * p;
+      if (std::getenv("PROXFUSION_PRINT_CONTACTS")) {
+        for (const Vector3& p : result.contact_points) std::printf("   P %.4f %.4f %.4f\n", p.x(), p.y(), p.z());
+        std::printf("   truth %.4f %.4f %.4f\n", in_arm.x(), in_arm.y(), in_arm.z());
+      }
+      const Vector3 ec = 1000.0 * (com - in_arm);
+      std::printf("seed %u cube %zu: error (mm) %5.2f (%5.2f %5.2f %5.2f)  COM(P0-P3) %5.2f  disturbed %d\n", seed, i,
+                  e.norm(), e.x(), e.y(), e.z(), ec.head<2>().norm(), sim.disturbed(i) ? 1 : 0);
+    }
+  }
 }
 
 }  // namespace

@@ -322,6 +322,15 @@ CentroidResult find_object_centroid(Hand& hand, const Vector3& estimate, double 
       const FingerReading grasp = hand.fingers();
       const Vector3 P0 = grasp.valid[kLeftInner] ? grasp.point(kLeftInner) : grasp.S[kLeftInner].translation();
       const Vector3 P1 = grasp.valid[kRightInner] ? grasp.point(kRightInner) : grasp.S[kRightInner].translation();
+      // The centre along u from the grasp, not from the balance at 4 cm: there both sensors are
+      // far down Equation 1's curve, where a base value that drifted, or a sensor that reads a
+      // little long, moves its distance by millimetres (measured under the reality gap's drift:
+      // up to 6 mm by the end of a seed). Closed, one pad touches its face and the other sensor
+      // sees the opposite face from a millimetre or two, where the same errors are a few
+      // hundredths of that. A grasp that ends far from both faces (no valid sensor) keeps the
+      // balance's centre.
+      const double u_grasp = 0.5 * (m.to_frame(P0).x() + m.to_frame(P1).x());
+      if (std::abs(u_grasp - u_centre) < half_free) u_centre = u_grasp;
 
       hand.report("edges_y", result.attempts);
       m.gripper(size + 2.0 * p.edge_gap, false, 0.02);
@@ -338,8 +347,10 @@ CentroidResult find_object_centroid(Hand& hand, const Vector3& estimate, double 
         for (int k = 0; k < 100 && !clear(hand.fingers()); ++k)
           m.go(m.u(), m.v() + direction * p.edge_step, m.tip_z(), p.slow_speed);
         const FingerReading at = hand.fingers();
+        // A Vector3, not the Eigen expression make_pair would deduce: that would refer to `at`,
+        // gone when the lambda returns.
         return std::make_pair(m.v() - direction * 0.5 * p.edge_step,
-                              0.5 * (at.S[kLeftInner].translation() + at.S[kRightInner].translation()));
+                              Vector3(0.5 * (at.S[kLeftInner].translation() + at.S[kRightInner].translation())));
       };
       const auto [v_plus, P2] = find_edge(+1.0);
       m.go(m.u(), v_plus - size, m.tip_z(), p.slow_speed);  // back across the cube

@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# The whole test suite under AddressSanitizer (with LeakSanitizer) and UndefinedBehaviorSanitizer:
+# the project built with gcc's -fsanitize=address,undefined in a build of its own ($SANITIZE_DIR,
+# default build-sanitize), then every ctest but the container test (its images hold the release
+# binaries) and the fuzz smoke runs (tools/fuzz.sh has its own sanitized build). Any report fails
+# the test it happens in: UBSan does not recover, ASan stops at the first error, and a leak at
+# exit is an error. The services the integration tests start are the sanitized binaries too.
+# Third-party libraries (Fast DDS, PCL, OpenCV, protobuf) are Debian's, not instrumented: ASan
+# still sees their reads and writes of memory the project allocated, but not their own bugs.
+# Suppressions, each with its reason: tools/sanitize/lsan.supp (leaks at exit inside third-party
+# singletons). Timeouts: ctest's are scaled by PROXFUSION_TEST_TIMEOUT_SCALE (3).
+#   tools/sanitize.sh [CTEST ARGS...]   build and run (e.g. -R coordinator to run a few)
+#   tools/sanitize.sh --build-only
+# Exit: ctest's (0 when every test passed).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root="$(pwd)"
+SANITIZE_DIR="${SANITIZE_DIR:-build-sanitize}"
+build_only=0
+if [ "${1:-}" = "--build-only" ]; then build_only=1; shift; fi
+
+if [ ! -f "$SANITIZE_DIR/CMakeCache.txt" ]; then
+  generator=()
+  if command -v ninja >/dev/null 2>&1; then generator=(-G Ninja); fi
+  # -O1: several times faster than -O0 under ASan, and still every check. Benchmarks are not
+  # tests; leaving them out saves a third of the build.
+  flags="-O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined"
+  cmake -S . -B "$SANITIZE_DIR" "${generator[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    "-DCMAKE_C_FLAGS=$flags" "-DCMAKE_CXX_FLAGS=$flags" \
+    "-DCMAKE_EXE_LINKER_FLAGS=-fsanitize=address,undefined" \
+    "-DCMAKE_SHARED_LINKER_FLAGS=-fsanitize=address,undefined" \
+    -DPROXFUSION_BUILD_BENCHMARKS=OFF -DPROXFUSION_TEST_TIMEOUT_SCALE=3 >"$SANITIZE_DIR.configure.log" 2>&1 ||
+    { cat "$SANITIZE_DIR.configure.log"; exit 1; }
+fi
+cmake --build "$SANITIZE_DIR" --parallel "$(nproc)"
+[ "$build_only" = 1 ] && exit 0
+
+# detect_leaks: LeakSanitizer at each process's exit. abort_on_error: a core-like exit the
+# launcher and the tests see as a crash. Fast DDS's threads outlive main() in some exits;
+# fast_unwind keeps the leak reports' stacks cheap.
+export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=0:check_initialization_order=1"
+export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+export LSAN_OPTIONS="suppressions=$root/tools/sanitize/lsan.supp:print_suppressions=0"
+ctest --test-dir "$SANITIZE_DIR" --output-on-failure --parallel "$(nproc)" -LE 'container|fuzz' "$@"
