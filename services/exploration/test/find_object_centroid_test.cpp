@@ -198,6 +198,28 @@ TEST(FindObjectCentroidBehaviour, RunsThroughTheRegistryAndNamesItsResults) {
 namespace proxfusion::exploration {
 namespace {
 
+// cubes_real seed 2: the fingers' base values drift apart during the seed, so by the third cube
+// the two inner sensors' balance at 4 cm sat 4-6 mm off the centre (measured before the centre
+// came from the grasp: 1.0, 1.6, 4.1, 5.6, 5.0 mm on cubes 0-4). From the grasp: 0.6-0.8 mm. The
+// truth is the cube's centre in the arm's own frame (the arm's kinematic error is not the
+// behaviour's to remove).
+TEST(FindObjectCentroid, UnderFingerDriftTheCentreComesFromTheGraspNotTheBalance) {
+  sim::MeshCache meshes;
+  const sim::SceneFile file =
+      sim::load_scene_file(std::string(PROXFUSION_SOURCE_DIR) + "/deploy/scenes/cubes_real.textproto");
+  sim::Simulation sim(sim::build_world(file, 2, meshes), 0);
+  testing::SimHand hand(sim);
+  const Vector3 lever(0, 0, -sim.world().robot.gripper.finger_length);
+  for (size_t i = 0; i < 5; ++i) {
+    const Vector3 in_arm = sim.world().arm_truth.reported_point(sim.world().objects[i].centroid_in_base(), lever);
+    const CentroidResult result =
+        find_object_centroid(hand, in_arm + Vector3(0.012, -0.008, 0.004), 0.025, parameters(sim.world()));
+    ASSERT_TRUE(result.found) << "cube " << i << ": " << result.message;
+    EXPECT_LT((result.centroid - in_arm).norm(), 0.0015) << "cube " << i;
+    EXPECT_FALSE(sim.disturbed(i)) << "cube " << i;
+  }
+}
+
 // Under the reality gap (cubes_real: the arm's kinematic error, the fingers' drift, cross-talk and
 // incidence law, cubes of +-0.5 mm and +-2 deg): how far find_object_centroid's centre is from
 // the cube's centre in the arm's own frame (where the arm reports the point between its
