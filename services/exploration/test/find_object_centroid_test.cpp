@@ -225,13 +225,18 @@ TEST(FindObjectCentroid, UnderFingerDriftTheCentreComesFromTheGraspNotTheBalance
 // the cube's centre in the arm's own frame (where the arm reports the point between its
 // fingertips when that truly is on the centre). Prints per seed; run by hand:
 //   exploration_core_test --gtest_also_run_disabled_tests --gtest_filter='*RealityGap*'
+// PROXFUSION_SEEDS (5) sets the seeds; PROXFUSION_PRINT_CONTACTS=1 prints P0-P3.
 TEST(FindObjectCentroid, DISABLED_RealityGapCentreErrorInTheArmsFrame) {
   const int seeds = std::getenv("PROXFUSION_SEEDS") ? std::atoi(std::getenv("PROXFUSION_SEEDS")) : 5;
   for (uint32_t seed = 1; seed <= static_cast<uint32_t>(seeds); ++seed) {
     sim::MeshCache meshes;
     const sim::SceneFile file =
         sim::load_scene_file(std::string(PROXFUSION_SOURCE_DIR) + "/deploy/scenes/cubes_real.textproto");
-    sim::Simulation sim(sim::build_world(file, seed, meshes), 0);
+    sim::World world = sim::build_world(file, seed, meshes);
+    // PROXFUSION_NO_DRIFT=1: the same seed without the fingers' base-value drift.
+    if (std::getenv("PROXFUSION_NO_DRIFT"))
+      std::fill(world.finger_truth.drift_per_s.begin(), world.finger_truth.drift_per_s.end(), 0.0);
+    sim::Simulation sim(world, 0);
     testing::SimHand hand(sim);
     const Vector3 lever(0, 0, -sim.world().robot.gripper.finger_length);
     for (size_t i = 0; i < sim.world().objects.size(); ++i) {
