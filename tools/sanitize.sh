@@ -22,9 +22,10 @@ if [ "${1:-}" = "--build-only" ]; then build_only=1; shift; fi
 if [ ! -f "$SANITIZE_DIR/CMakeCache.txt" ]; then
   generator=()
   if command -v ninja >/dev/null 2>&1; then generator=(-G Ninja); fi
-  # -O1: several times faster than -O0 under ASan, and still every check. Benchmarks are not
-  # tests; leaving them out saves a third of the build.
-  flags="-O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined"
+  # RelWithDebInfo (-O2 -g, NDEBUG): the integration tests' services must keep up with wall-time
+  # motions, and ASan checks every access at any -O. Benchmarks are not tests; leaving them out
+  # saves a fifth of the build.
+  flags="-fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined"
   cmake -S . -B "$SANITIZE_DIR" "${generator[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     "-DCMAKE_C_FLAGS=$flags" "-DCMAKE_CXX_FLAGS=$flags" \
     "-DCMAKE_EXE_LINKER_FLAGS=-fsanitize=address,undefined" \
@@ -36,9 +37,10 @@ cmake --build "$SANITIZE_DIR" --parallel "$(nproc)"
 [ "$build_only" = 1 ] && exit 0
 
 # detect_leaks: LeakSanitizer at each process's exit. abort_on_error: a core-like exit the
-# launcher and the tests see as a crash. Fast DDS's threads outlive main() in some exits;
-# fast_unwind keeps the leak reports' stacks cheap.
-export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=0:check_initialization_order=1"
+# launcher and the tests see as a crash. detect_stack_use_after_return: a reference to a dead
+# function's locals (find_object_centroid once returned an Eigen expression over one).
+# check_initialization_order: static constructors reading each other across files.
+export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 export LSAN_OPTIONS="suppressions=$root/tools/sanitize/lsan.supp:print_suppressions=0"
 ctest --test-dir "$SANITIZE_DIR" --output-on-failure --parallel "$(nproc)" -LE 'container|fuzz' "$@"
