@@ -99,7 +99,7 @@ state_dir: ")" + dir + R"(/state"
     json << in.rdbuf();
     // The report's documented keys, as a consumer's script would read them.
     for (const char* key : {"\"experiment\": \"scene_calibration\"", "\"cubes_verified\"", "\"mean_offset_cm\"",
-                            "\"sd_offset_cm\"", "\"objects_disturbed\""}) {
+                            "\"sd_offset_cm\"", "\"mean_offset_arm_cm\"", "\"objects_disturbed\""}) {
       EXPECT_NE(json.str().find(key), std::string::npos) << key << " missing from table1.json";
     }
     pb::SceneCalibrationReport report;
@@ -133,20 +133,30 @@ TEST(SceneCalibration, TouchCorrectedExtrinsicsReduceTheOffsetOfEveryVisionCentr
 }
 
 TEST(SceneCalibration, UnderTheRealityGapTheRigidRowIsPaperLikeNotIdeal) {
-  // cubes_real: the camera, arm, finger and cube errors on (README, "The reality gap"). Seed 1
-  // measured 0.32 and 0.58 cm after three cubes (ours and the paper's protocol, 5 cubes each),
-  // the ten seeds' rigid rows 0.3-1.5 cm (mean over the cubes); the ideal simulator 0.09 cm.
-  // Below 0.15 cm the error sources no longer reach the pipeline; above 1.2 cm the calibration
-  // got worse.
-  Experiment experiment("scene_calibration_reality_gap", "seeds: 1\n  scene: \"cubes_real\"");
+  // cubes_real: the camera, arm, finger and cube errors on (README, "The reality gap"), with this
+  // project's protocol (spread order, the recognised model's centre). Ten seeds, 5 cubes: after
+  // three cubes 0.52 +- 0.20 cm against the world truth and 0.33 +- 0.08 cm in the arm's frame
+  // (seed 1: 0.33 and 0.38); touch 0.5 mm from the arm-frame centres (seed 1: 0.3 mm). The paper's
+  // protocol: 0.65 cm in the arm's frame. The bounds: the sources must reach the pipeline (world
+  // above 0.15 cm); the arm frame must stay below the paper's protocol (0.55 cm), touch within a
+  // millimetre (the balance-centred touch was 0.7-3.2 mm per seed).
+  Experiment experiment("scene_calibration_reality_gap",
+                        "seeds: 1\n  scene: \"cubes_real\"\n  vision_centroid: MODEL_CENTER");
   const pb::SceneCalibrationReport report = experiment.finish();
   ASSERT_GE(report.rows_size(), 4) << report.DebugString();
+  ASSERT_EQ(report.runs_size(), 1);
   EXPECT_EQ(report.failed_seeds_size(), 0) << report.DebugString();
   const double before = report.rows(0).mean_offset_cm(), after = report.rows(3).mean_offset_cm();
-  std::cout << "cubes_real seed 1: offset " << before << " cm before, " << after << " cm after three cubes\n";
+  const double after_arm = report.rows(3).mean_offset_arm_cm();
+  const double touch_arm_mm = report.runs(0).touch_error_arm_mm_mean();
+  std::cout << "cubes_real seed 1: offset " << before << " cm before, " << after << " cm after three cubes ("
+            << after_arm << " cm in the arm's frame); touch " << touch_arm_mm << " mm from the arm-frame centres\n";
   EXPECT_GT(before, 1.5);
   EXPECT_GT(after, 0.15);
   EXPECT_LT(after, 1.2);
+  EXPECT_LT(after_arm, 0.55);
+  EXPECT_GT(report.runs(0).arm_error_mm(), 1.0) << "the arm's kinematic error must be on";
+  EXPECT_LT(touch_arm_mm, 1.0);
   EXPECT_EQ(report.rows(3).update(), "rigid transformation");
   EXPECT_EQ(report.objects_disturbed(), 0u);
   EXPECT_EQ(report.collisions(), 0u);
