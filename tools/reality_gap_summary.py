@@ -79,7 +79,8 @@ def main(argv):
         failed = sum(r.get("searchesFailed", r.get("searches_failed", 0)) for r in report.get("runs", []))
         seen = sum(r.get("cubesSeenByVision", r.get("cubes_seen_by_vision", 0)) for r in report.get("runs", []))
         inscene = sum(r.get("cubesInScene", r.get("cubes_in_scene", 0)) for r in report.get("runs", []))
-        line += "| %-26s" % ("%d failed; seen %d/%d" % (failed, seen, inscene))
+        rejected = sum(r.get("touches_rejected", 0) for r in report.get("runs", []))
+        line += "| %-26s" % ("%d failed (%d rej.); seen %d/%d" % (failed, rejected, seen, inscene))
     print(line)
     line = "  seeds    "
     for _, report in runs:

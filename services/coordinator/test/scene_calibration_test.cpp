@@ -191,6 +191,27 @@ TEST(SceneCalibration, ACubeTheFingersDoNotFindIsSkippedAndAnotherVerified) {
   EXPECT_EQ(lab.behaviour_calls, 6);
 }
 
+// The fingers' search wandered onto a neighbour (an estimate off by more than the search radius):
+// the touch is a real cube's centre, but not this one's. Paired, it would pull the correction
+// 10-20 cm off; it is rejected and another cube verified.
+TEST(SceneCalibration, ATouchThatFoundANeighbourIsNotPaired) {
+  FakeLab lab;
+  lab.behaviour = [&](int call, const BehaviourCall& c) {
+    BehaviourCall elsewhere = c;
+    if (call == 1) {
+      // The cube farthest from the estimate: whichever the experiment asked for, a neighbour.
+      elsewhere.estimate = c.estimate + (c.estimate.y() > 0 ? Vector3(0, -0.3, 0) : Vector3(0, 0.3, 0));
+    }
+    return lab.touch(elsewhere);
+  };
+  const pb::SeedRun run = run_scene_calibration_seed(lab, settings({1}), 1, 0, 1);
+  EXPECT_EQ(run.touches_rejected(), 1u);
+  EXPECT_EQ(run.searches_failed(), 1u);
+  EXPECT_EQ(run.rows_size(), 6) << "five cubes verified of the six";
+  EXPECT_EQ(lab.behaviour_calls, 6);
+  for (int k = 3; k <= 5; ++k) EXPECT_LT(run.rows(k).mean_offset_cm(), 0.1) << "row " << k;
+}
+
 TEST(SceneCalibration, ABehaviourThatTimesOutOrNeverAnswersFailsTheTryAndTheSeedIsRunAgain) {
   for (auto status : {BehaviourReply::Status::kTimedOut, BehaviourReply::Status::kNoAnswer}) {
     FakeLab lab;

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdio>
 #include <map>
+#include <optional>
 #include <random>
 #include <set>
 
@@ -179,6 +180,30 @@ pb::SeedRun run_scene_calibration_seed(Lab& lab, const pb::SceneCalibrationExper
       // Algorithm 1, line 21: COM(P0-P3).
       touched_centroid = Vector3::Zero();
       for (const Vector3& p : found.contact_points) touched_centroid += 0.25 * p;
+    }
+    // A touch far from its estimate may have found a neighbour: with offsets beyond the search
+    // radius (a 15 degree extrinsics error gives 5-7 cm) the search's retries can wander onto
+    // the next cube, and pairing it with this vision cube would corrupt every later correction.
+    // If another vision cube, through the extrinsics of this moment, is nearer the touch by more
+    // than a cube's size, the touch is not paired and this cube counts as not found.
+    const double to_target = (call.estimate - touched_centroid).norm();
+    std::optional<size_t> nearer;
+    for (size_t j = 0; j < vision.size(); ++j) {
+      if (j == *next) continue;
+      const double to_other = (X_current * vision[j].p_camera - touched_centroid).norm();
+      if (to_other + e.cube_size() < to_target &&
+          (!nearer || to_other < (X_current * vision[*nearer].p_camera - touched_centroid).norm())) {
+        nearer = j;
+      }
+    }
+    if (nearer) {
+      PF_LOG(Warn) << "find_object_centroid near " << format_mm(call.estimate) << " touched a cube at "
+                   << format_mm(touched_centroid) << ", nearer vision cube track " << vision[*nearer].track_id
+                   << ": not paired";
+      run.set_touches_rejected(run.touches_rejected() + 1);
+      run.set_searches_failed(run.searches_failed() + 1);
+      search_failed[*next] = true;
+      continue;
     }
     if (v.truth_index >= 0) {
       const TruthCube& t = truth[static_cast<size_t>(v.truth_index)];
