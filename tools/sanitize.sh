@@ -25,7 +25,10 @@ if [ ! -f "$SANITIZE_DIR/CMakeCache.txt" ]; then
   # RelWithDebInfo (-O2 -g, NDEBUG): the integration tests' services must keep up with wall-time
   # motions, and ASan checks every access at any -O. Benchmarks are not tests; leaving them out
   # saves a fifth of the build.
-  flags="-fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined"
+  # -Wno-maybe-uninitialized: with the sanitizers gcc 12 reports it from inside libstdc++'s
+  # <regex> (std::function moves inlined into two of the project's files that build a
+  # std::regex), 28 times; the release build, which keeps the warning on, has none.
+  flags="-fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined -Wno-maybe-uninitialized"
   cmake -S . -B "$SANITIZE_DIR" "${generator[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     "-DCMAKE_C_FLAGS=$flags" "-DCMAKE_CXX_FLAGS=$flags" \
     "-DCMAKE_EXE_LINKER_FLAGS=-fsanitize=address,undefined" \
