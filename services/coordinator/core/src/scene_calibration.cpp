@@ -188,12 +188,13 @@ pb::SeedRun run_scene_calibration_seed(Lab& lab, const pb::SceneCalibrationExper
     // than a cube's size, the touch is not paired and this cube counts as not found.
     const double to_target = (call.estimate - touched_centroid).norm();
     std::optional<size_t> nearer;
+    double to_nearer = to_target - e.cube_size();
     for (size_t j = 0; j < vision.size(); ++j) {
       if (j == *next) continue;
       const double to_other = (X_current * vision[j].p_camera - touched_centroid).norm();
-      if (to_other + e.cube_size() < to_target &&
-          (!nearer || to_other < (X_current * vision[*nearer].p_camera - touched_centroid).norm())) {
+      if (to_other < to_nearer) {
         nearer = j;
+        to_nearer = to_other;
       }
     }
     if (nearer) {

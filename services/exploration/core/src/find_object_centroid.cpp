@@ -326,9 +326,11 @@ CentroidResult find_object_centroid(Hand& hand, const Vector3& estimate, double 
       // far down Equation 1's curve, where a base value that drifted, or a sensor that reads a
       // little long, moves its distance by millimetres (measured under the reality gap's drift:
       // up to 6 mm by the end of a seed). Closed, one pad touches its face and the other sensor
-      // sees the opposite face from a millimetre or two, where the same errors are a few
-      // hundredths of that. A grasp that ends far from both faces (no valid sensor) keeps the
-      // balance's centre.
+      // sees the opposite face from a millimetre or two, where the signal is about a hundred
+      // times stronger (b = 0.3 per cm over ~3.8 cm) and the same errors about a hundredth. A
+      // sensor without a valid reading has its pad's position stand in (above); a grasp midpoint
+      // more than the free space's half from the balance is not believed, and the balance's
+      // centre stays.
       const double u_grasp = 0.5 * (m.to_frame(P0).x() + m.to_frame(P1).x());
       if (std::abs(u_grasp - u_centre) < half_free) u_centre = u_grasp;
 
