@@ -12,7 +12,9 @@ Spread spread_of(const std::vector<Vector3>& points) {
   Eigen::MatrixXd centred(points.size(), 3);
   for (size_t i = 0; i < points.size(); ++i) centred.row(static_cast<Eigen::Index>(i)) = (points[i] - mean).transpose();
   const Eigen::JacobiSVD<Eigen::MatrixXd> svd(centred);
-  const Vector3 s = svd.singularValues();  // descending
+  // min(n, 3) values, descending: two for two points. Copying them into a Vector3 read past the
+  // end (AddressSanitizer, tools/sanitize.sh).
+  const Eigen::VectorXd s = svd.singularValues();
   return {s(1), s(0)};
 }
 
