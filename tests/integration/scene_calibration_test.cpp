@@ -136,7 +136,8 @@ TEST(SceneCalibration, UnderTheRealityGapTheRigidRowIsPaperLikeNotIdeal) {
   // cubes_real: the camera, arm, finger and cube errors on (README, "The reality gap"), with this
   // project's protocol (spread order, the recognised model's centre). Ten seeds, 5 cubes: after
   // three cubes 0.52 +- 0.20 cm against the world truth and 0.33 +- 0.08 cm in the arm's frame
-  // (seed 1: 0.33 and 0.38); touch 0.5 mm from the arm-frame centres (seed 1: 0.3 mm). The paper's
+  // (seed 1: 0.33 and 0.38; this test alone, 3 cubes: 0.38 and 0.29); touch 0.5 mm from the
+  // arm-frame centres (seed 1: 0.3 mm; this test alone: 0.56 mm). The paper's
   // protocol: 0.65 cm in the arm's frame. The bounds: the sources must reach the pipeline (world
   // above 0.15 cm); the arm frame must stay below the paper's protocol (0.55 cm), touch within a
   // millimetre (the balance-centred touch was 0.7-3.2 mm per seed).
