@@ -209,9 +209,8 @@ TEST(FindObjectCentroid, UnderFingerDriftTheCentreComesFromTheGraspNotTheBalance
       sim::load_scene_file(std::string(PROXFUSION_SOURCE_DIR) + "/deploy/scenes/cubes_real.textproto");
   sim::Simulation sim(sim::build_world(file, 2, meshes), 0);
   testing::SimHand hand(sim);
-  const Vector3 lever(0, 0, -sim.world().robot.gripper.finger_length);
   for (size_t i = 0; i < 5; ++i) {
-    const Vector3 in_arm = sim.world().arm_truth.reported_point(sim.world().objects[i].centroid_in_base(), lever);
+    const Vector3 in_arm = sim::centroid_in_arm_frame(sim.world(), sim.world().objects[i]);
     const CentroidResult result =
         find_object_centroid(hand, in_arm + Vector3(0.012, -0.008, 0.004), 0.025, parameters(sim.world()));
     ASSERT_TRUE(result.found) << "cube " << i << ": " << result.message;
@@ -238,10 +237,8 @@ TEST(FindObjectCentroid, DISABLED_RealityGapCentreErrorInTheArmsFrame) {
       std::fill(world.finger_truth.drift_per_s.begin(), world.finger_truth.drift_per_s.end(), 0.0);
     sim::Simulation sim(world, 0);
     testing::SimHand hand(sim);
-    const Vector3 lever(0, 0, -sim.world().robot.gripper.finger_length);
     for (size_t i = 0; i < sim.world().objects.size(); ++i) {
-      const Vector3 truth = sim.world().objects[i].centroid_in_base();
-      const Vector3 in_arm = sim.world().arm_truth.reported_point(truth, lever);
+      const Vector3 in_arm = sim::centroid_in_arm_frame(sim.world(), sim.world().objects[i]);
       const CentroidResult result =
           find_object_centroid(hand, in_arm + Vector3(0.012, -0.008, 0.004), 0.025, parameters(sim.world()));
       if (!result.found) {

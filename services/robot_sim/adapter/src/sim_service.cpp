@@ -327,9 +327,7 @@ struct SimService::Impl {
       object.handle_pixels_visible(handle_pixels[i]);
       const auto [lo, hi] = o.mesh->bounds();
       object.extent(msgs::to_vector3(Vector3((hi - lo).cast<double>())));
-      // The hand touches a centroid between its fingertips, the tool pointing down.
-      object.centroid_arm(msgs::to_point(
-          world.arm_truth.reported_point(o.centroid_in_base(), Vector3(0.0, 0.0, -world.robot.gripper.finger_length))));
+      object.centroid_arm(msgs::to_point(centroid_in_arm_frame(world, o)));
       truth.objects().push_back(object);
     }
     truth.camera_pose(msgs::to_pose(world.X_BaseCamera));

@@ -246,6 +246,11 @@ SceneFile load_scene_file(const std::string& path) {
   return file;
 }
 
+Vector3 centroid_in_arm_frame(const World& world, const SimObject& object) {
+  return world.arm_truth.reported_point(object.centroid_in_base(),
+                                        Vector3(0.0, 0.0, -world.robot.gripper.finger_length));
+}
+
 World build_world(const SceneFile& file, uint32_t seed, MeshCache& meshes) {
   const ConfigFile& config = *file.config;
   const pb::Scene& scene = *file.scene;

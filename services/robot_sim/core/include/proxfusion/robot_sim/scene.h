@@ -148,6 +148,11 @@ struct World {
   SimObject* find(const std::string& id);
 };
 
+/// An object's centroid in the arm's own frame: where the arm reports the point between its
+/// fingertips, the tool pointing down, when that point truly is on the centroid (base frame, m;
+/// ArmTruth::reported_point). What touch finds; the centroid itself without arm errors.
+Vector3 centroid_in_arm_frame(const World& world, const SimObject& object);
+
 /// Caches meshes by path, so trials do not re-read them.
 class MeshCache {
  public:
