@@ -11,6 +11,8 @@
 #   --touch-centroid C   MEASURED (default) or PAPER_COM (Algorithm 1's COM of P0-P3)
 #   --vision-centroid V  COM (default; the paper's) or MODEL_CENTER (the recognised model's centre)
 #   --cubes N    cubes verified per seed (default: the shipped config's 5)
+#   --finger-base N  readings per base-value measurement before each touch (default: the
+#                shipped config's 10; 0: the base values are never measured again in a seed)
 #   --only SRC   the ablation: cubes_real with one source only (camera, arm, fingers or objects:
 #                the cubes' size tolerance and yaw scatter; none: every source off, cubes_real's
 #                bracket on the ideal simulator), written to DIR/scene.textproto; or one part of
@@ -22,7 +24,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root="$(pwd)"
-scene=cubes_real order=SPREAD seeds=1-10 out="" domain=77 only="" touch=MEASURED vision=COM cubes=5
+scene=cubes_real order=SPREAD seeds=1-10 out="" domain=77 only="" touch=MEASURED vision=COM cubes=5 finger_base=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --scene) scene="$2"; shift 2 ;;
@@ -34,6 +36,7 @@ while [ $# -gt 0 ]; do
     --touch-centroid) touch="$2"; shift 2 ;;
     --vision-centroid) vision="$2"; shift 2 ;;
     --cubes) cubes="$2"; shift 2 ;;
+    --finger-base) finger_base="$2"; shift 2 ;;
     *) echo "reality_gap_table1: unknown argument '$1'" >&2; exit 2 ;;
   esac
 done
@@ -41,6 +44,7 @@ case "$order" in RANDOM|SPREAD) ;; *) echo "reality_gap_table1: --order must be 
 if [[ "$seeds" =~ ^([0-9]+)-([0-9]+)$ ]]; then
   seeds="$(seq -s, "${BASH_REMATCH[1]}" "${BASH_REMATCH[2]}")"
 fi
+[[ -z "$finger_base" || "$finger_base" =~ ^[0-9]+$ ]] || { echo "reality_gap_table1: --finger-base must be a number" >&2; exit 2; }
 [[ "$seeds" =~ ^[0-9]+(,[0-9]+)*$ ]] || { echo "reality_gap_table1: --seeds must be like 1-10 or 1,2,3" >&2; exit 2; }
 case "$touch" in MEASURED|PAPER_COM) ;; *) echo "reality_gap_table1: --touch-centroid must be MEASURED or PAPER_COM" >&2; exit 2 ;; esac
 out="${out:-/tmp/reality_gap/${scene}${only:+_only_$only}_${order}_${touch}_${vision}}"
@@ -81,9 +85,9 @@ fi
 BUILD_DIR="${BUILD_DIR:-build}"
 
 # The coordinator: Table I only, these seeds, this scene and order.
-python3 - "$root/deploy/config/coordinator.textproto" "$out/coordinator.textproto" "$scene" "$order" "$seeds" "$touch" "$vision" "$cubes" <<'EOF'
+python3 - "$root/deploy/config/coordinator.textproto" "$out/coordinator.textproto" "$scene" "$order" "$seeds" "$touch" "$vision" "$cubes" "$finger_base" <<'EOF'
 import re, sys
-src, dst, scene, order, seeds, touch, vision, cubes = sys.argv[1:]
+src, dst, scene, order, seeds, touch, vision, cubes, finger_base = sys.argv[1:]
 text = open(src).read()
 start = text.index("scene_calibration {")
 end = text.index("\n}", start)
@@ -91,6 +95,8 @@ block = text[start:end]
 block = re.sub(r"seeds: \[[^\]]*\]", "seeds: [%s]" % seeds, block, count=1)
 block = re.sub(r"cubes_to_verify: \d+", "cubes_to_verify: %s" % cubes, block, count=1)
 block += '\n  scene: "%s"\n  verify_order: %s\n  touch_centroid: %s\n  vision_centroid: %s' % (scene, order, touch, vision)
+if finger_base:
+    block += '\n  finger_base_samples: %s' % finger_base
 text = text[:start] + block + text[end:]
 # Its relative paths are relative to the shipped config's folder.
 text = text.replace('dds { participant_profile:', 'dds { profiles_file: "%s/../dds/profiles.xml" participant_profile:' % src.rsplit("/", 1)[0], 1)

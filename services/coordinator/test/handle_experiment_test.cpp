@@ -116,6 +116,7 @@ class MugLab : public Lab {
     r.points["centroid"] = best;
     return r;
   }
+  FingerBaseResult measure_finger_base(uint32_t, double) override { return {true, "measured"}; }
   std::vector<Vector3> camera_points(StampNs) override {
     // The mug's surface as the camera sees it (its side facing +x), in the optical frame.
     std::vector<Vector3> points;

@@ -157,6 +157,7 @@ class BasketLab : public Lab {
     r.points["centroid"] = best;
     return r;
   }
+  FingerBaseResult measure_finger_base(uint32_t, double) override { return {true, "measured"}; }
   std::vector<Vector3> camera_points(StampNs) override { return {}; }
   std::pair<Isometry3, Isometry3> latest_extrinsics() override { return {X_raw(), X_true_}; }
   void progress(const Progress& p) override { phases.push_back(p.phase); }

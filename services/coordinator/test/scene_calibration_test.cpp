@@ -33,6 +33,12 @@ class FakeLab : public Lab {
   int behaviour_calls = 0;
   int resets = 0;
   std::vector<std::string> phases;
+  // Base measurements and touches in the order they came, with where the arm was (a base
+  // measurement) or the estimate (a touch).
+  std::vector<std::pair<std::string, Vector3>> events;
+  Vector3 arm_position = Vector3::Zero();
+  bool base_answers_ok = true;
+  uint32_t base_samples = 0;
 
   // An arm whose kinematics are off by a constant: it reports every position `error` away from
   // the truth, so touch finds each cube there (the cube's centre in the arm's frame).
@@ -60,7 +66,10 @@ class FakeLab : public Lab {
     return truth_;
   }
   GroundTruth ground_truth(StampNs) override { return truth_; }
-  StampNs move_arm(const Vector3&, double) override { return stamp_ += 1000; }
+  StampNs move_arm(const Vector3& position, double) override {
+    arm_position = position;
+    return stamp_ += 1000;
+  }
   std::pair<Isometry3, StampNs> settled_extrinsics(StampNs, uint32_t) override { return {X_raw(), stamp_}; }
   std::vector<VisionFrame> vision(StampNs, StampNs, uint32_t frames, std::optional<TablePlane>* table) override {
     std::vector<VisionFrame> out(frames);
@@ -84,7 +93,15 @@ class FakeLab : public Lab {
     pairs_.push_back({id, p_Camera, p_Base});
     return state();
   }
-  BehaviourReply run_behaviour(const BehaviourCall& call) override { return behaviour(behaviour_calls++, call); }
+  BehaviourReply run_behaviour(const BehaviourCall& call) override {
+    events.push_back({"touch", call.estimate});
+    return behaviour(behaviour_calls++, call);
+  }
+  FingerBaseResult measure_finger_base(uint32_t samples, double) override {
+    events.push_back({"finger_base", arm_position});
+    base_samples = samples;
+    return {base_answers_ok, base_answers_ok ? "measured" : "refused: sensor 3 saturated"};
+  }
   std::vector<Vector3> camera_points(StampNs) override { return {}; }
   std::pair<Isometry3, Isometry3> latest_extrinsics() override { return {X_raw(), state().X_BaseCamera_corrected}; }
   void progress(const Progress& p) override { phases.push_back(p.phase); }
@@ -210,6 +227,41 @@ TEST(SceneCalibration, ATouchThatFoundANeighbourIsNotPaired) {
   EXPECT_EQ(run.rows_size(), 6) << "five cubes verified of the six";
   EXPECT_EQ(lab.behaviour_calls, 6);
   for (int k = 3; k <= 5; ++k) EXPECT_LT(run.rows(k).mean_offset_cm(), 0.1) << "row " << k;
+}
+
+TEST(SceneCalibration, BeforeEachTouchTheFingersBaseValuesAreMeasuredHighOverTheCube) {
+  FakeLab lab;
+  pb::SceneCalibrationExperiment e = settings({1});
+  const pb::SeedRun run = run_scene_calibration_seed(lab, e, 1, 0, 1);
+  ASSERT_EQ(lab.events.size(), 10u) << "a base measurement, then the touch, for each of 5 cubes";
+  for (size_t i = 0; i < lab.events.size(); i += 2) {
+    EXPECT_EQ(lab.events[i].first, "finger_base") << i;
+    EXPECT_EQ(lab.events[i + 1].first, "touch") << i;
+    // Over the estimate the search starts from, the tool 25 cm above it (the fingertips 15 cm).
+    const Vector3 from_estimate = lab.events[i].second - lab.events[i + 1].second;
+    EXPECT_NEAR(from_estimate.head<2>().norm(), 0.0, 1e-12) << i;
+    EXPECT_NEAR(from_estimate.z(), e.finger_base_tool_height(), 1e-12) << i;
+  }
+  EXPECT_EQ(lab.base_samples, 10u) << "the paper's ten readings";
+  EXPECT_EQ(run.finger_base_failures(), 0u);
+}
+
+TEST(SceneCalibration, ARefusedBaseMeasurementIsCountedAndTheSearchRunsOnTheValuesInUse) {
+  FakeLab lab;
+  lab.base_answers_ok = false;
+  const pb::SeedRun run = run_scene_calibration_seed(lab, settings({1}), 1, 0, 1);
+  EXPECT_EQ(run.finger_base_failures(), 5u);
+  EXPECT_EQ(run.rows_size(), 6) << "every cube still verified";
+  EXPECT_EQ(lab.behaviour_calls, 5);
+}
+
+TEST(SceneCalibration, NoBaseMeasurementWhenItsSamplesAreZero) {
+  FakeLab lab;
+  pb::SceneCalibrationExperiment e = settings({1});
+  e.set_finger_base_samples(0);
+  run_scene_calibration_seed(lab, e, 1, 0, 1);
+  for (const auto& event : lab.events) EXPECT_EQ(event.first, "touch");
+  EXPECT_EQ(lab.events.size(), 5u);
 }
 
 TEST(SceneCalibration, ABehaviourThatTimesOutOrNeverAnswersFailsTheTryAndTheSeedIsRunAgain) {

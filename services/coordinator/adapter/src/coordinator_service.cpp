@@ -115,6 +115,15 @@ class DdsLab : public Lab {
     sim_pub_ = node.advertise<ids::SimCommand>(t.sim_command(), qos::kCommand);
     arm_pub_ = node.advertise<ids::ArmCommand>(t.arm_command(), qos::kCommand);
     progress_pub_ = node.advertise<ids::ExperimentProgress>(t.progress(), qos::kLatched);
+    finger_base_pub_ = node.advertise<ids::FingerCalibrationRequest>(t.finger_calibration_request(), qos::kCommand);
+    keep(node.subscribe<ids::FingerCalibrationReply>(t.finger_calibration_reply(), qos::kCommand,
+                                                     [this](const ids::FingerCalibrationReply& m) {
+                                                       board_.update([&] {
+                                                         finger_base_replies_.push_back(m);
+                                                         if (finger_base_replies_.size() > 16)
+                                                           finger_base_replies_.pop_front();
+                                                       });
+                                                     }));
     keep(node.subscribe<ids::SimGroundTruth>(
         t.ground_truth(), qos::kLatched, [this](const ids::SimGroundTruth& m) { board_.update([&] { truth_ = m; }); }));
     keep(node.subscribe<ids::ArmState>(
@@ -306,6 +315,42 @@ class DdsLab : public Lab {
     return reply;
   }
 
+  FingerBaseResult measure_finger_base(uint32_t samples, double timeout_s) override {
+    ids::FingerCalibrationRequest request;
+    const std::string id = "coordinator-" + std::to_string(++command_counter_);
+    request.request_id(id);
+    request.action(ids::FingerCalibrationRequest_Constants::MEASURE_BASE);
+    request.samples(samples);
+    for (auto& selected : request.sensors()) selected = true;
+    // finger_sensing's answer, or why there is none. No answer is not fatal (the search can run
+    // on the values in use), so a timeout here is returned, not thrown; a stop still ends the run.
+    const auto no_answer = [&](const std::string& why) {
+      context_.diagnostics.count("finger_base/no_answer");
+      return FingerBaseResult{false, why};
+    };
+    std::unique_lock<std::mutex> lock(board_.mutex());
+    const auto matched = board_.wait(
+        lock, timeout_s, [&] { return finger_base_pub_.matched_subscribers() > 0; }, std::chrono::milliseconds(20));
+    if (matched == Condition::Wait::kStopped) throw LabStopped();
+    if (matched == Condition::Wait::kTimedOut) return no_answer("finger_sensing is not listening (is it running?)");
+    lock.unlock();
+    finger_base_pub_.publish(request);
+    lock.lock();
+    const ids::FingerCalibrationReply* reply = nullptr;
+    const auto answered = board_.wait(lock, timeout_s, [&] {
+      for (const auto& r : finger_base_replies_) {
+        if (r.request_id() == id) reply = &r;
+      }
+      return reply != nullptr;
+    });
+    if (answered == Condition::Wait::kStopped) throw LabStopped();
+    if (answered == Condition::Wait::kTimedOut) {
+      return no_answer("finger_sensing did not answer within " + std::to_string(std::lround(timeout_s)) + " s");
+    }
+    if (!reply->ok()) context_.diagnostics.count("finger_base/refused");
+    return {reply->ok(), reply->message()};
+  }
+
   std::vector<Vector3> camera_points(StampNs not_before) override {
     // 4.9 MB a frame at 15 Hz: subscribed only while a frame is wanted.
     std::optional<sensor_msgs::msg::PointCloud2> cloud;
@@ -478,6 +523,8 @@ class DdsLab : public Lab {
   Publisher<ids::SimCommand> sim_pub_;
   Publisher<ids::ArmCommand> arm_pub_;
   Publisher<ids::ExperimentProgress> progress_pub_;
+  Publisher<ids::FingerCalibrationRequest> finger_base_pub_;
+  std::deque<ids::FingerCalibrationReply> finger_base_replies_;
   std::vector<Subscription> subscriptions_;
   uint64_t command_counter_ = static_cast<uint64_t>(wall_now_ns());  // unique across restarts
 

@@ -161,6 +161,20 @@ pb::SeedRun run_scene_calibration_seed(Lab& lab, const pb::SceneCalibrationExper
     call.estimate = X_current * v.p_camera;
     call.object_size = e.cube_size();
     call.timeout_s = e.goal_timeout_s();
+    if (e.finger_base_samples() > 0) {
+      // The sensors' base values drift through a seed (temperature, ambient light), and a few
+      // counts move a distance far down Equation 1's curve by millimetres. Measure them again,
+      // the hand high over this cube (the search starts from here), where nothing is in range.
+      progress("finger_base", verified, "measuring the finger sensors' base values");
+      lab.move_arm(call.estimate + Vector3(0.0, 0.0, e.finger_base_tool_height()), 0.0);
+      const FingerBaseResult base = lab.measure_finger_base(e.finger_base_samples(), e.finger_base_timeout_s());
+      if (!base.ok) {
+        // Not fatal: the search runs on the values in use; the report counts it.
+        PF_LOG(Warn) << "finger base values not measured before the touch near " << format_mm(call.estimate) << ": "
+                     << base.message;
+        run.set_finger_base_failures(run.finger_base_failures() + 1);
+      }
+    }
     progress("touch", verified, "find_object_centroid near " + format_mm(call.estimate));
     const BehaviourReply found = lab.run_behaviour(call);
     if (found.status == BehaviourReply::Status::kTimedOut || found.status == BehaviourReply::Status::kNoAnswer ||

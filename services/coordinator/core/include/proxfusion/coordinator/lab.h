@@ -126,6 +126,12 @@ struct BehaviourReply {
   int server_restarts = 0;  ///< exploration restarts the goal survived
 };
 
+/// finger_sensing's answer to a base-value measurement.
+struct FingerBaseResult {
+  bool ok = false;
+  std::string message;  ///< why it was refused, or what was done
+};
+
 struct Progress {
   std::string experiment, phase, message;
   uint32_t seed = 0, seed_index = 0, seed_count = 0, step = 0;
@@ -157,6 +163,11 @@ class Lab {
                                                 const Vector3& p_Base) = 0;
   /// Runs an exploration behaviour to its end (result, timeout or no answer).
   virtual BehaviourReply run_behaviour(const BehaviourCall& call) = 0;
+  /// Measures the finger sensors' base values c again from `samples` readings and puts them in
+  /// use (finger_sensing's MEASURE_BASE, every sensor). The caller has put the hand where nothing
+  /// is in the sensors' range. A refusal (a saturated reading, too few readings) or no answer
+  /// within `timeout_s` (wall) comes back as !ok; the values in use are then unchanged.
+  virtual FingerBaseResult measure_finger_base(uint32_t samples, double timeout_s) = 0;
   /// The camera's points (optical frame, m; finite only) of one frame taken at or after `not_before`.
   virtual std::vector<Vector3> camera_points(StampNs not_before) = 0;
   /// The latest extrinsics: the raw (AR-tag) and the corrected ones the calibration published.
