@@ -80,7 +80,11 @@ def main(argv):
         seen = sum(r.get("cubesSeenByVision", r.get("cubes_seen_by_vision", 0)) for r in report.get("runs", []))
         inscene = sum(r.get("cubesInScene", r.get("cubes_in_scene", 0)) for r in report.get("runs", []))
         rejected = sum(r.get("touches_rejected", 0) for r in report.get("runs", []))
-        line += "| %-26s" % ("%d failed (%d rej.); seen %d/%d" % (failed, rejected, seen, inscene))
+        base = sum(r.get("finger_base_failures", 0) for r in report.get("runs", []))
+        text = "%d failed (%d rej.); seen %d/%d" % (failed, rejected, seen, inscene)
+        if base:
+            text += "; %d unmeasured base" % base
+        line += "| %-26s" % text
     print(line)
     line = "  seeds    "
     for _, report in runs:

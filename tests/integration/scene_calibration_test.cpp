@@ -134,13 +134,15 @@ TEST(SceneCalibration, TouchCorrectedExtrinsicsReduceTheOffsetOfEveryVisionCentr
 
 TEST(SceneCalibration, UnderTheRealityGapTheRigidRowIsPaperLikeNotIdeal) {
   // cubes_real: the camera, arm, finger and cube errors on (README, "The reality gap"), with this
-  // project's protocol (spread order, the recognised model's centre). Ten seeds, 5 cubes: after
-  // three cubes 0.52 +- 0.20 cm against the world truth and 0.33 +- 0.08 cm in the arm's frame
-  // (seed 1: 0.33 and 0.38; this test alone, 3 cubes: 0.38 and 0.29); touch 0.5 mm from the
-  // arm-frame centres (seed 1: 0.3 mm; this test alone: 0.56 mm). The paper's
-  // protocol: 0.65 cm in the arm's frame. The bounds: the sources must reach the pipeline (world
-  // above 0.15 cm); the arm frame must stay below the paper's protocol (0.55 cm), touch within a
-  // millimetre (the balance-centred touch was 0.7-3.2 mm per seed).
+  // project's protocol (spread order, the recognised model's centre) and the fingers' base values
+  // measured again before each touch. Ten seeds, 5 cubes: after three cubes 0.53 +- 0.20 cm
+  // against the world truth and 0.36 +- 0.11 cm in the arm's frame; touch 0.6 mm from the
+  // arm-frame centres; none pushed. This test alone (3 cubes): 0.48 and 0.32 cm, touch 0.20 mm;
+  // with three busy loops beside it 0.38 and 0.41 cm, 0.47 mm. The paper's protocol: 0.60 cm in
+  // the arm's frame. The bounds: the sources must reach the pipeline (world above 0.15 cm); the
+  // arm frame must stay below the paper's protocol (0.55 cm), touch within a millimetre (the
+  // balance-centred touch was 0.7-3.2 mm per seed). Before the base values were measured again,
+  // CI's slower run of this test pushed two cubes (the drift runs with the wall clock).
   Experiment experiment("scene_calibration_reality_gap",
                         "seeds: 1\n  scene: \"cubes_real\"\n  vision_centroid: MODEL_CENTER");
   const pb::SceneCalibrationReport report = experiment.finish();
@@ -159,6 +161,7 @@ TEST(SceneCalibration, UnderTheRealityGapTheRigidRowIsPaperLikeNotIdeal) {
   EXPECT_GT(report.runs(0).arm_error_mm(), 1.0) << "the arm's kinematic error must be on";
   EXPECT_LT(touch_arm_mm, 1.0);
   EXPECT_EQ(report.rows(3).update(), "rigid transformation");
+  EXPECT_EQ(report.runs(0).finger_base_failures(), 0u) << "every touch starts from measured base values";
   EXPECT_EQ(report.objects_disturbed(), 0u);
   EXPECT_EQ(report.collisions(), 0u);
 }

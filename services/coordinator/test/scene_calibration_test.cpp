@@ -253,6 +253,10 @@ TEST(SceneCalibration, ARefusedBaseMeasurementIsCountedAndTheSearchRunsOnTheValu
   EXPECT_EQ(run.finger_base_failures(), 5u);
   EXPECT_EQ(run.rows_size(), 6) << "every cube still verified";
   EXPECT_EQ(lab.behaviour_calls, 5);
+  pb::SceneCalibrationReport report;
+  *report.add_runs() = run;
+  EXPECT_NE(format_table(report).find("finger base values not measured before 5 touches"), std::string::npos)
+      << format_table(report);
 }
 
 TEST(SceneCalibration, NoBaseMeasurementWhenItsSamplesAreZero) {

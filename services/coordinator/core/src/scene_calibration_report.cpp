@@ -146,6 +146,12 @@ std::string format_table(const pb::SceneCalibrationReport& report) {
   }
   out << "  objects disturbed: " << report.objects_disturbed() << ", collisions: " << report.collisions()
       << ", wall time per seed (median): " << std::setprecision(1) << report.wall_time_per_seed_s_median() << " s\n";
+  uint32_t base_failures = 0;
+  for (const auto& run : report.runs()) base_failures += run.finger_base_failures();
+  if (base_failures > 0) {
+    out << "  finger base values not measured before " << base_failures
+        << " touches (finger_sensing refused or did not answer: see the coordinator's log)\n";
+  }
   return out.str();
 }
 
