@@ -324,31 +324,22 @@ class DdsLab : public Lab {
     for (auto& selected : request.sensors()) selected = true;
     // finger_sensing's answer, or why there is none. No answer is not fatal (the search can run
     // on the values in use), so a timeout here is returned, not thrown; a stop still ends the run.
-    const auto no_answer = [&](const std::string& why) {
+    try {
+      publish_when_matched(finger_base_pub_, request, "finger_sensing", timeout_s);
+      std::unique_lock<std::mutex> lock(board_.mutex());
+      const ids::FingerCalibrationReply* reply = nullptr;
+      wait(lock, timeout_s, "finger_sensing's answer to the base measurement", [&] {
+        for (const auto& r : finger_base_replies_) {
+          if (r.request_id() == id) reply = &r;
+        }
+        return reply != nullptr;
+      });
+      if (!reply->ok()) context_.diagnostics.count("finger_base/refused");
+      return {reply->ok(), reply->message()};
+    } catch (const LabError& error) {
       context_.diagnostics.count("finger_base/no_answer");
-      return FingerBaseResult{false, why};
-    };
-    std::unique_lock<std::mutex> lock(board_.mutex());
-    const auto matched = board_.wait(
-        lock, timeout_s, [&] { return finger_base_pub_.matched_subscribers() > 0; }, std::chrono::milliseconds(20));
-    if (matched == Condition::Wait::kStopped) throw LabStopped();
-    if (matched == Condition::Wait::kTimedOut) return no_answer("finger_sensing is not listening (is it running?)");
-    lock.unlock();
-    finger_base_pub_.publish(request);
-    lock.lock();
-    const ids::FingerCalibrationReply* reply = nullptr;
-    const auto answered = board_.wait(lock, timeout_s, [&] {
-      for (const auto& r : finger_base_replies_) {
-        if (r.request_id() == id) reply = &r;
-      }
-      return reply != nullptr;
-    });
-    if (answered == Condition::Wait::kStopped) throw LabStopped();
-    if (answered == Condition::Wait::kTimedOut) {
-      return no_answer("finger_sensing did not answer within " + std::to_string(std::lround(timeout_s)) + " s");
+      return {false, error.what()};
     }
-    if (!reply->ok()) context_.diagnostics.count("finger_base/refused");
-    return {reply->ok(), reply->message()};
   }
 
   std::vector<Vector3> camera_points(StampNs not_before) override {
@@ -492,12 +483,13 @@ class DdsLab : public Lab {
   // A sample written before the peer's reader is matched never reaches it (volatile QoS): wait
   // for the match (the peer being up) first; matching changes nothing on the board, so poll.
   template <class T>
-  void publish_when_matched(const Publisher<T>& publisher, const T& sample, const std::string& peer) {
+  void publish_when_matched(const Publisher<T>& publisher, const T& sample, const std::string& peer,
+                            double timeout_s = 60.0) {
     {
       std::unique_lock<std::mutex> lock(board_.mutex());
       wait(
-          lock, 60.0, peer + " to be listening (is it running?)", [&] { return publisher.matched_subscribers() > 0; },
-          std::chrono::milliseconds(20));
+          lock, timeout_s, peer + " to be listening (is it running?)",
+          [&] { return publisher.matched_subscribers() > 0; }, std::chrono::milliseconds(20));
     }
     publisher.publish(sample);
   }
