@@ -1,6 +1,7 @@
 // The PCD header check that runs before PCL's reader sees a file (pcd_header.h).
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdint>
 #include <cstring>
@@ -135,6 +136,36 @@ PcdHeader check_pcd_bytes(const std::string& bytes, const std::string& name) {
     } else {
       fail("'" + key.substr(0, 40) + "' on line " + std::to_string(line_number) +
            " is not a PCD header keyword (not a PCD file)");
+    }
+  }
+  {
+    // PCL's reader does not stop at DATA: it goes on reading header lines after it (comparing each
+    // line's first word by prefix: "FIELDSx" is FIELDS) until the first line that is no keyword.
+    // A FIELDS with no names there made it read past its own field list (tools/fuzz.sh pcd), and
+    // any keyword there would redefine the cloud this check has measured. So the first line after
+    // DATA that is not empty or a comment must not start like a keyword. Stricter than PCL where
+    // a line starts with blanks (PCL's first word is then empty and it stops).
+    static const char* const kPclKeywords[] = {"VERSION", "FIELDS", "COLUMNS",   "SIZE",   "TYPE", "COUNT",
+                                               "WIDTH",   "HEIGHT", "VIEWPOINT", "POINTS", "DATA"};
+    size_t at = header.data_offset;
+    int after_data = line_number;
+    while (at < bytes.size()) {
+      size_t end = bytes.find('\n', at);
+      if (end == std::string::npos) end = bytes.size();
+      const std::string line = bytes.substr(at, std::min(end - at, size_t{256}));
+      at = end + 1;
+      ++after_data;
+      if (line.empty()) continue;
+      const std::vector<std::string> words = split_words(line);
+      if (words.empty()) break;
+      if (words[0][0] == '#') continue;
+      for (const char* keyword : kPclKeywords) {
+        if (words[0].compare(0, std::strlen(keyword), keyword) == 0) {
+          fail("line " + std::to_string(after_data) + ", after DATA, starts with the header keyword " + keyword +
+               " (corrupt: PCL would read it as header)");
+        }
+      }
+      break;
     }
   }
   if (!have_fields) fail("the header has no FIELDS");

@@ -82,6 +82,21 @@ TEST(PcdHeader, RejectsTruncatedData) {
       std::string::npos);
 }
 
+// Found by tools/fuzz.sh pcd: PCL reads header keywords past DATA, and an empty FIELDS there made
+// it read out of bounds (SEGV in pcl::PCDReader::read).
+TEST(PcdHeader, RejectsHeaderKeywordsAfterData) {
+  EXPECT_NE(error_of(kHeader + "DATA ascii\nVERSION\nFIELDS\n")
+                .find("line 12, after DATA, starts with the header "
+                      "keyword VERSION"),
+            std::string::npos)
+      << error_of(kHeader + "DATA ascii\nVERSION\nFIELDS\n");
+  EXPECT_NE(error_of(kHeader + "DATA ascii\n\n# a comment\nFIELDSx\n1 2 3 0\n").find("keyword FIELDS"),
+            std::string::npos);
+  EXPECT_NE(error_of(kHeader + "DATA binary\nDATA" + std::string(28, '\0')).find("keyword DATA"), std::string::npos);
+  // Numbers after DATA are points, whatever follows them.
+  EXPECT_EQ(error_of(kHeader + "DATA ascii\n1 2 3 0\nFIELDS\n"), "");
+}
+
 TEST(PcdHeader, RejectsAHeaderAnnouncingMoreDataThanItCouldHold) {
   EXPECT_NE(error_of("FIELDS x\nSIZE 8\nTYPE F\nCOUNT 65536\nWIDTH 4294967295\nHEIGHT 1\nDATA binary\n")
                 .find("bytes of points"),
