@@ -66,6 +66,14 @@ PcdHeader check_pcd_bytes(const std::string& bytes, const std::string& name) {
     std::string line = bytes.substr(pos, end - pos);
     pos = end + 1;
     ++line_number;
+    // PCL's reader splits a line at blanks and ends its header at the first line whose first word
+    // is no keyword: a line that starts with a blank (" ", "\t", a lone "\r") has an empty first
+    // word, so PCL would stop there, with no fields, and read the rest as points (a SEGV in
+    // pcl::PCDReader::read, found by tools/fuzz.sh pcd). Empty lines it skips, as this does.
+    if (!line.empty() && (line[0] == ' ' || line[0] == '\t' || line[0] == '\r')) {
+      fail("line " + std::to_string(line_number) + " of the header starts with a blank (PCL's reader ends the " +
+           "header there)");
+    }
     if (!line.empty() && line.back() == '\r') line.pop_back();
     const bool comment =
         line.find_first_not_of(" \t") != std::string::npos && line[line.find_first_not_of(" \t")] == '#';

@@ -97,6 +97,17 @@ TEST(PcdHeader, RejectsHeaderKeywordsAfterData) {
   EXPECT_EQ(error_of(kHeader + "DATA ascii\n1 2 3 0\nFIELDS\n"), "");
 }
 
+// Found by tools/fuzz.sh pcd: PCL ends the header at a line whose first word is empty, so a
+// header line that starts with a blank left it with no fields (SEGV in pcl::PCDReader::read).
+TEST(PcdHeader, RejectsAHeaderLineThatStartsWithABlank) {
+  const std::string fields = "FIELDS x y z rgb\nSIZE 4 4 4 4\nTYPE F F F U\nPOINTS 1\nDATA ascii\n1 2 3 4\n";
+  EXPECT_NE(error_of(" \n" + fields).find("line 1 of the header starts with a blank"), std::string::npos);
+  EXPECT_NE(error_of("\r\n" + fields).find("line 1 of the header starts with a blank"), std::string::npos);
+  EXPECT_NE(error_of("VERSION 0.7\n  # an indented comment\n" + fields).find("line 2 of the header"),
+            std::string::npos);
+  EXPECT_EQ(error_of("\n\n" + fields), "") << "empty lines are skipped, by PCL too";
+}
+
 TEST(PcdHeader, RejectsAHeaderAnnouncingMoreDataThanItCouldHold) {
   EXPECT_NE(error_of("FIELDS x\nSIZE 8\nTYPE F\nCOUNT 65536\nWIDTH 4294967295\nHEIGHT 1\nDATA binary\n")
                 .find("bytes of points"),

@@ -43,7 +43,7 @@ class Files {
   }
   std::string dir;
   std::string missing, empty, photo, truncated_photo, cloud_as_image;
-  std::string truncated_pcd, truncated_binary_pcd, truncated_ascii_pcd, header_after_data_pcd, tiny_pcd;
+  std::string truncated_pcd, truncated_binary_pcd, truncated_ascii_pcd, header_after_data_pcd, blank_header_line_pcd, tiny_pcd;
   std::string truncated_textproto, wrong_field_textproto;
   std::string truncated_csv, truncated_json, truncated_xml, garbage_pb;
 
@@ -74,6 +74,9 @@ class Files {
     // tools/fuzz.sh pcd's crash: header keywords after DATA, which PCL reads as header (exit 139).
     header_after_data_pcd = dir + "/header_after_data.pcd";
     write_file(header_after_data_pcd, header + "DATA ascii\nVERSION 0.7\nFIELDS\n");
+    // Its second: a header line that starts with a blank, where PCL ends the header (exit 139).
+    blank_header_line_pcd = dir + "/blank_header_line.pcd";
+    write_file(blank_header_line_pcd, " \n" + header + "DATA ascii\n0 0 1\n");
     // A valid cloud of three points: too few for any table or model.
     tiny_pcd = dir + "/tiny.pcd";
     write_file(tiny_pcd,
@@ -188,6 +191,7 @@ TEST(Segment, RejectsBadCloudsAndArguments) {
   expect_file_error("segment " + f().truncated_binary_pcd, f().truncated_binary_pcd, "truncated");
   expect_file_error("segment " + f().truncated_ascii_pcd, f().truncated_ascii_pcd, "truncated");
   expect_file_error("segment " + f().header_after_data_pcd, f().header_after_data_pcd, "after DATA");
+  expect_file_error("segment " + f().blank_header_line_pcd, f().blank_header_line_pcd, "starts with a blank");
   expect_file_error("segment " + f().dir, f().dir, "not a regular file");
   expect_file_error("segment " + f().tiny_pcd + " --config " + f().photo, f().photo, "");
   expect_file_error("segment " + f().tiny_pcd + " --config " + f().wrong_field_textproto, f().wrong_field_textproto,
