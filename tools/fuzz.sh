@@ -8,8 +8,9 @@
 # any target crashed.
 #   tools/fuzz.sh [TARGET...]          build, seed and run (default: all targets)
 #   tools/fuzz.sh --smoke [TARGET...]  no build: run the built targets FUZZ_SECONDS (5) over their
-#                                      seeds only (the ctests of label `fuzz`); exit 77 (skipped)
-#                                      when $FUZZ_DIR holds no fuzz build
+#                                      seeds only; exit 77 (skipped) when $FUZZ_DIR holds no fuzz
+#                                      build. (The `fuzz` ctests need no clang: they run each
+#                                      target's corpus in the ordinary build, tools/fuzz/CMakeLists.txt.)
 #   tools/fuzz.sh --build-only [TARGET...]
 # Targets: pcd serial_line config scene cdr replay.
 set -euo pipefail
@@ -70,16 +71,13 @@ else
     mkdir -p "$seeds"
     case "$target" in
       pcd)
+        # The committed corpus (small clouds of every encoding, so that mutations reach the data
+        # checks, and the inputs of the crashes found) and the shared data's clouds.
+        cp tools/fuzz/corpus/pcd/* "$seeds/"
         cp "$DATA"/pcl/*.pcd "$seeds/" 2>/dev/null || true
-        # Small clouds of every encoding, so that mutations reach the data checks.
-        header="VERSION 0.7\nFIELDS x y z rgb\nSIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\nWIDTH 2\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\n"
-        printf "${header}DATA ascii\n0 0 1 255\n0.1 0 1 0\n" >"$seeds/ascii.pcd"
-        { printf "${header}DATA binary\n"; head -c 32 /dev/zero; } >"$seeds/binary.pcd"
         ;;
       serial_line)
-        printf '# finger board v2\r\n17 41000 40990 100 200 300 400 500 600 700 800 900 1000 1100 1200 1300 1400\r\n' \
-          >"$seeds/frames.txt"
-        printf '4294967295,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,65535\n\n1 2 3\n' >"$seeds/edges.txt"
+        cp tools/fuzz/corpus/serial_line/* "$seeds/"
         ;;
       config)
         cp deploy/config/*.textproto deploy/launch/*.textproto "$seeds/"

@@ -75,8 +75,7 @@ PcdHeader check_pcd_bytes(const std::string& bytes, const std::string& name) {
            "header there)");
     }
     if (!line.empty() && line.back() == '\r') line.pop_back();
-    const bool comment =
-        line.find_first_not_of(" \t") != std::string::npos && line[line.find_first_not_of(" \t")] == '#';
+    const bool comment = !line.empty() && line[0] == '#';  // no line starts with a blank (above)
     for (const char c : line) {
       const auto u = static_cast<unsigned char>(c);
       // Keywords and values are ASCII; comments may be UTF-8.
