@@ -2,7 +2,7 @@
 # The whole test suite under AddressSanitizer (with LeakSanitizer) and UndefinedBehaviorSanitizer:
 # the project built with gcc's -fsanitize=address,undefined in a build of its own ($SANITIZE_DIR,
 # default build-sanitize), then every ctest but the container test (its images hold the release
-# binaries) and the fuzz smoke runs (tools/fuzz.sh has its own sanitized build). Any report fails
+# binaries); the `fuzz` ctests run each fuzz target's corpus under the sanitizers. Any report fails
 # the test it happens in: UBSan does not recover, ASan stops at the first error, and a leak at
 # exit is an error. The services the integration tests start are the sanitized binaries too.
 # Third-party libraries (Fast DDS, PCL, OpenCV, protobuf) are Debian's, not instrumented: ASan
@@ -28,7 +28,13 @@ if [ ! -f "$SANITIZE_DIR/CMakeCache.txt" ]; then
   # -Wno-maybe-uninitialized: with the sanitizers gcc 12 reports it from inside libstdc++'s
   # <regex> (std::function moves inlined into two of the project's files that build a
   # std::regex), 28 times; the release build, which keeps the warning on, has none.
-  flags="-fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined -Wno-maybe-uninitialized"
+  # -DEIGEN_MALLOC_ALREADY_ALIGNED=1: under -fsanitize=address Eigen stops trusting glibc's 16-byte
+  # malloc alignment and over-allocates, keeping an offset in front of each block; Debian's PCL
+  # (built without ASan) takes plain malloc blocks. A PCL vector that the project's code then
+  # freed went through the wrong free: a heap-buffer-overflow report in perception's tests, for a
+  # mismatch that the release build, where both sides trust glibc, does not have. This keeps the
+  # project's code on PCL's side.
+  flags="-fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined -Wno-maybe-uninitialized -DEIGEN_MALLOC_ALREADY_ALIGNED=1"
   cmake -S . -B "$SANITIZE_DIR" "${generator[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     "-DCMAKE_C_FLAGS=$flags" "-DCMAKE_CXX_FLAGS=$flags" \
     "-DCMAKE_EXE_LINKER_FLAGS=-fsanitize=address,undefined" \
@@ -50,4 +56,4 @@ cmake --build "$SANITIZE_DIR" --parallel "$(nproc)"
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1:alloc_dealloc_mismatch=0"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 export LSAN_OPTIONS="suppressions=$root/tools/sanitize/lsan.supp:print_suppressions=0"
-ctest --test-dir "$SANITIZE_DIR" --output-on-failure --parallel "$(nproc)" -LE 'container|fuzz' "$@"
+ctest --test-dir "$SANITIZE_DIR" --output-on-failure --parallel "$(nproc)" -LE 'container' "$@"
