@@ -43,7 +43,8 @@ class Files {
   }
   std::string dir;
   std::string missing, empty, photo, truncated_photo, cloud_as_image;
-  std::string truncated_pcd, truncated_binary_pcd, truncated_ascii_pcd, header_after_data_pcd, blank_header_line_pcd, tiny_pcd;
+  std::string truncated_pcd, truncated_binary_pcd, truncated_ascii_pcd, header_after_data_pcd, blank_header_line_pcd,
+      tiny_pcd;
   std::string truncated_textproto, wrong_field_textproto;
   std::string truncated_csv, truncated_json, truncated_xml, garbage_pb;
 
