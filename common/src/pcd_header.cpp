@@ -46,6 +46,39 @@ uint32_t read_le32(const char* p) {
          static_cast<uint32_t>(b[3]) << 24;
 }
 
+// PCL's reader does not stop at DATA: it goes on reading header lines after it (comparing each
+// line's first word by prefix: "FIELDSx" is FIELDS) until the first line that is no keyword. A
+// FIELDS with no names there made it read past its own field list (tools/fuzz.sh pcd), and any
+// keyword there would redefine the cloud the check has measured. So the first line after DATA
+// (line `data_line`, ending at `data_offset`) that is not empty or a comment must not start like a
+// keyword. Stricter than PCL where a line starts with blanks (PCL's first word is then empty and
+// it stops).
+template <class Fail>
+void check_no_header_after_data(const std::string& bytes, size_t data_offset, int data_line, const Fail& fail) {
+  static const char* const kPclKeywords[] = {"VERSION", "FIELDS", "COLUMNS",   "SIZE",   "TYPE", "COUNT",
+                                             "WIDTH",   "HEIGHT", "VIEWPOINT", "POINTS", "DATA"};
+  size_t at = data_offset;
+  int line_number = data_line;
+  while (at < bytes.size()) {
+    size_t end = bytes.find('\n', at);
+    if (end == std::string::npos) end = bytes.size();
+    const std::string line = bytes.substr(at, std::min(end - at, size_t{256}));  // enough for a keyword
+    at = end + 1;
+    ++line_number;
+    if (line.empty()) continue;
+    const std::vector<std::string> words = split_words(line);
+    if (words.empty()) return;
+    if (words[0][0] == '#') continue;
+    for (const char* keyword : kPclKeywords) {
+      if (words[0].compare(0, std::strlen(keyword), keyword) == 0) {
+        fail("line " + std::to_string(line_number) + ", after DATA, starts with the header keyword " + keyword +
+             " (corrupt: PCL would read it as header)");
+      }
+    }
+    return;
+  }
+}
+
 }  // namespace
 
 PcdHeader check_pcd_bytes(const std::string& bytes, const std::string& name) {
@@ -145,36 +178,7 @@ PcdHeader check_pcd_bytes(const std::string& bytes, const std::string& name) {
            " is not a PCD header keyword (not a PCD file)");
     }
   }
-  {
-    // PCL's reader does not stop at DATA: it goes on reading header lines after it (comparing each
-    // line's first word by prefix: "FIELDSx" is FIELDS) until the first line that is no keyword.
-    // A FIELDS with no names there made it read past its own field list (tools/fuzz.sh pcd), and
-    // any keyword there would redefine the cloud this check has measured. So the first line after
-    // DATA that is not empty or a comment must not start like a keyword. Stricter than PCL where
-    // a line starts with blanks (PCL's first word is then empty and it stops).
-    static const char* const kPclKeywords[] = {"VERSION", "FIELDS", "COLUMNS",   "SIZE",   "TYPE", "COUNT",
-                                               "WIDTH",   "HEIGHT", "VIEWPOINT", "POINTS", "DATA"};
-    size_t at = header.data_offset;
-    int after_data = line_number;
-    while (at < bytes.size()) {
-      size_t end = bytes.find('\n', at);
-      if (end == std::string::npos) end = bytes.size();
-      const std::string line = bytes.substr(at, std::min(end - at, size_t{256}));
-      at = end + 1;
-      ++after_data;
-      if (line.empty()) continue;
-      const std::vector<std::string> words = split_words(line);
-      if (words.empty()) break;
-      if (words[0][0] == '#') continue;
-      for (const char* keyword : kPclKeywords) {
-        if (words[0].compare(0, std::strlen(keyword), keyword) == 0) {
-          fail("line " + std::to_string(after_data) + ", after DATA, starts with the header keyword " + keyword +
-               " (corrupt: PCL would read it as header)");
-        }
-      }
-      break;
-    }
-  }
+  check_no_header_after_data(bytes, header.data_offset, line_number, fail);
   if (!have_fields) fail("the header has no FIELDS");
   if (!have_size || !have_type) fail("the header needs SIZE and TYPE for its fields");
   for (size_t i = 0; i < header.fields.size(); ++i) {

@@ -14,7 +14,7 @@ elseif(NOT PROXFUSION_BUILD_TESTS)
 endif()
 
 function(proxfusion_add_fuzz_target name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LINK" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "SOURCES;LINK;INCLUDES;SYSTEM_INCLUDES" ${ARGN})
   if(PROXFUSION_BUILD_FUZZERS)
     # The whole build is compiled with -fsanitize=fuzzer-no-link (CMAKE_CXX_FLAGS, from
     # tools/fuzz.sh), so the project's libraries report coverage; only the targets link libFuzzer's main.
@@ -26,6 +26,8 @@ function(proxfusion_add_fuzz_target name)
     add_executable(${exe} corpus_main.cpp ${ARG_SOURCES})
   endif()
   target_link_libraries(${exe} PRIVATE proxfusion_warnings ${ARG_LINK})
+  target_include_directories(${exe} PRIVATE ${ARG_INCLUDES})
+  target_include_directories(${exe} SYSTEM PRIVATE ${ARG_SYSTEM_INCLUDES})
   target_compile_definitions(${exe} PRIVATE
     PROXFUSION_SOURCE_DIR="${PROXFUSION_SOURCE_DIR}"
     PROXFUSION_SHARED_DATA_DIR="${PROXFUSION_SHARED_DATA_DIR}")
@@ -36,13 +38,8 @@ endfunction()
 set(src "${PROXFUSION_SOURCE_DIR}")
 proxfusion_add_fuzz_target(pcd
   SOURCES pcd_fuzz.cpp "${src}/services/perception/core/src/pcd_io.cpp"
-  LINK proxfusion_common pcl_io pcl_common)
-foreach(exe pcd_fuzz pcd_corpus)
-  if(TARGET ${exe})
-    target_include_directories(${exe} PRIVATE "${src}/services/perception/core/include")
-    target_include_directories(${exe} SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
-  endif()
-endforeach()
+  LINK proxfusion_common pcl_io pcl_common
+  INCLUDES "${src}/services/perception/core/include" SYSTEM_INCLUDES ${PCL_INCLUDE_DIRS})
 
 proxfusion_add_fuzz_target(serial_line SOURCES serial_line_fuzz.cpp LINK finger_sensing_core)
 

@@ -21,25 +21,30 @@ namespace {
 
 namespace fs = std::filesystem;
 
-size_t run(const std::string& bytes) {
+void run(const std::string& bytes) {
   // A copy of exactly `size` bytes on the heap, so that a read past the end is past an allocation.
   std::vector<uint8_t> copy(bytes.begin(), bytes.end());
   LLVMFuzzerTestOneInput(copy.data(), copy.size());
-  return 1;
 }
 
+// The input, cut to 4 lengths, and with one byte flipped at 8 places; returns the runs made (13).
 size_t run_with_neighbours(const std::string& bytes) {
-  size_t runs = run(bytes);
+  size_t runs = 0;
+  const auto once = [&runs](const std::string& input) {
+    run(input);
+    ++runs;
+  };
+  once(bytes);
   for (const size_t length :
        {size_t{0}, bytes.size() / 3, bytes.size() / 2, bytes.size() - std::min<size_t>(bytes.size(), 1)}) {
-    runs += run(bytes.substr(0, length));
+    once(bytes.substr(0, length));
   }
   if (bytes.empty()) return runs;
   for (uint64_t k = 1; k <= 8; ++k) {
     std::string flipped = bytes;
     const size_t at = static_cast<size_t>((k * 2654435761u) % bytes.size());
     flipped[at] = static_cast<char>(flipped[at] ^ static_cast<char>(0xA5 >> (k % 4)));
-    runs += run(flipped);
+    once(flipped);
   }
   return runs;
 }
