@@ -29,6 +29,7 @@
 #include <set>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 #include "proxfusion/common/log.h"
 
@@ -321,7 +322,8 @@ namespace {
 
 class DdsWriter : public detail::WriterImpl {
  public:
-  DdsWriter(std::shared_ptr<DdsNode::Impl> node, dds::DataWriter* writer) : node_(std::move(node)), writer_(writer) {}
+  DdsWriter(std::shared_ptr<DdsNode::Impl> node, dds::DataWriter* writer, std::string topic, Diagnostics& diagnostics)
+      : node_(std::move(node)), writer_(writer), topic_(std::move(topic)), diagnostics_(diagnostics) {}
   ~DdsWriter() override {
     std::lock_guard<std::mutex> lock(node_->mutex);
     node_->publisher->delete_datawriter(writer_);
@@ -333,9 +335,77 @@ class DdsWriter : public detail::WriterImpl {
     return static_cast<size_t>(std::max(0, status.current_count));
   }
 
+  // Loans exist for plain types only (Fast DDS answers ILLEGAL_OPERATION for the others, which
+  // is remembered: the caller then fills a heap sample, as it would without loans). A plain
+  // type's loan can fail when every sample of the writer's pool is still held (OUT_OF_RESOURCES:
+  // readers on this host have not taken them yet); that is counted as "loans/refused/<topic>"
+  // and the caller falls back to a heap sample for that one publish.
+  void* loan() override {
+    if (!loans_supported_) return nullptr;
+    void* sample = nullptr;
+    const ReturnCode_t code = writer_->loan_sample(sample);
+    if (code == ReturnCode_t::RETCODE_OK) return sample;
+    if (code == ReturnCode_t::RETCODE_ILLEGAL_OPERATION) {
+      loans_supported_ = false;
+    } else {
+      diagnostics_.count("loans/refused/" + topic_);
+    }
+    return nullptr;
+  }
+  bool write_loan(void* sample) override {
+    if (writer_->write(sample)) return true;
+    // Not published: the loan is still ours to give back.
+    writer_->discard_loan(sample);
+    return false;
+  }
+  void discard_loan(void* sample) override { writer_->discard_loan(sample); }
+
  private:
   std::shared_ptr<DdsNode::Impl> node_;
   dds::DataWriter* writer_;
+  std::string topic_;
+  Diagnostics& diagnostics_;
+  bool loans_supported_ = true;
+};
+
+// Samples a reader decodes into, kept for reuse once the service is done with them: a sample of
+// a large type (the 1.5 MB plain frame) then costs no allocation, no zero-fill and no fresh
+// pages (at 30 Hz: a pass over the frame less; measured in tools/bench). Decoding overwrites
+// every member, so a reused sample carries nothing of the last one. Shared with the deleters
+// of samples still out, which may outlive the reader.
+class SamplePool {
+ public:
+  explicit SamplePool(dds::TypeSupport type) : type_(std::move(type)) {}
+  ~SamplePool() {
+    for (void* sample : free_) type_->deleteData(sample);
+  }
+  void* acquire() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!free_.empty()) {
+        void* sample = free_.back();
+        free_.pop_back();
+        return sample;
+      }
+    }
+    return type_->createData();
+  }
+  void release(void* sample) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (free_.size() < kKeep) {
+        free_.push_back(sample);
+        return;
+      }
+    }
+    type_->deleteData(sample);
+  }
+
+ private:
+  static constexpr size_t kKeep = 4;  // a mailbox's worth in flight, plus the one being decoded
+  dds::TypeSupport type_;
+  std::mutex mutex_;
+  std::vector<void*> free_;
 };
 
 class DdsReader : public detail::ReaderImpl, public dds::DataReaderListener {
@@ -343,6 +413,7 @@ class DdsReader : public detail::ReaderImpl, public dds::DataReaderListener {
   DdsReader(std::shared_ptr<DdsNode::Impl> node, dds::TypeSupport type, detail::ErasedHandler handler,
             std::string topic, Diagnostics& diagnostics)
       : node_(std::move(node)),
+        pool_(std::make_shared<SamplePool>(type)),
         type_(std::move(type)),
         handler_(std::move(handler)),
         topic_(std::move(topic)),
@@ -362,29 +433,28 @@ class DdsReader : public detail::ReaderImpl, public dds::DataReaderListener {
 
   void on_data_available(dds::DataReader* reader) override {
     dds::SampleInfo info;
-    dds::TypeSupport type = type_;
-    void* data = type->createData();
+    std::shared_ptr<SamplePool> pool = pool_;
+    void* data = pool->acquire();
     for (;;) {
       t_sample_did_not_decode = false;
       if (reader->take_next_sample(data, &info) != ReturnCode_t::RETCODE_OK) break;
       if (!info.valid_data) continue;  // instance state changes carry no sample
       if (t_sample_did_not_decode) {
-        // Out of the history now; `data` holds a part of it at most.
+        // Out of the history now; `data` holds a part of it at most (the next decode overwrites it).
         malformed_.increment();
         PF_LOG_THROTTLED(Warn, 5.0) << "dropped a sample on " << topic_ << " that does not decode as "
-                                    << type->getName();
-        type->deleteData(data);
-        data = type->createData();
+                                    << type_->getName();
         continue;
       }
-      handler_(std::shared_ptr<const void>(data, [type](const void* p) { type->deleteData(const_cast<void*>(p)); }));
-      data = type->createData();
+      handler_(std::shared_ptr<const void>(data, [pool](const void* p) { pool->release(const_cast<void*>(p)); }));
+      data = pool->acquire();
     }
-    type->deleteData(data);
+    pool->release(data);
   }
 
  private:
   std::shared_ptr<DdsNode::Impl> node_;
+  std::shared_ptr<SamplePool> pool_;
   dds::TypeSupport type_;
   detail::ErasedHandler handler_;
   std::string topic_;
@@ -455,7 +525,7 @@ std::shared_ptr<detail::WriterImpl> DdsNode::create_writer(const std::string& to
   dds::DataWriter* writer = impl_->publisher->create_datawriter_with_profile(dds_topic, qos_profile);
   if (!writer)
     throw std::runtime_error("cannot create writer on " + topic + " (is QoS profile '" + qos_profile + "' defined?)");
-  return std::make_shared<DdsWriter>(impl_, writer);
+  return std::make_shared<DdsWriter>(impl_, writer, topic, diagnostics());
 }
 
 std::shared_ptr<detail::ReaderImpl> DdsNode::create_reader(const std::string& topic, const idl::TypeInfo& type,

@@ -103,5 +103,34 @@ TEST(FakeNode, ThrowingCallbackIsCountedAndTheNextSampleStillArrives) {
   EXPECT_EQ(t.diagnostics_b.value("callback_exceptions/rt/t"), 1u);
 }
 
+TEST(FakeNode, ALoanedSampleIsAHeapSampleThatPublishesOnceOrNotAtAll) {
+  TwoNodes t;
+  std::vector<int32_t> received;
+  auto sub = t.b.subscribe<builtin_interfaces::msg::Time>(
+      "rt/t", qos::kState, [&](const builtin_interfaces::msg::Time& time) { received.push_back(time.sec()); });
+  auto pub = t.a.advertise<builtin_interfaces::msg::Time>("rt/t", qos::kState);
+  {
+    auto sample = pub.loan();
+    ASSERT_TRUE(sample);
+    EXPECT_FALSE(sample.lent());  // the fake transport has no memory of its own to lend
+    sample->sec(7);
+    EXPECT_TRUE(pub.publish(std::move(sample)));
+    EXPECT_FALSE(sample);  // published: empty now, and publishing it again does nothing
+    EXPECT_FALSE(pub.publish(std::move(sample)));
+  }
+  {
+    auto dropped = pub.loan();
+    dropped->sec(8);  // dropped unpublished: goes back, nothing is sent
+  }
+  auto moved = pub.loan();
+  moved->sec(9);
+  auto other = std::move(moved);
+  EXPECT_TRUE(pub.publish(std::move(other)));
+  EXPECT_TRUE(t.executor.spin_until([&] { return received.size() == 2; }, 1s));
+  t.executor.spin_until([] { return false; }, 20ms);
+  EXPECT_EQ(received, (std::vector<int32_t>{7, 9}));
+  EXPECT_FALSE(Publisher<builtin_interfaces::msg::Time>().loan());  // an empty publisher lends nothing
+}
+
 }  // namespace
 }  // namespace proxfusion

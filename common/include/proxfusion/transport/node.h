@@ -15,6 +15,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 
 #include "proxfusion/common/diagnostics.h"
 #include "proxfusion/common/executor.h"
@@ -29,6 +30,13 @@ class WriterImpl {
   virtual ~WriterImpl() = default;
   virtual bool write(const void* sample) = 0;
   virtual size_t matched() const = 0;
+  /// A sample in the middleware's own memory (for a plain type over Fast DDS: the writer's pool,
+  /// in shared memory when data-sharing is on), or null when this writer cannot lend one.
+  virtual void* loan() { return nullptr; }
+  /// Publishes a sample from loan(); the loan is over either way.
+  virtual bool write_loan(void* /*sample*/) { return false; }
+  /// Gives back a sample from loan() unpublished.
+  virtual void discard_loan(void* /*sample*/) {}
 };
 
 class ReaderImpl {
@@ -50,11 +58,87 @@ std::shared_ptr<const void> copy_sample(const void* sample) {
 }  // namespace detail
 
 template <class T>
+class Publisher;
+
+/// A sample to fill in place and publish without a copy: the writer's own memory when the
+/// transport can lend it (a plain type over Fast DDS: with data-sharing, the shared memory a
+/// reader on this host reads from), otherwise a sample on the heap that publish() copies. Not
+/// initialised when lent: every member the reader needs must be written. Move-only; dropping it
+/// unpublished gives it back.
+template <class T>
+class LoanedSample {
+ public:
+  LoanedSample() = default;
+  LoanedSample(LoanedSample&& other) noexcept { *this = std::move(other); }
+  LoanedSample& operator=(LoanedSample&& other) noexcept {
+    if (this != &other) {
+      release();
+      writer_ = std::move(other.writer_);
+      sample_ = std::exchange(other.sample_, nullptr);
+      lent_ = other.lent_;
+      owned_ = std::move(other.owned_);
+    }
+    return *this;
+  }
+  LoanedSample(const LoanedSample&) = delete;
+  LoanedSample& operator=(const LoanedSample&) = delete;
+  ~LoanedSample() { release(); }
+
+  T& operator*() const { return *sample_; }
+  T* operator->() const { return sample_; }
+  T* get() const { return sample_; }
+  explicit operator bool() const { return sample_ != nullptr; }
+  /// True when the sample is the middleware's memory (no copy on publish).
+  bool lent() const { return lent_; }
+
+ private:
+  friend class Publisher<T>;
+  void release() {
+    if (sample_ && lent_ && writer_) writer_->discard_loan(sample_);
+    sample_ = nullptr;
+    owned_.reset();
+    writer_.reset();
+  }
+  std::shared_ptr<detail::WriterImpl> writer_;
+  T* sample_ = nullptr;
+  bool lent_ = false;
+  std::unique_ptr<T> owned_;
+};
+
+template <class T>
 class Publisher {
  public:
   Publisher() = default;
   /// Sends one sample. False when the middleware refused it (counted by the caller if it cares).
   bool publish(const T& sample) const { return impl_ && impl_->write(&sample); }
+  /// A sample to fill and hand to publish(LoanedSample&&): see LoanedSample. Empty (false) only
+  /// when this publisher is.
+  LoanedSample<T> loan() const {
+    LoanedSample<T> sample;
+    if (!impl_) return sample;
+    sample.writer_ = impl_;
+    if (void* lent = impl_->loan()) {
+      sample.sample_ = static_cast<T*>(lent);
+      sample.lent_ = true;
+    } else {
+      sample.owned_ = std::make_unique<T>();
+      sample.sample_ = sample.owned_.get();
+    }
+    return sample;
+  }
+  /// Publishes a loaned sample (without a copy when it was lent); `sample` is empty afterwards.
+  bool publish(LoanedSample<T>&& sample) const {
+    if (!impl_ || !sample) return false;
+    bool ok = false;
+    if (sample.lent_) {
+      ok = impl_->write_loan(sample.sample_);
+      sample.sample_ = nullptr;  // the middleware's again, published or not
+    } else {
+      ok = impl_->write(sample.sample_);
+    }
+    sample.release();
+    return ok;
+  }
   /// Readers currently matched (for "publish only when someone subscribes").
   size_t matched_subscribers() const { return impl_ ? impl_->matched() : 0; }
   explicit operator bool() const { return static_cast<bool>(impl_); }
