@@ -11,6 +11,7 @@
 proxfusion_add_library(proxfusion_common
   SOURCES src/log.cpp src/config.cpp src/geometry.cpp src/executor.cpp src/diagnostics.cpp src/stop_signal.cpp
           src/shm_cleanup.cpp src/filesystem.cpp src/durable_store.cpp src/proto_geometry.cpp src/pcd_header.cpp
+          src/back_projection.cpp
   PUBLIC_LINK Eigen3::Eigen Threads::Threads
   PRIVATE_LINK proxfusion_proto)
 # shared_data_dir()'s fallback when PROXFUSION_SHARED_DATA is unset.

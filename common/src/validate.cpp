@@ -1,6 +1,9 @@
 #include "proxfusion/msgs/validate.h"
 
 #include <cmath>
+#include <cstdlib>
+
+#include "proxfusion/msgs/plain_frame.h"
 
 namespace proxfusion::msgs {
 
@@ -98,6 +101,56 @@ std::string validate_point_cloud(const sensor_msgs::msg::PointCloud2& cloud, con
       }
       if (!found) return std::string("missing field '") + *name + "'";
     }
+  }
+  return {};
+}
+
+}  // namespace proxfusion::msgs
+
+// ---------------------------------------------------------------------------- plain frame
+namespace proxfusion::msgs {
+
+namespace {
+
+bool finite(float value) { return std::isfinite(value); }
+
+template <size_t N>
+bool terminated(const std::array<char, N>& field) {
+  for (char c : field) {
+    if (c == '\0') return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+std::string validate_plain_frame(const proxfusion_msgs::msg::PlainRgbdFrame& frame) {
+  if (frame.width() == 0 || frame.height() == 0) return "empty frame (width or height 0)";
+  if (frame.width() > kPlainFrameMaxWidth || frame.height() > kPlainFrameMaxHeight) {
+    return "frame of " + std::to_string(frame.width()) + "x" + std::to_string(frame.height()) +
+           " is larger than the type holds (640x480)";
+  }
+  if (!finite(frame.fx()) || !finite(frame.fy()) || frame.fx() <= 0 || frame.fy() <= 0) {
+    return "focal lengths must be finite and positive";
+  }
+  if (!finite(frame.cx()) || !finite(frame.cy())) return "principal point is not finite";
+  if (!finite(frame.depth_scale_m()) || frame.depth_scale_m() <= 0) return "depth scale must be finite and positive";
+  if (!terminated(frame.frame_id()) || !terminated(frame.extrinsics_parent_frame())) {
+    return "a text field has no terminating NUL";
+  }
+  if (frame.extrinsics_source() > proxfusion_msgs::msg::DetectedObjectArray_Constants::EXTRINSICS_CORRECTED) {
+    return "unknown extrinsics source " + std::to_string(frame.extrinsics_source());
+  }
+  if (frame.extrinsics_source() != proxfusion_msgs::msg::DetectedObjectArray_Constants::EXTRINSICS_NONE) {
+    double norm2 = 0;
+    for (float v : frame.extrinsics_translation_m()) {
+      if (!finite(v)) return "extrinsics translation is not finite";
+    }
+    for (float v : frame.extrinsics_rotation_xyzw()) {
+      if (!finite(v)) return "extrinsics rotation is not finite";
+      norm2 += static_cast<double>(v) * v;
+    }
+    if (std::abs(norm2 - 1.0) > 1e-3) return "extrinsics rotation is not a unit quaternion";
   }
   return {};
 }

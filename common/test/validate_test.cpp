@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <memory>
+
+#include "proxfusion/msgs/plain_frame.h"
+
 namespace proxfusion::msgs {
 namespace {
 
@@ -90,6 +94,35 @@ TEST(ValidateCameraInfo, RequiresPositiveFocalLengths) {
   info.k()[0] = 570;
   info.k()[4] = 570;
   EXPECT_EQ(validate_camera_info(info), "");
+}
+
+TEST(PlainFrame, TheCppLayoutIsTheCdrLayout) {
+  // Fast DDS hands a plain type's memory over as its CDR bytes: every member must sit where CDR
+  // puts it, with no padding on either side.
+  using proxfusion_msgs::msg::PlainRgbdFrame;
+  EXPECT_EQ(sizeof(PlainRgbdFrame), PlainRgbdFrame::getMaxCdrSerializedSize());
+  EXPECT_EQ(alignof(PlainRgbdFrame), 4u);  // lent at 4 bytes past an aligned payload start
+  auto frame = std::make_unique<PlainRgbdFrame>();
+  const auto offset = [&](const void* member) {
+    return static_cast<size_t>(static_cast<const char*>(member) - reinterpret_cast<const char*>(frame.get()));
+  };
+  EXPECT_EQ(offset(&frame->fx()), 0u);
+  EXPECT_EQ(offset(frame->frame_id().data()), 18u * 4u);
+  EXPECT_EQ(offset(frame->depth().data()), 18u * 4u + 128u);
+  EXPECT_EQ(offset(frame->color().data()), 18u * 4u + 128u + 640u * 480u * 2u);
+  EXPECT_EQ(frame->depth().size(), size_t{kPlainFrameMaxWidth} * kPlainFrameMaxHeight);
+}
+
+TEST(PlainFrame, TextFieldsHoldTheirTextAndANul) {
+  std::array<char, 8> field;
+  EXPECT_TRUE(set_text(field, "camera"));
+  EXPECT_EQ(text_of(field), "camera");
+  EXPECT_TRUE(set_text(field, "1234567"));  // 7 characters and the NUL fill 8
+  EXPECT_EQ(text_of(field), "1234567");
+  EXPECT_FALSE(set_text(field, "12345678"));
+  EXPECT_EQ(text_of(field), "");
+  field.fill('x');  // no NUL at all: the whole field, and validate_plain_frame rejects it
+  EXPECT_EQ(text_of(field), "xxxxxxxx");
 }
 
 }  // namespace

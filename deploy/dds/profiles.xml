@@ -178,6 +178,53 @@
       <historyMemoryPolicy>DYNAMIC_REUSABLE</historyMemoryPolicy>
     </data_reader>
 
+    <!-- frames: the plain camera frame (PlainRgbdFrame, 1.5 MB) between processes on one host.
+         Data-sharing (AUTOMATIC: used with every reader on this host, the transports for the
+         others) needs a bounded, unkeyed type and a preallocated writer history; its pool, in
+         /dev/shm, is max_samples + extra_samples frames (12 MB). Best effort, keep last 2: a
+         reader that falls behind gets the newest frames. A sample a reader has not taken yet is
+         not reused, so the extra samples keep a slow or dead reader (until its lease ends) from
+         blocking the camera; a write that finds no free sample waits at most max_blocking_time
+         (1 ms), then that frame is not sent. Readers keep at most the writer's depth. -->
+    <data_writer profile_name="frames">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>2</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>4</max_samples>
+          <max_instances>1</max_instances>
+          <max_samples_per_instance>4</max_samples_per_instance>
+          <allocated_samples>4</allocated_samples>
+          <extra_samples>4</extra_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability>
+          <kind>BEST_EFFORT</kind>
+          <max_blocking_time><sec>0</sec><nanosec>1000000</nanosec></max_blocking_time>
+        </reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="frames">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>2</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>4</max_samples>
+          <max_instances>1</max_instances>
+          <max_samples_per_instance>4</max_samples_per_instance>
+          <allocated_samples>2</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+
     <!-- state: arm and gripper state; every sample matters (a completed motion is one sample). -->
     <data_writer profile_name="state">
       <topic>

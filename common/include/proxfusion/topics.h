@@ -23,6 +23,7 @@ inline constexpr const char* kColorImage = "rt/camera/color/image_raw";    // Im
 inline constexpr const char* kDepthImage = "rt/camera/depth/image_raw";    // Image 16UC1 (mm)
 inline constexpr const char* kCameraInfo = "rt/camera/color/camera_info";  // CameraInfo
 inline constexpr const char* kPoints = "rt/camera/points";                 // PointCloud2 XYZRGB, organized
+inline constexpr const char* kCameraFrame = "rt/camera/frame";             // PlainRgbdFrame (data-sharing)
 
 // artag_extrinsics
 inline constexpr const char* kRawExtrinsics = "rt/artag/extrinsics";                 // TransformStamped X_BaseCamera

@@ -8,6 +8,9 @@ namespace proxfusion::qos {
 inline constexpr const char* kSensor = "sensor";
 /// Large sensor samples (images, point clouds): best effort, keep last 2.
 inline constexpr const char* kSensorLarge = "sensor_large";
+/// Plain camera frames (PlainRgbdFrame) on one host: best effort, keep last 2, data-sharing with
+/// readers on the host (the writer's pool in shared memory), the transports for the others.
+inline constexpr const char* kFrames = "frames";
 /// State streams whose every sample matters (arm and gripper state): reliable, keep last 200.
 inline constexpr const char* kState = "state";
 /// Commands, goals, results, feedback and requests: reliable, keep last 100.
