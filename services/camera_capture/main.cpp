@@ -67,6 +67,9 @@ int main(int argc, char** argv) {
     settings.camera_id = config.camera_id();
     settings.frame_id = config.frame_id();
     settings.publish_points = config.publish_points();
+    settings.publish_plain_frames = config.publish_plain_frames();
+    settings.raw_extrinsics_topic = config.raw_extrinsics_topic();
+    settings.corrected_extrinsics_topic = config.corrected_extrinsics_topic();
     return std::make_shared<CameraCaptureAdapter>(context.node, settings, make_source(context, config));
   });
 }

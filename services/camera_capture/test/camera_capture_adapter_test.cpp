@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "proxfusion/msgs/convert.h"
+#include "proxfusion/msgs/plain_frame.h"
 #include "proxfusion/msgs/validate.h"
 #include "proxfusion/topics.h"
 #include "proxfusion/transport/fake_node.h"
@@ -55,15 +56,24 @@ struct Received {
   std::vector<sensor_msgs::msg::Image> colors, depths;
   std::vector<sensor_msgs::msg::CameraInfo> infos;
   std::vector<sensor_msgs::msg::PointCloud2> clouds;
+  std::vector<std::shared_ptr<proxfusion_msgs::msg::PlainRgbdFrame>> frames;  // 1.5 MB each: on the heap
 };
 
 struct Bench {
-  explicit Bench(const std::string& camera_id = "camera") {
+  explicit Bench(const std::string& camera_id = "camera", bool subscribe_ros_topics = true) {
     CaptureSettings settings;
     settings.camera_id = camera_id;
     adapter = std::make_unique<CameraCaptureAdapter>(service, settings,
                                                      std::make_unique<SimSource>(service, topics::kSimRgbd, 4));
     const CameraTopics t = CameraTopics::for_camera(camera_id);
+    subs.push_back(test.subscribe<proxfusion_msgs::msg::PlainRgbdFrame>(t.frame, qos::kFrames, [this](const auto& m) {
+      got.frames.push_back(std::make_shared<proxfusion_msgs::msg::PlainRgbdFrame>(m));
+    }));
+    sim = test.advertise<RgbdFrame>(topics::kSimRgbd, qos::kSensorLarge);
+    raw_extrinsics = test.advertise<geometry_msgs::msg::TransformStamped>("rt/artag/extrinsics", qos::kLatched);
+    corrected_extrinsics =
+        test.advertise<geometry_msgs::msg::TransformStamped>("rt/calibration/extrinsics", qos::kLatched);
+    if (!subscribe_ros_topics) return;
     subs.push_back(test.subscribe<sensor_msgs::msg::Image>(t.color, qos::kSensorLarge,
                                                            [this](const auto& m) { got.colors.push_back(m); }));
     subs.push_back(test.subscribe<sensor_msgs::msg::Image>(t.depth, qos::kSensorLarge,
@@ -72,7 +82,6 @@ struct Bench {
                                                                 [this](const auto& m) { got.infos.push_back(m); }));
     subs.push_back(test.subscribe<sensor_msgs::msg::PointCloud2>(t.points, qos::kSensorLarge,
                                                                  [this](const auto& m) { got.clouds.push_back(m); }));
-    sim = test.advertise<RgbdFrame>(topics::kSimRgbd, qos::kSensorLarge);
   }
   bool spin_until(const std::function<bool()>& done) { return executor.spin_until(done, 2s); }
 
@@ -84,6 +93,7 @@ struct Bench {
   std::unique_ptr<CameraCaptureAdapter> adapter;
   std::vector<Subscription> subs;
   Publisher<RgbdFrame> sim;
+  Publisher<geometry_msgs::msg::TransformStamped> raw_extrinsics, corrected_extrinsics;
   Received got;
 };
 
@@ -210,6 +220,77 @@ TEST(CameraCaptureAdapter, PointsOnlyFramesPublishOnlyTheCloud) {
   EXPECT_TRUE(b.got.clouds[0].is_dense());
   EXPECT_EQ(b.got.clouds[0].width(), 3u);
   EXPECT_TRUE(b.got.colors.empty());
+}
+
+TEST(CameraCaptureAdapter, ThePlainFrameCarriesTheImagesIntrinsicsAndExtrinsicsInUse) {
+  Bench b;
+  b.sim.publish(make_frame(64, 48, 1'700'000'000'123'456'789));
+  ASSERT_TRUE(b.spin_until([&] { return b.got.frames.size() == 1; }));
+  {
+    const auto& f = *b.got.frames[0];
+    EXPECT_EQ(msgs::validate_plain_frame(f), "");
+    EXPECT_EQ(f.width(), 64u);
+    EXPECT_EQ(f.height(), 48u);
+    EXPECT_FLOAT_EQ(f.fx(), 570.3f);
+    EXPECT_FLOAT_EQ(f.cx(), 31.5f);
+    EXPECT_FLOAT_EQ(f.depth_scale_m(), 0.001f);
+    EXPECT_EQ(f.stamp_sec(), 1'700'000'000);
+    EXPECT_EQ(f.stamp_nanosec(), 123'456'789u);
+    EXPECT_EQ(msgs::text_of(f.frame_id()), "camera_color_optical_frame");
+    EXPECT_EQ(f.depth()[0], 0);  // no return at pixel 0
+    EXPECT_EQ(f.depth()[1], 1000);
+    EXPECT_EQ(f.depth()[64 * 48 - 1], 1000);
+    EXPECT_EQ(f.color()[0], 11);
+    EXPECT_EQ(f.color()[2], 33);
+    EXPECT_EQ(f.extrinsics_source(), proxfusion_msgs::msg::DetectedObjectArray_Constants::EXTRINSICS_NONE);
+    EXPECT_EQ(msgs::text_of(f.extrinsics_parent_frame()), "");
+  }
+  // The fake transport lends nothing: the sample was a heap copy.
+  EXPECT_EQ(b.service_diagnostics.value("frames/plain_copied"), 1u);
+
+  // The AR tag's extrinsics, then the corrected ones (which win), then another camera's (ignored).
+  const Isometry3 raw = make_pose(Vector3(0.1, 0.2, 0.9), Quaternion(Eigen::AngleAxisd(0.3, Vector3::UnitX())));
+  const Isometry3 corrected = make_pose(Vector3(0.1, 0.25, 0.9), Quaternion::Identity());
+  b.raw_extrinsics.publish(msgs::to_transform_stamped(raw, 1, "base", "camera_color_optical_frame"));
+  b.executor.spin_until([] { return false; }, 50ms);
+  b.sim.publish(make_frame(64, 48, 2));
+  ASSERT_TRUE(b.spin_until([&] { return b.got.frames.size() == 2; }));
+  EXPECT_EQ(b.got.frames[1]->extrinsics_source(), proxfusion_msgs::msg::DetectedObjectArray_Constants::EXTRINSICS_RAW);
+  EXPECT_EQ(msgs::text_of(b.got.frames[1]->extrinsics_parent_frame()), "base");
+  EXPECT_FLOAT_EQ(b.got.frames[1]->extrinsics_translation_m()[2], 0.9f);
+  EXPECT_NEAR(b.got.frames[1]->extrinsics_rotation_xyzw()[0], std::sin(0.15), 1e-6);
+  b.corrected_extrinsics.publish(msgs::to_transform_stamped(corrected, 2, "base", "camera_color_optical_frame"));
+  b.raw_extrinsics.publish(msgs::to_transform_stamped(raw, 3, "base", "cam1_color_optical_frame"));
+  b.executor.spin_until([] { return false; }, 50ms);
+  b.sim.publish(make_frame(64, 48, 3));
+  ASSERT_TRUE(b.spin_until([&] { return b.got.frames.size() == 3; }));
+  EXPECT_EQ(b.got.frames[2]->extrinsics_source(),
+            proxfusion_msgs::msg::DetectedObjectArray_Constants::EXTRINSICS_CORRECTED);
+  EXPECT_FLOAT_EQ(b.got.frames[2]->extrinsics_translation_m()[1], 0.25f);
+  EXPECT_FLOAT_EQ(b.got.frames[2]->extrinsics_rotation_xyzw()[3], 1.0f);
+}
+
+TEST(CameraCaptureAdapter, RosImagesAndPointsAreBuiltOnlyWhileSomeoneReadsThem) {
+  Bench b("camera", /*subscribe_ros_topics=*/false);
+  b.sim.publish(make_frame(16, 12, 1));
+  ASSERT_TRUE(b.spin_until([&] { return b.got.frames.size() == 1; }));
+  EXPECT_EQ(b.service_diagnostics.value("frames/published"), 1u);
+  // A reader of the cloud joins: the next frame's cloud reaches it.
+  std::vector<sensor_msgs::msg::PointCloud2> clouds;
+  auto sub = b.test.subscribe<sensor_msgs::msg::PointCloud2>(topics::kPoints, qos::kSensorLarge,
+                                                             [&](const auto& m) { clouds.push_back(m); });
+  b.sim.publish(make_frame(16, 12, 2));
+  ASSERT_TRUE(b.spin_until([&] { return clouds.size() == 1; }));
+  EXPECT_EQ(msgs::to_stamp(clouds[0].header().stamp()), 2);
+}
+
+TEST(CameraCaptureAdapter, AFrameLargerThanThePlainTypeStillGoesOutOnTheRosTopics) {
+  Bench b;
+  b.sim.publish(make_frame(800, 600, 1));
+  ASSERT_TRUE(b.spin_until([&] { return b.got.clouds.size() == 1; }));
+  EXPECT_EQ(b.got.frames.size(), 0u);
+  EXPECT_EQ(b.service_diagnostics.value("frames/too_large_for_plain_frame"), 1u);
+  EXPECT_EQ(b.got.colors.size(), 1u);
 }
 
 }  // namespace

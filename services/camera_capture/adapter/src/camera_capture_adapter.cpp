@@ -6,6 +6,7 @@
 #include "proxfusion/camera_capture/point_cloud.h"
 #include "proxfusion/common/log.h"
 #include "proxfusion/msgs/convert.h"
+#include "proxfusion/msgs/plain_frame.h"
 #include "proxfusion/msgs/validate.h"
 #include "proxfusion/transport/qos.h"
 
@@ -13,7 +14,8 @@ namespace proxfusion::camera_capture {
 
 CameraTopics CameraTopics::for_camera(const std::string& camera_id) {
   const std::string prefix = "rt/" + camera_id;
-  return {prefix + "/color/image_raw", prefix + "/depth/image_raw", prefix + "/color/camera_info", prefix + "/points"};
+  return {prefix + "/color/image_raw", prefix + "/depth/image_raw", prefix + "/color/camera_info", prefix + "/points",
+          prefix + "/frame"};
 }
 
 std::string default_frame_id(const std::string& camera_id) { return camera_id + "_color_optical_frame"; }
@@ -177,6 +179,49 @@ sensor_msgs::msg::PointCloud2 to_point_cloud(const PackedCloud& cloud_in, const 
   return cloud;
 }
 
+std::string fill_plain_frame(const SourceFrame& frame, const std::string& frame_id, const FrameExtrinsics& extrinsics,
+                             proxfusion_msgs::msg::PlainRgbdFrame* out) {
+  const Intrinsics& k = frame.intrinsics;
+  if (k.width > msgs::kPlainFrameMaxWidth || k.height > msgs::kPlainFrameMaxHeight) {
+    return "frame of " + std::to_string(k.width) + "x" + std::to_string(k.height) + " is larger than 640x480";
+  }
+  if (!msgs::set_text(out->frame_id(), frame_id)) return "frame id '" + frame_id + "' is longer than 63 characters";
+  if (!msgs::set_text(out->extrinsics_parent_frame(), extrinsics.parent)) {
+    return "parent frame '" + extrinsics.parent + "' is longer than 63 characters";
+  }
+  out->fx(static_cast<float>(k.fx));
+  out->fy(static_cast<float>(k.fy));
+  out->cx(static_cast<float>(k.cx));
+  out->cy(static_cast<float>(k.cy));
+  out->depth_scale_m(static_cast<float>(k.depth_scale));
+  const Eigen::Vector3d t = extrinsics.X_ParentCamera.translation();
+  const Eigen::Quaterniond q(extrinsics.X_ParentCamera.rotation());
+  out->extrinsics_translation_m({static_cast<float>(t.x()), static_cast<float>(t.y()), static_cast<float>(t.z())});
+  out->extrinsics_rotation_xyzw(
+      {static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z()), static_cast<float>(q.w())});
+  out->extrinsics_source(extrinsics.source);
+  const int64_t ns = frame.stamp;
+  out->stamp_sec(static_cast<int32_t>(ns / 1000000000));
+  out->stamp_nanosec(static_cast<uint32_t>(ns % 1000000000));
+  out->sequence_number(frame.sequence);
+  out->width(k.width);
+  out->height(k.height);
+  // Rows packed, width * bytes per pixel apart (the frame's Mats may have padded rows).
+  const size_t depth_row = static_cast<size_t>(k.width) * 2, color_row = static_cast<size_t>(k.width) * 3;
+  uint8_t* depth = reinterpret_cast<uint8_t*>(out->depth().data());
+  uint8_t* color = out->color().data();
+  if (frame.images.depth.isContinuous() && frame.images.color.isContinuous()) {
+    std::memcpy(depth, frame.images.depth.data, depth_row * k.height);
+    std::memcpy(color, frame.images.color.data, color_row * k.height);
+  } else {
+    for (uint32_t v = 0; v < k.height; ++v) {
+      std::memcpy(depth + depth_row * v, frame.images.depth.ptr(static_cast<int>(v)), depth_row);
+      std::memcpy(color + color_row * v, frame.images.color.ptr(static_cast<int>(v)), color_row);
+    }
+  }
+  return {};
+}
+
 // ---------------------------------------------------------------------------- sim source
 
 SimSource::SimSource(Node& node, std::string topic, size_t queue_depth)
@@ -213,6 +258,22 @@ CameraCaptureAdapter::CameraCaptureAdapter(Node& node, const CaptureSettings& se
   info_pub_ = node_.advertise<sensor_msgs::msg::CameraInfo>(topics_.camera_info, qos::kLatched);
   if (settings_.publish_points)
     points_pub_ = node_.advertise<sensor_msgs::msg::PointCloud2>(topics_.points, qos::kSensorLarge);
+  if (settings_.publish_plain_frames) {
+    frame_pub_ = node_.advertise<proxfusion_msgs::msg::PlainRgbdFrame>(topics_.frame, qos::kFrames);
+    for (const char* name : {"frames/plain_published", "frames/plain_copied", "frames/too_large_for_plain_frame"}) {
+      node_.diagnostics().counter(name);
+    }
+    if (!settings_.raw_extrinsics_topic.empty()) {
+      raw_extrinsics_sub_ = node_.subscribe<geometry_msgs::msg::TransformStamped>(
+          settings_.raw_extrinsics_topic, qos::kLatched,
+          [this](const geometry_msgs::msg::TransformStamped& m) { on_extrinsics(m, false); });
+    }
+    if (!settings_.corrected_extrinsics_topic.empty()) {
+      corrected_extrinsics_sub_ = node_.subscribe<geometry_msgs::msg::TransformStamped>(
+          settings_.corrected_extrinsics_topic, qos::kLatched,
+          [this](const geometry_msgs::msg::TransformStamped& m) { on_extrinsics(m, true); });
+    }
+  }
   FrameSource::Callbacks callbacks;
   callbacks.on_frame = [this](SourceFrame&& frame) { on_frame(std::move(frame)); };
   callbacks.on_drop = [this](const std::string& counter, const std::string& reason) { on_drop(counter, reason); };
@@ -243,6 +304,38 @@ void CameraCaptureAdapter::on_drop(const std::string& counter, const std::string
   PF_LOG_THROTTLED(Warn, 5.0) << "dropped a frame (" << counter << "): " << reason;
 }
 
+void CameraCaptureAdapter::on_extrinsics(const geometry_msgs::msg::TransformStamped& msg, bool corrected) {
+  // Extrinsics of another camera are not this one's; a malformed transform is dropped and
+  // counted, and the frames keep the last good one.
+  if (msg.child_frame_id() != frame_id_) return;
+  const std::string& topic = corrected ? settings_.corrected_extrinsics_topic : settings_.raw_extrinsics_topic;
+  if (!msgs::is_valid(msg.transform()) || msg.header().frame_id().empty()) {
+    node_.diagnostics().count("malformed/" + topic);
+    PF_LOG_THROTTLED(Warn, 5.0) << "dropped extrinsics on " << topic << ": not finite, not unit or without parent";
+    return;
+  }
+  FrameExtrinsics& e = corrected ? corrected_ : raw_;
+  e.source = corrected ? proxfusion_msgs::msg::DetectedObjectArray_Constants::EXTRINSICS_CORRECTED
+                       : proxfusion_msgs::msg::DetectedObjectArray_Constants::EXTRINSICS_RAW;
+  e.parent = msg.header().frame_id();
+  e.X_ParentCamera = msgs::to_eigen(msg.transform());
+}
+
+void CameraCaptureAdapter::publish_plain_frame(const SourceFrame& frame) {
+  const FrameExtrinsics& extrinsics =
+      corrected_.source != 0 ? corrected_ : raw_;  // corrected first, as perception chooses
+  auto sample = frame_pub_.loan();
+  const std::string problem = fill_plain_frame(frame, frame_id_, extrinsics, sample.get());
+  if (!problem.empty()) {
+    // The ROS topics still carry this frame; the plain one cannot hold it.
+    node_.diagnostics().count("frames/too_large_for_plain_frame");
+    PF_LOG_THROTTLED(Warn, 30.0) << "no plain frame: " << problem;
+    return;  // the loan goes back unpublished
+  }
+  node_.diagnostics().count(sample.lent() ? "frames/plain_published" : "frames/plain_copied");
+  frame_pub_.publish(std::move(sample));
+}
+
 void CameraCaptureAdapter::publish(const SourceFrame& frame) {
   const std_msgs::msg::Header header = header_of(frame, frame_id_);
   if (!frame.has_images()) {
@@ -259,10 +352,15 @@ void CameraCaptureAdapter::publish(const SourceFrame& frame) {
     on_drop("malformed/source_frames", problem + " (" + frame.origin + ")");
     return;
   }
+  if (frame_pub_) publish_plain_frame(frame);
   info_pub_.publish(to_camera_info(frame.intrinsics, header));
-  color_pub_.publish(to_image(frame.images.color, "rgb8", header));
-  depth_pub_.publish(to_image(frame.images.depth, "16UC1", header));
-  if (points_pub_) points_pub_.publish(to_point_cloud(frame.images, frame.intrinsics, header));
+  // The heavy ROS-compatible topics only while someone reads them (each is a copy or a pass over
+  // the frame: 0.9 MB, 0.6 MB, 4.9 MB).
+  if (color_pub_.matched_subscribers() > 0) color_pub_.publish(to_image(frame.images.color, "rgb8", header));
+  if (depth_pub_.matched_subscribers() > 0) depth_pub_.publish(to_image(frame.images.depth, "16UC1", header));
+  if (points_pub_ && points_pub_.matched_subscribers() > 0) {
+    points_pub_.publish(to_point_cloud(frame.images, frame.intrinsics, header));
+  }
   node_.diagnostics().count("frames/published");
 }
 

@@ -33,37 +33,18 @@ std::string validate(const RgbdImage& images, const Intrinsics& intrinsics) {
   return {};
 }
 
+static_assert(kPointStep == kXyzrgbPointBytes, "one point layout for every cloud");
+
 size_t depth_to_xyzrgb(const RgbdImage& images, const Intrinsics& intrinsics, uint8_t* out) {
-  const Intrinsics& k = intrinsics;
-  const int w = images.depth.cols, h = images.depth.rows;
-  // Per-column and per-row factors of the back-projection: x = z (u - cx) / fx, y = z (v - cy) / fy.
-  std::vector<float> column_factor(static_cast<size_t>(w));
-  for (int u = 0; u < w; ++u) column_factor[static_cast<size_t>(u)] = static_cast<float>((u - k.cx) / k.fx);
-  const float scale = static_cast<float>(k.depth_scale);
-  const float nan = std::numeric_limits<float>::quiet_NaN();
-  size_t valid = 0;
-  for (int v = 0; v < h; ++v) {
-    const float row_factor = static_cast<float>((v - k.cy) / k.fy);
-    const uint16_t* depth = images.depth.ptr<uint16_t>(v);
-    const uint8_t* rgb = images.color.ptr<uint8_t>(v);
-    uint8_t* row = out + static_cast<size_t>(v) * static_cast<size_t>(w) * kPointStep;
-    for (int u = 0; u < w; ++u, rgb += 3) {
-      float point[4];
-      const uint16_t d = depth[u];
-      if (d == 0) {
-        point[0] = point[1] = point[2] = nan;
-      } else {
-        const float z = static_cast<float>(d) * scale;
-        point[0] = z * column_factor[static_cast<size_t>(u)];
-        point[1] = z * row_factor;
-        point[2] = z;
-        ++valid;
-      }
-      point[3] = pack_rgb(rgb[0], rgb[1], rgb[2]);
-      std::memcpy(row + static_cast<size_t>(u) * kPointStep, point, kPointStep);  // no aliasing of the byte buffer
-    }
-  }
-  return valid;
+  DepthColorView view;
+  view.depth = images.depth.ptr<uint16_t>(0);
+  view.depth_row_pixels = images.depth.step1();
+  view.color = images.color.ptr<uint8_t>(0);
+  view.color_row_bytes = images.color.step;
+  view.width = static_cast<uint32_t>(images.depth.cols);
+  view.height = static_cast<uint32_t>(images.depth.rows);
+  return back_project_xyzrgb(
+      view, PinholeModel{intrinsics.fx, intrinsics.fy, intrinsics.cx, intrinsics.cy, intrinsics.depth_scale}, out);
 }
 
 }  // namespace proxfusion::camera_capture

@@ -6,18 +6,20 @@
 #include <string>
 
 #include "proxfusion/camera_capture/frame_source.h"
+#include "proxfusion/common/geometry.h"
 #include "proxfusion/transport/node.h"
 
 namespace proxfusion::camera_capture {
 
 /// The topics of one camera: rt/<camera_id>/color/image_raw, rt/<camera_id>/depth/image_raw,
-/// rt/<camera_id>/color/camera_info, rt/<camera_id>/points ("camera" gives the names of
-/// proxfusion/topics.h).
+/// rt/<camera_id>/color/camera_info, rt/<camera_id>/points, rt/<camera_id>/frame ("camera"
+/// gives the names of proxfusion/topics.h).
 struct CameraTopics {
   std::string color;
   std::string depth;
   std::string camera_info;
   std::string points;
+  std::string frame;  ///< rt/<camera_id>/frame: PlainRgbdFrame
   static CameraTopics for_camera(const std::string& camera_id);
 };
 
@@ -49,6 +51,20 @@ sensor_msgs::msg::PointCloud2 to_point_cloud(const RgbdImage& images, const Intr
 /// A points-only frame (replayed PCD) in the same layout.
 sensor_msgs::msg::PointCloud2 to_point_cloud(const PackedCloud& cloud_in, const std_msgs::msg::Header& header);
 
+/// The extrinsics a plain frame carries: X_ParentCamera and where it came from
+/// (DetectedObjectArray_Constants::EXTRINSICS_*; NONE: identity, no parent).
+struct FrameExtrinsics {
+  uint8_t source = 0;
+  std::string parent;
+  Isometry3 X_ParentCamera = Isometry3::Identity();
+};
+/// Fills `out` (a sample lent by the writer: every member the reader uses is written) from an
+/// RGB-D frame. Empty when done, else why not (larger than 640 x 480, a frame id or parent frame
+/// longer than 63 characters); `out` is then not to be published.
+/// Preconditions: validate(frame.images, frame.intrinsics) is empty.
+std::string fill_plain_frame(const SourceFrame& frame, const std::string& frame_id, const FrameExtrinsics& extrinsics,
+                             proxfusion_msgs::msg::PlainRgbdFrame* out);
+
 /// Source "sim": subscribes RgbdFrame on `topic` (qos sensor_large). Callbacks run on the node's
 /// executor. A malformed frame is dropped and reported as "malformed/<topic>".
 class SimSource : public FrameSource {
@@ -69,12 +85,19 @@ struct CaptureSettings {
   std::string camera_id = "camera";
   std::string frame_id;  ///< empty: default_frame_id(camera_id)
   bool publish_points = true;
+  bool publish_plain_frames = true;
+  /// Extrinsics copied into each plain frame (empty: not subscribed).
+  std::string raw_extrinsics_topic = "rt/artag/extrinsics";
+  std::string corrected_extrinsics_topic = "rt/calibration/extrinsics";
 };
 
 /// Publishes every frame of its source on the camera's topics with one stamp and frame id:
-/// colour and depth (qos sensor_large), the organized cloud (sensor_large; points-only frames
-/// publish only this), camera_info (latched: a late joiner gets the intrinsics at once, and a
-/// reliable TRANSIENT_LOCAL writer also matches best-effort readers such as ROS 2 tools').
+/// the plain frame (qos frames: data-sharing with readers on this host, filled in the writer's
+/// lent sample), colour and depth (sensor_large), the organized cloud (sensor_large;
+/// points-only frames publish only this), camera_info (latched: a late joiner gets the
+/// intrinsics at once, and a reliable TRANSIENT_LOCAL writer also matches best-effort readers
+/// such as ROS 2 tools'). Colour, depth and the cloud are built only while a reader is matched:
+/// with perception on the plain frame, nothing pays for them unless an outside tool looks.
 /// Frames that arrive while two are still waiting for the service thread are dropped and
 /// counted as "dropped/source_frames" (the service is too slow for the device's rate).
 class CameraCaptureAdapter {
@@ -92,6 +115,8 @@ class CameraCaptureAdapter {
  private:
   void on_frame(SourceFrame&& frame);
   void on_drop(const std::string& counter, const std::string& reason);
+  void on_extrinsics(const geometry_msgs::msg::TransformStamped& msg, bool corrected);
+  void publish_plain_frame(const SourceFrame& frame);
 
   Node& node_;
   CaptureSettings settings_;
@@ -101,6 +126,9 @@ class CameraCaptureAdapter {
   Publisher<sensor_msgs::msg::Image> depth_pub_;
   Publisher<sensor_msgs::msg::CameraInfo> info_pub_;
   Publisher<sensor_msgs::msg::PointCloud2> points_pub_;
+  Publisher<proxfusion_msgs::msg::PlainRgbdFrame> frame_pub_;
+  Subscription raw_extrinsics_sub_, corrected_extrinsics_sub_;
+  FrameExtrinsics raw_, corrected_;
   std::unique_ptr<FrameSource> source_;
   std::shared_ptr<std::atomic<int>> in_flight_ = std::make_shared<std::atomic<int>>(0);
 };

@@ -4,23 +4,16 @@
 #include <cstring>
 
 #include "proxfusion/camera_capture/rgbd.h"
+#include "proxfusion/common/back_projection.h"
 
 namespace proxfusion::camera_capture {
 
-/// The float PCL stores in `rgb`: its bits are 0x00RRGGBB.
-inline float pack_rgb(uint8_t r, uint8_t g, uint8_t b) {
-  const uint32_t bits = (static_cast<uint32_t>(r) << 16) | (static_cast<uint32_t>(g) << 8) | b;
-  float value;
-  std::memcpy(&value, &bits, sizeof value);
-  return value;
-}
+using proxfusion::pack_rgb;
 
-/// Back-projects every pixel of the registered depth image through the pinhole model into the
-/// optical frame (z forward, x right, y down; metres) and writes width x height points of
-/// kPointStep bytes, row-major, to `out` (which must hold that many bytes). Pixels with depth 0
-/// (no return) become NaN x y z (their colour is kept). Distortion is not applied: the depth is
-/// taken as rendered/registered on the ideal pinhole grid. Returns the number of valid points.
-/// Preconditions: validate(images, intrinsics) is empty.
+/// The organized XYZRGB points of a frame (proxfusion::back_project_xyzrgb over its images):
+/// width x height points of kPointStep bytes to `out`, which must hold that many; NaN where depth
+/// is 0. Returns the number of points with depth. Preconditions: validate(images, intrinsics) is
+/// empty.
 size_t depth_to_xyzrgb(const RgbdImage& images, const Intrinsics& intrinsics, uint8_t* out);
 
 }  // namespace proxfusion::camera_capture
