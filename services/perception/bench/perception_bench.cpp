@@ -182,6 +182,7 @@ void BM_Stream30Hz(benchmark::State& state) {
   const int frames = static_cast<int>(state.range(0));
   const SyntheticFrame& f = synthetic_frame();
   pb::PerceptionConfig config;
+  config.set_camera_input(pb::PerceptionConfig::POINTS);  // fed PointCloud2
   config.mutable_recognition()->set_max_per_frame(static_cast<uint32_t>(state.range(1)));
   const StampNs period = kNsPerSecond / 30;
   double processed = 0, dropped = 0, latency_median = 0, latency_max = 0, labelled = 0;

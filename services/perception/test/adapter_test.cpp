@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "perception.pb.h"
+#include "proxfusion/msgs/plain_frame.h"
 #include "proxfusion/perception/adapter.h"
 #include "proxfusion/perception/model_library.h"
 #include "proxfusion/transport/fake_node.h"
@@ -45,7 +46,8 @@ const CubeFrame& cube_frame() {
 class AdapterTest : public ::testing::Test {
  protected:
   AdapterTest() : service_node_(bus_, executor_, service_diagnostics_), test_node_(bus_, executor_, test_diagnostics_) {
-    config_.mutable_recognition()->set_max_per_frame(0);  // every object, every frame
+    config_.mutable_recognition()->set_max_per_frame(0);     // every object, every frame
+    config_.set_camera_input(pb::PerceptionConfig::POINTS);  // these tests feed clouds
     adapter_ = std::make_unique<PerceptionAdapter>(service_node_, config_, library());
     cloud_pub_ = test_node_.advertise<sensor_msgs::msg::PointCloud2>("rt/camera/points", qos::kSensorLarge);
     raw_pub_ = test_node_.advertise<geometry_msgs::msg::TransformStamped>("rt/artag/extrinsics", qos::kLatched);
@@ -255,6 +257,89 @@ TEST_F(AdapterTest, TrackIdsPersistAcrossFrames) {
   std::sort(first.begin(), first.end());
   std::sort(second.begin(), second.end());
   EXPECT_EQ(first, second);
+}
+
+// The plain frame of a rendered scene: its depth in whole millimetres, its colour, its camera.
+std::unique_ptr<proxfusion_msgs::msg::PlainRgbdFrame> plain_frame_of(const testing::SyntheticScene& scene,
+                                                                     const Cloud& cloud, StampNs stamp) {
+  auto frame = std::make_unique<proxfusion_msgs::msg::PlainRgbdFrame>();
+  frame->width(cloud.width);
+  frame->height(cloud.height);
+  frame->fx(static_cast<float>(scene.camera.fx));
+  frame->fy(static_cast<float>(scene.camera.fy));
+  frame->cx(static_cast<float>(scene.camera.cx));
+  frame->cy(static_cast<float>(scene.camera.cy));
+  frame->depth_scale_m(0.001f);
+  frame->stamp_sec(static_cast<int32_t>(stamp / kNsPerSecond));
+  frame->stamp_nanosec(static_cast<uint32_t>(stamp % kNsPerSecond));
+  msgs::set_text(frame->frame_id(), "camera_color_optical_frame");
+  for (size_t i = 0; i < cloud.points.size(); ++i) {
+    const CloudPoint& p = cloud.points[i];
+    frame->depth()[i] = std::isfinite(p.z) ? static_cast<uint16_t>(std::lround(p.z * 1000.0f)) : 0;
+    frame->color()[3 * i] = static_cast<uint8_t>(p.rgb >> 16);
+    frame->color()[3 * i + 1] = static_cast<uint8_t>(p.rgb >> 8);
+    frame->color()[3 * i + 2] = static_cast<uint8_t>(p.rgb);
+  }
+  return frame;
+}
+
+TEST_F(AdapterTest, APlainFrameGivesTheObjectsItsCloudGives) {
+  const CubeFrame& f = cube_frame();
+  send_extrinsics(f.scene.X_WorldCamera, false);
+  send(testing::to_point_cloud2(f.cloud, 7 * kNsPerSecond));
+  ASSERT_EQ(objects_.size(), 1u);
+  const DetectedObjectArray from_cloud = objects_.back();
+
+  auto frame = plain_frame_of(f.scene, f.cloud, 8 * kNsPerSecond);
+  Cloud back;
+  ASSERT_EQ(from_plain_frame(*frame, &back), "");
+  ASSERT_EQ(back.points.size(), f.cloud.points.size());
+  EXPECT_TRUE(back.organized());
+  adapter_->on_frame(*frame);
+  ASSERT_TRUE(executor_.spin_until([&] { return objects_.size() == 2; }, 5s));
+  const DetectedObjectArray& from_frame = objects_.back();
+  EXPECT_EQ(msgs::to_stamp(from_frame.header().stamp()), 8 * kNsPerSecond);
+  EXPECT_EQ(from_frame.header().frame_id(), "base");
+  ASSERT_EQ(from_frame.objects().size(), from_cloud.objects().size());
+  for (size_t i = 0; i < from_frame.objects().size(); ++i) {
+    const Vector3 a = msgs::to_eigen(from_frame.objects()[i].centroid());
+    const Vector3 b = msgs::to_eigen(from_cloud.objects()[i].centroid());
+    EXPECT_LT((a - b).norm(), 1e-3) << i;  // the same pixels, depth in whole millimetres either way
+    EXPECT_EQ(from_frame.objects()[i].track_id(), from_cloud.objects()[i].track_id());
+  }
+  expect_cubes_in_base(from_frame, f.centres, Vector3::Zero());
+}
+
+TEST_F(AdapterTest, MalformedPlainFramesAreRejectedWithAReason) {
+  const CubeFrame& f = cube_frame();
+  auto frame = plain_frame_of(f.scene, f.cloud, 1);
+  Cloud cloud;
+  ASSERT_EQ(from_plain_frame(*frame, &cloud), "");
+  auto expect_rejected = [&](auto&& spoil, const std::string& reason) {
+    auto bad = plain_frame_of(f.scene, f.cloud, 1);
+    spoil(*bad);
+    EXPECT_NE(from_plain_frame(*bad, &cloud).find(reason), std::string::npos) << reason;
+  };
+  expect_rejected([](auto& m) { m.width(0); }, "empty");
+  expect_rejected([](auto& m) { m.width(641); }, "larger");
+  expect_rejected([](auto& m) { m.fx(0.0f); }, "focal");
+  expect_rejected([](auto& m) { m.cy(std::nanf("")); }, "principal");
+  expect_rejected([](auto& m) { m.depth_scale_m(-1.0f); }, "depth scale");
+  expect_rejected([](auto& m) { m.frame_id().fill('x'); }, "NUL");
+  expect_rejected([](auto& m) { m.extrinsics_source(7); }, "extrinsics source");
+  expect_rejected(
+      [](auto& m) {
+        m.extrinsics_source(1);
+        m.extrinsics_rotation_xyzw({0.0f, 0.0f, 0.0f, 2.0f});
+      },
+      "unit quaternion");
+  // Through the adapter: dropped, counted on the frames topic, nothing published.
+  auto bad = plain_frame_of(f.scene, f.cloud, 1);
+  bad->height(0);
+  const size_t before = objects_.size();
+  adapter_->on_frame(*bad);
+  EXPECT_EQ(service_diagnostics_.value("malformed/rt/camera/frame"), 1u);
+  EXPECT_EQ(objects_.size(), before);
 }
 
 }  // namespace

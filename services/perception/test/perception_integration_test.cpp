@@ -39,7 +39,9 @@ const Scene& cube_scene() {
 }
 
 std::string overrides() {
-  return std::string("model_library: \"") + PERCEPTION_MODELS_FILE + "\"\nservice { heartbeat_period_s: 0.2 }\n";
+  return std::string("model_library: \"") + PERCEPTION_MODELS_FILE +
+         "\"\nservice { heartbeat_period_s: 0.2 }\n"
+         "camera_input: POINTS\n";  // the ROS-driver input: these tests feed PointCloud2
 }
 
 // The service's counters, from its heartbeats.

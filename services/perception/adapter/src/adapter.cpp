@@ -2,8 +2,10 @@
 
 #include <cstring>
 
+#include "proxfusion/common/back_projection.h"
 #include "proxfusion/common/log.h"
 #include "proxfusion/msgs/convert.h"
+#include "proxfusion/msgs/plain_frame.h"
 #include "proxfusion/msgs/validate.h"
 #include "proxfusion/perception/settings.h"
 #include "proxfusion/transport/qos.h"
@@ -64,6 +66,26 @@ std::string from_point_cloud2(const sensor_msgs::msg::PointCloud2& msg, Cloud* c
   return {};
 }
 
+std::string from_plain_frame(const proxfusion_msgs::msg::PlainRgbdFrame& frame, Cloud* cloud) {
+  std::string problem = msgs::validate_plain_frame(frame);
+  if (!problem.empty()) return problem;
+  const uint32_t w = frame.width(), h = frame.height();
+  cloud->width = w;
+  cloud->height = h;
+  cloud->points.resize(static_cast<size_t>(w) * h);
+  static_assert(sizeof(CloudPoint) == kXyzrgbPointBytes, "perception's point is the packed XYZRGB point");
+  DepthColorView view;
+  view.depth = frame.depth().data();
+  view.depth_row_pixels = w;
+  view.color = frame.color().data();
+  view.color_row_bytes = static_cast<size_t>(w) * 3;
+  view.width = w;
+  view.height = h;
+  back_project_xyzrgb(view, PinholeModel{frame.fx(), frame.fy(), frame.cx(), frame.cy(), frame.depth_scale_m()},
+                      reinterpret_cast<uint8_t*>(cloud->points.data()));
+  return {};
+}
+
 sensor_msgs::msg::PointCloud2 clusters_to_point_cloud2(const Cloud& cloud, const FrameResult& frame,
                                                        const Isometry3& X_OutCamera,
                                                        const std_msgs::msg::Header& header) {
@@ -110,17 +132,24 @@ PerceptionAdapter::PerceptionAdapter(Node& node, const pb::PerceptionConfig& con
   corrected_sub_ = node.subscribe<geometry_msgs::msg::TransformStamped>(
       topics.corrected_extrinsics(), qos::kLatched,
       [this](const geometry_msgs::msg::TransformStamped& m) { on_extrinsics(m, true); });
-  // A mailbox of one: the latest cloud waits, older ones are dropped (and counted) while we work.
-  points_sub_ = node.subscribe<sensor_msgs::msg::PointCloud2>(
-      topics.points(), qos::kSensorLarge, [this](const sensor_msgs::msg::PointCloud2& m) { on_cloud(m); },
-      SubscribeOptions{1});
+  // A mailbox of one: the latest frame waits, older ones are dropped (and counted) while we work.
+  const bool frames = config_.camera_input() == pb::PerceptionConfig::FRAMES;
+  const std::string& input = frames ? topics.frames() : topics.points();
+  if (frames) {
+    input_sub_ = node.subscribe<proxfusion_msgs::msg::PlainRgbdFrame>(
+        input, qos::kFrames, [this](const proxfusion_msgs::msg::PlainRgbdFrame& m) { on_frame(m); },
+        SubscribeOptions{1});
+  } else {
+    input_sub_ = node.subscribe<sensor_msgs::msg::PointCloud2>(
+        input, qos::kSensorLarge, [this](const sensor_msgs::msg::PointCloud2& m) { on_cloud(m); }, SubscribeOptions{1});
+  }
   for (const char* name : {"frames/processed", "frames/no_table", "objects/published", "objects/recognized"}) {
     diagnostics_.counter(name);
   }
-  diagnostics_.counter("malformed/" + topics.points());
-  diagnostics_.counter("dropped/" + topics.points());
+  diagnostics_.counter("malformed/" + input);
+  diagnostics_.counter("dropped/" + input);
   diagnostics_.set_health(Health::kOk, pipeline_.recognizer() ? "recognising" : "recognition disabled");
-  PF_LOG(Info) << "perception: " << topics.points() << " -> " << topics.objects() << ", "
+  PF_LOG(Info) << "perception: " << input << " -> " << topics.objects() << ", "
                << (pipeline_.recognizer() ? std::to_string(pipeline_.recognizer()->library().models.size()) + " models"
                                           : std::string("no recognition"));
 }
@@ -147,11 +176,21 @@ void PerceptionAdapter::on_extrinsics(const geometry_msgs::msg::TransformStamped
 }
 
 void PerceptionAdapter::on_cloud(const sensor_msgs::msg::PointCloud2& msg) {
-  const std::string& topic = config_.topics().points();
-  std::string problem = from_point_cloud2(msg, &cloud_);
-  const StampNs stamp = msgs::to_stamp(msg.header().stamp());
+  const std::string problem = from_point_cloud2(msg, &cloud_);
   const std::string& cloud_frame = msg.header().frame_id().empty() ? config_.camera_frame() : msg.header().frame_id();
+  process_cloud(problem, msgs::to_stamp(msg.header().stamp()), cloud_frame, config_.topics().points());
+}
 
+void PerceptionAdapter::on_frame(const proxfusion_msgs::msg::PlainRgbdFrame& msg) {
+  const std::string problem = from_plain_frame(msg, &cloud_);
+  std::string frame_id = msgs::text_of(msg.frame_id());
+  if (frame_id.empty()) frame_id = config_.camera_frame();
+  const StampNs stamp = static_cast<StampNs>(msg.stamp_sec()) * 1000000000 + static_cast<StampNs>(msg.stamp_nanosec());
+  process_cloud(problem, stamp, frame_id, config_.topics().frames());
+}
+
+void PerceptionAdapter::process_cloud(std::string problem, StampNs stamp, const std::string& cloud_frame,
+                                      const std::string& topic) {
   // The frame of the output: corrected extrinsics, else raw, else the camera's own.
   uint8_t source = proxfusion_msgs::msg::DetectedObjectArray_Constants::EXTRINSICS_NONE;
   const Extrinsics* used = nullptr;
@@ -177,14 +216,14 @@ void PerceptionAdapter::on_cloud(const sensor_msgs::msg::PointCloud2& msg) {
       frame = pipeline_.process(cloud_, stamp, X_OutCamera);
     } catch (const std::exception& error) {  // a library failing on odd data: this frame only
       diagnostics_.count("errors/processing");
-      PF_LOG_THROTTLED(Error, 5.0) << "processing a cloud of " << topic << " failed: " << error.what();
+      PF_LOG_THROTTLED(Error, 5.0) << "processing a frame of " << topic << " failed: " << error.what();
       return;
     }
     if (frame.malformed) problem = frame.failure;
   }
   if (!problem.empty()) {
     diagnostics_.count("malformed/" + topic);
-    PF_LOG_THROTTLED(Warn, 5.0) << "dropped a cloud on " << topic << ": " << problem;
+    PF_LOG_THROTTLED(Warn, 5.0) << "dropped a frame on " << topic << ": " << problem;
     return;
   }
   diagnostics_.count("timing/total_us", static_cast<uint64_t>(frame.timings.total_ms * 1000));

@@ -1,5 +1,7 @@
 #pragma once
-// perception's DDS side: organized XYZRGB PointCloud2 in, through the current camera extrinsics,
+// perception's DDS side: the camera's plain frame (PlainRgbdFrame, back-projected here) or, for
+// a camera chain that only publishes ROS types, its organized XYZRGB PointCloud2 in
+// (config camera_input), through the current camera extrinsics,
 // DetectedObjectArray, TablePlane and (only while someone subscribes) the clusters' points out.
 // IDL types <-> core types here; no PCL and no Fast DDS header.
 //
@@ -27,6 +29,10 @@ namespace proxfusion::perception {
 /// Returns "" when usable, else why not.
 std::string from_point_cloud2(const sensor_msgs::msg::PointCloud2& msg, Cloud* cloud);
 
+/// PlainRgbdFrame -> organized Cloud (every pixel back-projected; NaN where depth is 0).
+/// Returns "" when usable, else why not (msgs::validate_plain_frame).
+std::string from_plain_frame(const proxfusion_msgs::msg::PlainRgbdFrame& frame, Cloud* cloud);
+
 /// Points of the given objects in the output frame: x y z rgb (FLOAT32, rgb packed as PCL does)
 /// and track_id (UINT32), point_step 20, unorganized.
 sensor_msgs::msg::PointCloud2 clusters_to_point_cloud2(const Cloud& cloud, const FrameResult& frame,
@@ -39,8 +45,9 @@ class PerceptionAdapter {
   /// recognition is disabled.
   PerceptionAdapter(Node& node, const pb::PerceptionConfig& config, std::shared_ptr<const ModelLibrary> library);
 
-  /// What the points subscription does with a cloud (public for tests and benchmarks).
+  /// What the input subscription does with a cloud or a frame (public for tests and benchmarks).
   void on_cloud(const sensor_msgs::msg::PointCloud2& msg);
+  void on_frame(const proxfusion_msgs::msg::PlainRgbdFrame& msg);
   void on_extrinsics(const geometry_msgs::msg::TransformStamped& msg, bool corrected);
 
   const Pipeline& pipeline() const { return pipeline_; }
@@ -53,6 +60,10 @@ class PerceptionAdapter {
     StampNs stamp = 0;
   };
 
+  /// Runs the pipeline on cloud_ (filled from a message of `topic`; `problem` non-empty when it
+  /// was not usable) and publishes the results.
+  void process_cloud(std::string problem, StampNs stamp, const std::string& cloud_frame, const std::string& topic);
+
   Diagnostics& diagnostics_;
   pb::PerceptionConfig config_;
   Pipeline pipeline_;
@@ -61,7 +72,7 @@ class PerceptionAdapter {
   Publisher<proxfusion_msgs::msg::DetectedObjectArray> objects_pub_;
   Publisher<proxfusion_msgs::msg::TablePlane> table_pub_;
   Publisher<sensor_msgs::msg::PointCloud2> clusters_pub_;
-  Subscription points_sub_, raw_sub_, corrected_sub_;
+  Subscription input_sub_, raw_sub_, corrected_sub_;
 };
 
 }  // namespace proxfusion::perception
