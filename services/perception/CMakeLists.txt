@@ -84,6 +84,15 @@ if(PROXFUSION_BUILD_TESTS)
 endif()
 
 proxfusion_add_benchmark(perception_bench SOURCES bench/perception_bench.cpp LINK perception_adapter perception_test_support)
+# Needs the test harness (it starts camera_capture and perception), which exists with the tests.
+if(PROXFUSION_BUILD_TESTS)
+proxfusion_add_benchmark(frame_to_objects_bench SOURCES bench/frame_to_objects_bench.cpp
+  LINK perception_test_support proxfusion_test_harness)
+if(TARGET frame_to_objects_bench)
+  target_compile_definitions(frame_to_objects_bench PRIVATE PERCEPTION_MODELS_FILE="${PERCEPTION_MODELS_FILE}")
+  add_dependencies(frame_to_objects_bench perception_models camera_capture perception)
+endif()
+endif()
 if(TARGET perception_bench)
   target_compile_definitions(perception_bench PRIVATE PERCEPTION_MODELS_FILE="${PERCEPTION_MODELS_FILE}")
   add_dependencies(perception_bench perception_models)

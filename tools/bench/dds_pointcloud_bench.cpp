@@ -1,8 +1,14 @@
-// DDS layer benchmark: a 640x480 XYZRGB PointCloud2 (16 bytes a point, 4.9 MB) sent between two
-// processes on this machine through the project's Node and XML profiles, beside a memcpy of the
-// same bytes measured in the same run.
+// DDS layer benchmark: one 640x480 camera frame between two processes on this machine through
+// the project's Node and XML profiles, two ways, beside a memcpy of the same bytes measured in
+// the same run:
+//   old path: the XYZRGB PointCloud2 perception used to read (16 bytes a point, 4.9 MB), an
+//             unbounded ROS type: serialised, carried by the participant's transports, decoded;
+//   new path: the plain PlainRgbdFrame (depth 16UC1 + rgb8 + intrinsics, 1.5 MB) on the `frames`
+//             QoS: the sender fills a sample lent by the writer (with data-sharing: in shared
+//             memory) and publishes it without a copy; the receiver's take copies it out once.
 //
 //   dds_pointcloud_bench [--profile loopback] [--profiles FILE] [--samples 200] [--json FILE]
+//                        [--paths cloud,frame]
 //
 // Latency is one-way: the sender stamps each cloud with CLOCK_MONOTONIC (shared by all processes
 // on the host) just before publish(); the receiver subtracts it on arrival in its callback.
@@ -33,6 +39,9 @@ namespace {
 
 constexpr uint32_t kWidth = 640, kHeight = 480, kPointStep = 16;
 const char* kCloudTopic = "rt/bench/points";
+const char* kFrameTopic = "rt/bench/frame";
+// Phases: 0 latency at 10 Hz, 1..6 the rate bursts, 99 warm-up; frames use the same numbers + 100.
+constexpr int kFramePhase = 100;
 const char* kControlTopic = "rt/bench/control";  // Time: sec = phase, nanosec = count sent; sec < 0: done
 
 double percentile(std::vector<double> values, double p) {
@@ -77,6 +86,17 @@ int run_receiver(const pf::DdsOptions& options, const std::string& out_path) {
   pf::DdsNode node(options, executor, diagnostics);
   std::map<int, std::vector<double>> latency_ms;  // by phase
   std::map<int, int> received;
+  auto frame_sub = node.subscribe<proxfusion_msgs::msg::PlainRgbdFrame>(
+      kFrameTopic, pf::qos::kFrames,
+      [&](const proxfusion_msgs::msg::PlainRgbdFrame& frame) {
+        const pf::StampNs sent =
+            static_cast<pf::StampNs>(frame.stamp_sec()) * 1000000000 + static_cast<pf::StampNs>(frame.stamp_nanosec());
+        const double ms = pf::to_seconds(pf::steady_now_ns() - sent) * 1e3;
+        const int phase = std::atoi(frame.frame_id().data());
+        latency_ms[phase].push_back(ms);
+        ++received[phase];
+      },
+      pf::SubscribeOptions{64});
   auto cloud_sub = node.subscribe<sensor_msgs::msg::PointCloud2>(
       kCloudTopic, pf::qos::kSensorLarge,
       [&](const sensor_msgs::msg::PointCloud2& cloud) {
@@ -96,7 +116,12 @@ int run_receiver(const pf::DdsOptions& options, const std::string& out_path) {
                                                                        sent[t.sec()] = static_cast<int>(t.nanosec());
                                                                    });
   // Ready when both readers are matched: tell the sender through a file it polls.
-  executor.spin_until([&] { return cloud_sub.matched_publishers() > 0 && control_sub.matched_publishers() > 0; }, 30s);
+  executor.spin_until(
+      [&] {
+        return cloud_sub.matched_publishers() > 0 && frame_sub.matched_publishers() > 0 &&
+               control_sub.matched_publishers() > 0;
+      },
+      30s);
   std::ofstream(out_path + ".ready") << "ready\n";
   executor.spin_until([&] { return done; }, 600s);
   // Late clouds of the last burst still in flight.
@@ -129,6 +154,9 @@ int main(int argc, char** argv) {
   options.domain_id = static_cast<uint32_t>(std::stoul(take("--domain", std::to_string(100 + getpid() % 100))));
   const int samples = std::stoi(take("--samples", "200"));
   const std::string json_path = take("--json", "");
+  const std::string paths = take("--paths", "cloud,frame");
+  const bool run_clouds = paths.find("cloud") != std::string::npos;
+  const bool run_frames = paths.find("frame") != std::string::npos;
   const std::string out_path = take("--out", "/tmp/proxfusion-dds-bench-" + std::to_string(getpid()) + ".txt");
   if (role == "receive") {
     options.participant_name = "bench/receiver";
@@ -151,6 +179,7 @@ int main(int argc, char** argv) {
   options.participant_name = "bench/sender";
   pf::DdsNode node(options, executor, diagnostics);
   auto cloud_pub = node.advertise<sensor_msgs::msg::PointCloud2>(kCloudTopic, pf::qos::kSensorLarge);
+  auto frame_pub = node.advertise<proxfusion_msgs::msg::PlainRgbdFrame>(kFrameTopic, pf::qos::kFrames);
   auto control_pub = node.advertise<builtin_interfaces::msg::Time>(kControlTopic, pf::qos::kCommand);
   const bool ready = executor.spin_until([&] { return std::ifstream(out_path + ".ready").good(); }, 30s);
   if (!ready) {
@@ -159,26 +188,40 @@ int main(int argc, char** argv) {
   }
 
   sensor_msgs::msg::PointCloud2 cloud = make_cloud();
-  const size_t bytes = cloud.data().size();
+  const size_t cloud_bytes = cloud.data().size();
+  // The frame's payload as a camera delivers it: depth and colour images, filled into the lent
+  // sample by one copy each (the camera's own work, before the stamp).
+  const size_t depth_bytes = static_cast<size_t>(kWidth) * kHeight * 2,
+               color_bytes = static_cast<size_t>(kWidth) * kHeight * 3;
+  const size_t frame_bytes = depth_bytes + color_bytes;
+  std::vector<uint8_t> depth_image(depth_bytes), color_image(color_bytes);
+  for (size_t i = 0; i < depth_bytes; ++i) depth_image[i] = static_cast<uint8_t>(i * 7);
+  for (size_t i = 0; i < color_bytes; ++i) color_image[i] = static_cast<uint8_t>(i * 13);
 
   // memcpy of the same bytes, same run, two ways: into one destination that stays in the cache
-  // (the fastest a copy can be here), and into one of 24 destinations in turn (118 MB, far more
-  // than the cache), as a copy of a fresh frame into memory that is not cache-resident.
-  std::vector<double> memcpy_ms, memcpy_cold_ms;
-  {
-    std::vector<uint8_t> destination(bytes);
+  // (the fastest a copy can be here), and into one of 24 destinations in turn (far more than the
+  // cache), as a copy of a fresh frame into memory that is not cache-resident.
+  struct CopyTimes {
+    double cached_ms = 0, uncached_ms = 0;
+  };
+  auto time_memcpy = [&](size_t bytes) {
+    std::vector<double> cached, uncached;
+    std::vector<uint8_t> source(bytes, 3), destination(bytes);
     std::vector<std::vector<uint8_t>> destinations(24, std::vector<uint8_t>(bytes, 1));
     for (int i = 0; i < samples; ++i) {
       pf::StampNs start = pf::steady_now_ns();
-      std::memcpy(destination.data(), cloud.data().data(), bytes);
-      memcpy_ms.push_back(pf::to_seconds(pf::steady_now_ns() - start) * 1e3);
-      auto& cold = destinations[i % destinations.size()];
+      std::memcpy(destination.data(), source.data(), bytes);
+      cached.push_back(pf::to_seconds(pf::steady_now_ns() - start) * 1e3);
+      auto& cold = destinations[static_cast<size_t>(i) % destinations.size()];
       start = pf::steady_now_ns();
-      std::memcpy(cold.data(), cloud.data().data(), bytes);
-      memcpy_cold_ms.push_back(pf::to_seconds(pf::steady_now_ns() - start) * 1e3);
-      destination[i % bytes] ^= cold[i % bytes];  // keep the copies observable
+      std::memcpy(cold.data(), source.data(), bytes);
+      uncached.push_back(pf::to_seconds(pf::steady_now_ns() - start) * 1e3);
+      destination[static_cast<size_t>(i) % bytes] ^=
+          cold[static_cast<size_t>(i) % bytes];  // keep the copies observable
     }
-  }
+    return CopyTimes{percentile(cached, 0.5), percentile(uncached, 0.5)};
+  };
+  const CopyTimes cloud_copy = time_memcpy(cloud_bytes), frame_copy = time_memcpy(frame_bytes);
 
   // Where a sample's time goes outside the transport: CDR serialization and deserialization of the
   // same cloud in this process (each at least one pass over the 4.9 MB).
@@ -193,29 +236,64 @@ int main(int argc, char** argv) {
     deserialize_ms.push_back(pf::to_seconds(t2 - t1) * 1e3);
   }
 
-  auto send_burst = [&](int phase, int count, double rate_hz) {
+  int frames_lent = 0, frames_heap = 0;
+  std::vector<double> fill_ms;
+  auto send_cloud = [&](int phase) {
     cloud.header().frame_id(std::to_string(phase));
+    cloud.header().stamp(pf::msgs::to_time(pf::steady_now_ns()));
+    cloud_pub.publish(cloud);
+  };
+  auto send_frame = [&](int phase) {
+    const pf::StampNs fill_start = pf::steady_now_ns();
+    auto frame = frame_pub.loan();
+    (frame.lent() ? frames_lent : frames_heap) += 1;
+    frame->width(kWidth);
+    frame->height(kHeight);
+    frame->fx(570.3f);
+    frame->fy(570.3f);
+    frame->cx(319.5f);
+    frame->cy(239.5f);
+    frame->depth_scale_m(0.001f);
+    const std::string id = std::to_string(phase);
+    std::memset(frame->frame_id().data(), 0, frame->frame_id().size());
+    std::memcpy(frame->frame_id().data(), id.data(), id.size());
+    std::memcpy(frame->depth().data(), depth_image.data(), depth_bytes);
+    std::memcpy(frame->color().data(), color_image.data(), color_bytes);
+    const pf::StampNs now = pf::steady_now_ns();
+    fill_ms.push_back(pf::to_seconds(now - fill_start) * 1e3);
+    frame->stamp_sec(static_cast<int32_t>(now / 1000000000));
+    frame->stamp_nanosec(static_cast<uint32_t>(now % 1000000000));
+    frame_pub.publish(std::move(frame));
+  };
+  auto send_burst = [&](bool frames, int phase, int count, double rate_hz) {
     const auto period = std::chrono::nanoseconds(static_cast<int64_t>(1e9 / rate_hz));
     auto next = std::chrono::steady_clock::now();
     for (int i = 0; i < count; ++i) {
       std::this_thread::sleep_until(next);
       next += period;
-      cloud.header().stamp(pf::msgs::to_time(pf::steady_now_ns()));
-      cloud_pub.publish(cloud);
+      if (frames)
+        send_frame(phase);
+      else
+        send_cloud(phase);
     }
     builtin_interfaces::msg::Time marker;
     marker.sec(phase);
     marker.nanosec(static_cast<uint32_t>(count));
     control_pub.publish(marker);
   };
-  // Warm-up (pools, page faults, discovery of the data path), not measured: phase 99.
-  send_burst(99, 20, 10.0);
-  // Phase 0: latency at 10 Hz (no queueing). Phases 1..: bursts at increasing rates.
-  send_burst(0, samples, 10.0);
   const std::vector<double> rates = {30, 45, 60, 90, 120, 180};
-  for (size_t k = 0; k < rates.size(); ++k) {
-    send_burst(static_cast<int>(k + 1), 150, rates[k]);
-    executor.spin_until([] { return false; }, 300ms);  // let the burst drain before the next
+  for (const bool frames : {false, true}) {
+    if (frames ? !run_frames : !run_clouds) continue;
+    const int base = frames ? kFramePhase : 0;
+    // Warm-up (pools, page faults, discovery of the data path), not measured: phase 99.
+    send_burst(frames, base + 99, 20, 10.0);
+    if (frames) fill_ms.clear();
+    // Phase 0: latency at 10 Hz (no queueing). Phases 1..: bursts at increasing rates.
+    send_burst(frames, base, samples, 10.0);
+    for (size_t k = 0; k < rates.size(); ++k) {
+      send_burst(frames, base + static_cast<int>(k + 1), 150, rates[k]);
+      executor.spin_until([] { return false; }, 300ms);  // let the burst drain before the next
+    }
   }
   builtin_interfaces::msg::Time done;
   done.sec(-1);
@@ -234,41 +312,78 @@ int main(int argc, char** argv) {
     double v;
     while (fields >> v) latency[phase].push_back(v);
   }
-  const double memcpy_median = percentile(memcpy_ms, 0.5);
-  const double memcpy_cold_median = percentile(memcpy_cold_ms, 0.5);
-  const double median = percentile(latency[0], 0.5), p99 = percentile(latency[0], 0.99);
-  double sustained = 0.0;
-  std::ostringstream rate_rows;
-  for (size_t k = 0; k < rates.size(); ++k) {
-    const auto [sent, received] = counts[static_cast<int>(k + 1)];
-    rate_rows << "  " << rates[k] << " Hz: " << received << "/" << sent << " received, median latency "
-              << percentile(latency[static_cast<int>(k + 1)], 0.5) << " ms\n";
+
+  struct PathResult {
+    double median = 0, p99 = 0, sustained = 0;
+    int received = 0, sent = 0;
+    std::string rate_rows;
+  };
+  auto summarise = [&](int base) {
+    PathResult r;
+    r.median = percentile(latency[base], 0.5);
+    r.p99 = percentile(latency[base], 0.99);
+    r.received = static_cast<int>(latency[base].size());
+    r.sent = counts[base].first;
+    std::ostringstream rows;
+    bool lossless_so_far = true;
+    for (size_t k = 0; k < rates.size(); ++k) {
+      const int phase = base + static_cast<int>(k + 1);
+      const auto [sent, received] = counts[phase];
+      rows << "    " << rates[k] << " Hz: " << received << "/" << sent << " received, median latency "
+           << percentile(latency[phase], 0.5) << " ms\n";
+      // The highest rate with no loss, when every lower rate was loss-free too.
+      lossless_so_far = lossless_so_far && sent > 0 && received == sent;
+      if (lossless_so_far) r.sustained = rates[k];
+    }
+    r.rate_rows = rows.str();
+    return r;
+  };
+  const PathResult old_path = summarise(0), new_path = summarise(kFramePhase);
+
+  std::cout << "profile '" << options.participant_profile << "', 640x480\n";
+  if (run_clouds) {
+    std::cout << "old path: PointCloud2 XYZRGB, " << cloud_bytes << " bytes\n"
+              << "  memcpy of those bytes, median: " << cloud_copy.cached_ms << " ms (cache-resident destination), "
+              << cloud_copy.uncached_ms << " ms (destination not in cache)\n"
+              << "  one-way latency (10 Hz, " << old_path.received << "/" << old_path.sent << " received): median "
+              << old_path.median << " ms, p99 " << old_path.p99
+              << " ms; median / memcpy: " << old_path.median / cloud_copy.cached_ms << " (cached), "
+              << old_path.median / cloud_copy.uncached_ms << " (not cached)\n"
+              << "  sustained without loss: " << old_path.sustained << " Hz\n"
+              << "  in-process CDR serialize median " << percentile(serialize_ms, 0.5) << " ms, deserialize median "
+              << percentile(deserialize_ms, 0.5) << " ms\n"
+              << old_path.rate_rows;
   }
-  // The highest rate with no loss, when every lower rate was loss-free too.
-  for (size_t k = 0; k < rates.size(); ++k) {
-    const auto [sent, received] = counts[static_cast<int>(k + 1)];
-    if (sent == 0 || received != sent) break;
-    sustained = rates[k];
+  if (run_frames) {
+    std::cout << "new path: PlainRgbdFrame (depth 16UC1 + rgb8), " << frame_bytes << " bytes of images, "
+              << sizeof(proxfusion_msgs::msg::PlainRgbdFrame) << " bytes a sample; lent by the writer: " << frames_lent
+              << ", heap fallback: " << frames_heap << "\n"
+              << "  memcpy of the image bytes, median: " << frame_copy.cached_ms << " ms (cache-resident), "
+              << frame_copy.uncached_ms << " ms (not in cache)\n"
+              << "  filling the lent sample (not in the latency), median: " << percentile(fill_ms, 0.5) << " ms\n"
+              << "  one-way latency (10 Hz, " << new_path.received << "/" << new_path.sent << " received): median "
+              << new_path.median << " ms, p99 " << new_path.p99
+              << " ms; median / memcpy: " << new_path.median / frame_copy.cached_ms << " (cached), "
+              << new_path.median / frame_copy.uncached_ms << " (not cached)\n"
+              << "  sustained without loss: " << new_path.sustained << " Hz\n"
+              << new_path.rate_rows;
   }
-  std::cout << "PointCloud2 " << kWidth << "x" << kHeight << " XYZRGB, " << bytes << " bytes, profile '"
-            << options.participant_profile << "'\n"
-            << "memcpy median: " << memcpy_median << " ms (cache-resident destination), " << memcpy_cold_median
-            << " ms (destination not in cache)\n"
-            << "one-way latency (10 Hz, " << latency[0].size() << "/" << counts[0].first << " received): median "
-            << median << " ms, p99 " << p99 << " ms; median / memcpy: " << median / memcpy_median << " (cached), "
-            << median / memcpy_cold_median << " (not cached)\n"
-            << "sustained without loss: " << sustained << " Hz\n"
-            << "in-process CDR serialize median " << percentile(serialize_ms, 0.5) << " ms, deserialize median "
-            << percentile(deserialize_ms, 0.5) << " ms\n"
-            << rate_rows.str();
+  if (run_clouds && run_frames) {
+    std::cout << "new / old median latency: " << new_path.median / old_path.median << "\n";
+  }
   if (!json_path.empty()) {
     std::ofstream json(json_path);
-    json << "{\"bytes\": " << bytes << ", \"profile\": \"" << options.participant_profile
-         << "\", \"memcpy_median_ms\": " << memcpy_median << ", \"memcpy_uncached_median_ms\": " << memcpy_cold_median
-         << ", \"latency_median_ms\": " << median << ", \"latency_p99_ms\": " << p99
-         << ", \"latency_over_memcpy\": " << median / memcpy_median
-         << ", \"latency_over_uncached_memcpy\": " << median / memcpy_cold_median
-         << ", \"sustained_hz_without_loss\": " << sustained << "}\n";
+    json << "{\"profile\": \"" << options.participant_profile << "\", \"cloud_bytes\": " << cloud_bytes
+         << ", \"cloud_memcpy_median_ms\": " << cloud_copy.cached_ms
+         << ", \"cloud_memcpy_uncached_median_ms\": " << cloud_copy.uncached_ms
+         << ", \"cloud_latency_median_ms\": " << old_path.median << ", \"cloud_latency_p99_ms\": " << old_path.p99
+         << ", \"cloud_sustained_hz_without_loss\": " << old_path.sustained << ", \"frame_bytes\": " << frame_bytes
+         << ", \"frame_memcpy_median_ms\": " << frame_copy.cached_ms
+         << ", \"frame_memcpy_uncached_median_ms\": " << frame_copy.uncached_ms
+         << ", \"frame_latency_median_ms\": " << new_path.median << ", \"frame_latency_p99_ms\": " << new_path.p99
+         << ", \"frame_latency_over_memcpy\": " << new_path.median / frame_copy.cached_ms
+         << ", \"frame_sustained_hz_without_loss\": " << new_path.sustained << ", \"frames_lent\": " << frames_lent
+         << ", \"frames_heap\": " << frames_heap << "}\n";
   }
   std::remove(out_path.c_str());
   std::remove((out_path + ".ready").c_str());

@@ -1,0 +1,163 @@
+// End to end on DDS: an RGB-D frame as the simulator publishes it (rt/sim/camera/rgbd) through the
+// real camera_capture and perception processes to rt/perception/objects, at a fixed rate, with
+// perception reading either the plain frame (camera_input FRAMES, data-sharing) or the
+// PointCloud2 (POINTS, the old path). Latency is from the frame's stamp (CLOCK_MONOTONIC, set
+// just before publish) to the objects' arrival here; frames dropped is what was sent and never
+// came out as objects.
+//
+//   frame_to_objects_bench [--frames 300] [--rate 30] [--inputs points,frames]
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <iostream>
+#include <map>
+#include <thread>
+
+#include "proxfusion/common/time.h"
+#include "proxfusion/msgs/convert.h"
+#include "proxfusion/testing/test_system.h"
+#include "proxfusion/topics.h"
+#include "proxfusion/transport/qos.h"
+#include "support/synthetic_scene.h"
+
+namespace pf = proxfusion;
+using namespace std::chrono_literals;
+
+namespace {
+
+double percentile(std::vector<double> values, double p) {
+  if (values.empty()) return 0.0;
+  std::sort(values.begin(), values.end());
+  return values[std::min(values.size() - 1, static_cast<size_t>(p * (values.size() - 1) + 0.5))];
+}
+
+// Four cubes on a table, rendered once: the frame every publish repeats (with a new stamp).
+proxfusion_msgs::msg::RgbdFrame scene_frame(pf::Isometry3* X_WorldCamera) {
+  pf::perception::testing::SyntheticScene scene = pf::perception::testing::tabletop_scene(3);
+  pf::perception::testing::add_cubes(&scene, 4, 3);
+  const pf::perception::Cloud cloud = pf::perception::testing::render(scene).cloud;
+  *X_WorldCamera = scene.X_WorldCamera;
+  proxfusion_msgs::msg::RgbdFrame frame;
+  const uint32_t w = cloud.width, h = cloud.height;
+  auto& color = frame.color();
+  auto& depth = frame.depth();
+  color.width(w);
+  color.height(h);
+  color.encoding("rgb8");
+  color.step(3 * w);
+  color.data().resize(static_cast<size_t>(3) * w * h);
+  depth.width(w);
+  depth.height(h);
+  depth.encoding("16UC1");
+  depth.step(2 * w);
+  depth.data().resize(static_cast<size_t>(2) * w * h);
+  for (size_t i = 0; i < cloud.points.size(); ++i) {
+    const auto& p = cloud.points[i];
+    const uint16_t mm = std::isfinite(p.z) ? static_cast<uint16_t>(std::lround(p.z * 1000.0f)) : 0;
+    std::memcpy(&depth.data()[2 * i], &mm, 2);
+    color.data()[3 * i] = static_cast<uint8_t>(p.rgb >> 16);
+    color.data()[3 * i + 1] = static_cast<uint8_t>(p.rgb >> 8);
+    color.data()[3 * i + 2] = static_cast<uint8_t>(p.rgb);
+  }
+  auto& info = frame.camera_info();
+  info.width(w);
+  info.height(h);
+  info.distortion_model("plumb_bob");
+  info.d(std::vector<double>(5, 0.0));
+  info.k({scene.camera.fx, 0, scene.camera.cx, 0, scene.camera.fy, scene.camera.cy, 0, 0, 1});
+  return frame;
+}
+
+struct Result {
+  std::vector<double> latency_ms;
+  int sent = 0;
+  uint64_t perception_dropped = 0, processed = 0;
+};
+
+Result run(const std::string& input, int frames, double rate) {
+  pf::testing::TestSystem system("frame_to_objects_" + input);
+  system.start_service("camera_capture", "camera_capture", "camera_capture.textproto");
+  system.start_service("perception", "perception", "perception.textproto",
+                       std::string("model_library: \"") + PERCEPTION_MODELS_FILE +
+                           "\"\nservice { heartbeat_period_s: 0.5 }\ncamera_input: " + input + "\n");
+  auto& node = system.node();
+  pf::Isometry3 X_WorldCamera;
+  proxfusion_msgs::msg::RgbdFrame frame = scene_frame(&X_WorldCamera);
+  auto extrinsics = node.advertise<geometry_msgs::msg::TransformStamped>("rt/artag/extrinsics", pf::qos::kLatched);
+  extrinsics.publish(pf::msgs::to_transform_stamped(X_WorldCamera, 1, "base", "camera_color_optical_frame"));
+  auto sim = node.advertise<proxfusion_msgs::msg::RgbdFrame>("rt/sim/camera/rgbd", pf::qos::kSensorLarge);
+  Result result;
+  std::map<std::string, uint64_t> counters;
+  auto diagnostics = node.subscribe<proxfusion_msgs::msg::ServiceDiagnostics>(
+      pf::topics::kDiagnostics, pf::qos::kLatched, [&](const proxfusion_msgs::msg::ServiceDiagnostics& d) {
+        if (d.service() != "perception") return;
+        for (const auto& c : d.counters()) counters[c.name()] = c.value();
+      });
+  bool warm = false;
+  auto objects = node.subscribe<proxfusion_msgs::msg::DetectedObjectArray>(
+      "rt/perception/objects", pf::qos::kState,
+      [&](const proxfusion_msgs::msg::DetectedObjectArray& m) {
+        if (!warm) return;
+        result.latency_ms.push_back(pf::to_seconds(pf::steady_now_ns() - pf::msgs::to_stamp(m.header().stamp())) * 1e3);
+      },
+      pf::SubscribeOptions{256});
+  // Warm-up: until objects come out (discovery, the first recognitions).
+  const auto period = std::chrono::nanoseconds(static_cast<int64_t>(1e9 / rate));
+  bool any = false;
+  auto probe = node.subscribe<proxfusion_msgs::msg::DetectedObjectArray>("rt/perception/objects", pf::qos::kState,
+                                                                         [&](const auto&) { any = true; });
+  for (int i = 0; i < 600 && !any; ++i) {
+    frame.header(pf::msgs::make_header(pf::steady_now_ns(), "camera_color_optical_frame"));
+    sim.publish(frame);
+    system.wait_for([] { return false; }, std::chrono::duration_cast<std::chrono::milliseconds>(period));
+  }
+  if (!any) {
+    std::cerr << input << ": no objects within the warm-up\n" << system.logs();
+    return result;
+  }
+  system.wait_for([] { return false; }, 1s);
+  const std::string dropped_key = input == "FRAMES" ? "dropped/rt/camera/frame" : "dropped/rt/camera/points";
+  const uint64_t dropped_before = counters[dropped_key], processed_before = counters["frames/processed"];
+  warm = true;
+  auto next = std::chrono::steady_clock::now();
+  for (int i = 0; i < frames; ++i) {
+    std::this_thread::sleep_until(next);
+    next += period;
+    frame.sequence_number(static_cast<uint32_t>(i));
+    frame.header(pf::msgs::make_header(pf::steady_now_ns(), "camera_color_optical_frame"));
+    sim.publish(frame);
+    ++result.sent;
+    system.wait_for([] { return false; }, 0ms);  // let the executor deliver what arrived
+  }
+  system.wait_for([] { return false; }, 2s);  // heartbeats with the last counters
+  result.perception_dropped = counters[dropped_key] - dropped_before;
+  result.processed = counters["frames/processed"] - processed_before;
+  return result;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int frames = 300;
+  double rate = 30;
+  std::string inputs = "points,frames";
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string key = argv[i];
+    if (key == "--frames") frames = std::stoi(argv[i + 1]);
+    if (key == "--rate") rate = std::stod(argv[i + 1]);
+    if (key == "--inputs") inputs = argv[i + 1];
+  }
+  std::cout << "frame -> objects through camera_capture and perception, " << frames << " frames at " << rate
+            << " Hz, profile loopback\n";
+  for (const std::string input : {"POINTS", "FRAMES"}) {
+    std::string lower = input;
+    std::transform(lower.begin(), lower.end(), lower.begin(), ::tolower);
+    if (inputs.find(lower) == std::string::npos) continue;
+    const Result r = run(input, frames, rate);
+    std::cout << "  camera_input " << input << ": objects for " << r.latency_ms.size() << " of " << r.sent
+              << " frames (perception processed " << r.processed << ", dropped " << r.perception_dropped
+              << " in its mailbox); latency p50 " << percentile(r.latency_ms, 0.5) << " ms, p99 "
+              << percentile(r.latency_ms, 0.99) << " ms, max " << percentile(r.latency_ms, 1.0) << " ms\n";
+  }
+  return 0;
+}
