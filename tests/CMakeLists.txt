@@ -46,5 +46,9 @@ proxfusion_add_test(occluded_search_test SOURCES integration/occluded_search_tes
 proxfusion_add_test(finger_sim_integration_test SOURCES integration/finger_sim_integration_test.cpp
   LINK proxfusion_test_harness proxfusion_robot_model LABELS integration DEPENDS robot_sim finger_sensing TIMEOUT 300)
 
+proxfusion_add_service(frame_sharing_peer SOURCES integration/frame_sharing_peer.cpp LINK proxfusion_dds)
+proxfusion_add_test(frame_sharing_restart_test SOURCES integration/frame_sharing_restart_test.cpp
+  LINK proxfusion_launch LABELS integration DEPENDS frame_sharing_peer TIMEOUT 200)
+
 proxfusion_add_test(restart_rediscovery_test SOURCES integration/restart_rediscovery_test.cpp
   LINK proxfusion_test_harness LABELS integration DEPENDS calibration TIMEOUT 200)

@@ -53,7 +53,19 @@ ShmCleanup clean_dead_fastdds_shm(bool ports, const std::string& dir) {
   static const std::regex segment_lock("^fastrtps_[0-9a-z]{16}_(el|sl)$");
   static const std::regex port_lock("^fastrtps_port[0-9]{1,5}_(el|sl)$");
   static const std::regex port_file("^fastrtps_port[0-9]{1,5}$");
+  // Data-sharing pools ("fast_datasharing_<writer guid prefix>_<entity id>", ~9 MB for a plain
+  // frame writer) and their readers' small segments have no lock file: a live owner cannot be
+  // told from a dead one. Only with --ports (nothing runs) do they go; until then a writer killed
+  // hard leaves its pool (camera_capture: 9.2 MB per kill), freed by the next `up` or launch.
+  static const std::regex datasharing("^fast_datasharing_[0-9a-f.]+_[0-9a-f.]+$");
   const std::vector<std::string> names = list(dir);
+  for (const std::string& name : names) {
+    if (!ports || !std::regex_match(name, datasharing)) continue;
+    size_t bytes = 0;
+    if (!unlink_counting(dir + "/" + name, bytes)) continue;
+    result.segments_removed += 1;
+    result.bytes_freed += bytes;
+  }
   for (const std::string& name : names) {
     // A port without a lock file was closed by its listener; senders may still have it open, so
     // while a system runs it must stay (common/src/dds_node.cpp never hands its number out

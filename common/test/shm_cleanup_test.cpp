@@ -75,5 +75,21 @@ TEST(ShmCleanup, PortsClosedCleanlyGoOnlyWithPorts) {
   EXPECT_FALSE(dir.has("sem.fastrtps_port7413_mutex"));
 }
 
+TEST(ShmCleanup, DataSharingSegmentsGoOnlyWithPorts) {
+  // No lock file tells whether their writer lives: only when nothing runs.
+  ShmDir dir;
+  const std::string pool = "fast_datasharing_01.0f.78.fd.06.42.e0.17.00.00.00.00_0.0.1.3";
+  const std::string reader = "fast_datasharing_01.0f.78.fd.07.42.3d.45.01.00.00.00_0.0.1.4";
+  dir.touch(pool, 4096);
+  dir.touch(reader, 512);
+  EXPECT_EQ(clean_dead_fastdds_shm(false, dir.path.string()).segments_removed, 0u);
+  EXPECT_TRUE(dir.has(pool));
+  const ShmCleanup with_ports = clean_dead_fastdds_shm(true, dir.path.string());
+  EXPECT_EQ(with_ports.segments_removed, 2u);
+  EXPECT_GE(with_ports.bytes_freed, 4096u);
+  EXPECT_FALSE(dir.has(pool));
+  EXPECT_FALSE(dir.has(reader));
+}
+
 }  // namespace
 }  // namespace proxfusion

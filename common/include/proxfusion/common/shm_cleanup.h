@@ -9,7 +9,9 @@
 // data in them, and a mapping a live process still has stays valid after the name is gone.
 // Ports are not: a live participant may still hold a dead peer's port open, and a restarted
 // peer that takes the same port number must find the same port. Remove ports only when no
-// participant of the system runs (the launcher does it before it starts the system).
+// participant of the system runs (the launcher does it before it starts the system). The same
+// holds for data-sharing segments (a writer's pool of plain samples, a reader's notification
+// segment), which have no lock file: they go with `ports` only.
 #include <cstddef>
 #include <string>
 
@@ -23,7 +25,8 @@ struct ShmCleanup {
   size_t bytes_freed = 0;  ///< allocated size of the removed files
 };
 
-/// Removes the segments (and, with `ports`, the ports) of dead Fast DDS participants from `dir`.
+/// Removes the segments (and, with `ports`, the ports and every data-sharing segment) of dead Fast
+/// DDS participants from `dir`.
 /// Files it cannot inspect or remove (another user's) are left and counted as in use.
 ShmCleanup clean_dead_fastdds_shm(bool ports, const std::string& dir = "/dev/shm");
 
