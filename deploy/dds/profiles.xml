@@ -225,6 +225,48 @@
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
 
+    <!-- frames_network: the same with data-sharing off, i.e. the path a reader on another host
+         (or one that cannot map the writer's pool) gets: the transports. For measuring that
+         fallback on one host (tools/bench: dds_pointcloud_bench --frame-qos frames_network). -->
+    <data_writer profile_name="frames_network">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>2</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>4</max_samples>
+          <max_instances>1</max_instances>
+          <max_samples_per_instance>4</max_samples_per_instance>
+          <allocated_samples>4</allocated_samples>
+          <extra_samples>4</extra_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability>
+          <kind>BEST_EFFORT</kind>
+          <max_blocking_time><sec>0</sec><nanosec>1000000</nanosec></max_blocking_time>
+        </reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="frames_network">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>2</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>4</max_samples>
+          <max_instances>1</max_instances>
+          <max_samples_per_instance>4</max_samples_per_instance>
+          <allocated_samples>2</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+
     <!-- state: arm and gripper state; every sample matters (a completed motion is one sample). -->
     <data_writer profile_name="state">
       <topic>

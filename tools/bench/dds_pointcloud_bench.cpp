@@ -80,14 +80,14 @@ sensor_msgs::msg::PointCloud2 make_cloud() {
 }
 
 // ------------------------------------------------------------------------------------ receiver
-int run_receiver(const pf::DdsOptions& options, const std::string& out_path) {
+int run_receiver(const pf::DdsOptions& options, const std::string& out_path, const std::string& frame_qos) {
   pf::Executor executor;
   pf::Diagnostics diagnostics;
   pf::DdsNode node(options, executor, diagnostics);
   std::map<int, std::vector<double>> latency_ms;  // by phase
   std::map<int, int> received;
   auto frame_sub = node.subscribe<proxfusion_msgs::msg::PlainRgbdFrame>(
-      kFrameTopic, pf::qos::kFrames,
+      kFrameTopic, frame_qos,
       [&](const proxfusion_msgs::msg::PlainRgbdFrame& frame) {
         const pf::StampNs sent =
             static_cast<pf::StampNs>(frame.stamp_sec()) * 1000000000 + static_cast<pf::StampNs>(frame.stamp_nanosec());
@@ -155,12 +155,15 @@ int main(int argc, char** argv) {
   const int samples = std::stoi(take("--samples", "200"));
   const std::string json_path = take("--json", "");
   const std::string paths = take("--paths", "cloud,frame");
+  // QoS profile of the frame path: `frames` (data-sharing on this host) or `frames_network` (the
+  // transports, as a reader on another host gets them).
+  const std::string frame_qos = take("--frame-qos", pf::qos::kFrames);
   const bool run_clouds = paths.find("cloud") != std::string::npos;
   const bool run_frames = paths.find("frame") != std::string::npos;
   const std::string out_path = take("--out", "/tmp/proxfusion-dds-bench-" + std::to_string(getpid()) + ".txt");
   if (role == "receive") {
     options.participant_name = "bench/receiver";
-    return run_receiver(options, out_path);
+    return run_receiver(options, out_path, frame_qos);
   }
 
   // Sender: start the receiver process, wait until it is matched.
@@ -169,7 +172,7 @@ int main(int argc, char** argv) {
       "receiver",
       self_path(),
       {"--role", "receive", "--profiles", options.profiles_file, "--profile", options.participant_profile, "--domain",
-       std::to_string(options.domain_id), "--out", out_path},
+       std::to_string(options.domain_id), "--out", out_path, "--frame-qos", frame_qos},
       {},
       out_path + ".log",
       false};
@@ -179,7 +182,7 @@ int main(int argc, char** argv) {
   options.participant_name = "bench/sender";
   pf::DdsNode node(options, executor, diagnostics);
   auto cloud_pub = node.advertise<sensor_msgs::msg::PointCloud2>(kCloudTopic, pf::qos::kSensorLarge);
-  auto frame_pub = node.advertise<proxfusion_msgs::msg::PlainRgbdFrame>(kFrameTopic, pf::qos::kFrames);
+  auto frame_pub = node.advertise<proxfusion_msgs::msg::PlainRgbdFrame>(kFrameTopic, frame_qos);
   auto control_pub = node.advertise<builtin_interfaces::msg::Time>(kControlTopic, pf::qos::kCommand);
   const bool ready = executor.spin_until([&] { return std::ifstream(out_path + ".ready").good(); }, 30s);
   if (!ready) {
@@ -340,7 +343,7 @@ int main(int argc, char** argv) {
   };
   const PathResult old_path = summarise(0), new_path = summarise(kFramePhase);
 
-  std::cout << "profile '" << options.participant_profile << "', 640x480\n";
+  std::cout << "profile '" << options.participant_profile << "', 640x480, frame QoS '" << frame_qos << "'\n";
   if (run_clouds) {
     std::cout << "old path: PointCloud2 XYZRGB, " << cloud_bytes << " bytes\n"
               << "  memcpy of those bytes, median: " << cloud_copy.cached_ms << " ms (cache-resident destination), "

@@ -6,9 +6,14 @@
 // came out as objects.
 //
 //   frame_to_objects_bench [--frames 300] [--rate 30] [--inputs points,frames]
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <fstream>
+#include <iterator>
+#include <sstream>
 #include <iostream>
 #include <map>
 #include <thread>
@@ -68,10 +73,27 @@ proxfusion_msgs::msg::RgbdFrame scene_frame(pf::Isometry3* X_WorldCamera) {
   return frame;
 }
 
+// CPU seconds (user + system) a process has used so far, from /proc/<pid>/stat.
+double cpu_seconds(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const size_t end_of_name = text.rfind(')');
+  if (end_of_name == std::string::npos) return 0;
+  std::istringstream fields(text.substr(end_of_name + 2));
+  std::string field;
+  double utime = 0, stime = 0;
+  for (int i = 3; i <= 15 && fields >> field; ++i) {  // fields 14 and 15: utime, stime (clock ticks)
+    if (i == 14) utime = std::stod(field);
+    if (i == 15) stime = std::stod(field);
+  }
+  return (utime + stime) / static_cast<double>(sysconf(_SC_CLK_TCK));
+}
+
 struct Result {
   std::vector<double> latency_ms;
   int sent = 0;
   uint64_t perception_dropped = 0, processed = 0;
+  double camera_capture_cpu_ms = 0, perception_cpu_ms = 0;  // per frame
 };
 
 Result run(const std::string& input, int frames, double rate) {
@@ -119,17 +141,25 @@ Result run(const std::string& input, int frames, double rate) {
   const std::string dropped_key = input == "FRAMES" ? "dropped/rt/camera/frame" : "dropped/rt/camera/points";
   const uint64_t dropped_before = counters[dropped_key], processed_before = counters["frames/processed"];
   warm = true;
+  const pid_t capture_pid = system.process("camera_capture").pid(), perception_pid = system.process("perception").pid();
+  const double capture_cpu = cpu_seconds(capture_pid), perception_cpu = cpu_seconds(perception_pid);
+  // Between frames the executor runs (objects are stamped on arrival in its callback).
   auto next = std::chrono::steady_clock::now();
   for (int i = 0; i < frames; ++i) {
-    std::this_thread::sleep_until(next);
+    const auto wait = next - std::chrono::steady_clock::now();
+    if (wait > 0ms) {
+      node.executor().spin_until([] { return false; }, std::chrono::duration_cast<std::chrono::milliseconds>(wait));
+    }
     next += period;
     frame.sequence_number(static_cast<uint32_t>(i));
     frame.header(pf::msgs::make_header(pf::steady_now_ns(), "camera_color_optical_frame"));
     sim.publish(frame);
     ++result.sent;
-    system.wait_for([] { return false; }, 0ms);  // let the executor deliver what arrived
   }
   system.wait_for([] { return false; }, 2s);  // heartbeats with the last counters
+  // (the 2 s idle add a little: heartbeats only)
+  result.camera_capture_cpu_ms = (cpu_seconds(capture_pid) - capture_cpu) * 1e3 / result.sent;
+  result.perception_cpu_ms = (cpu_seconds(perception_pid) - perception_cpu) * 1e3 / result.sent;
   result.perception_dropped = counters[dropped_key] - dropped_before;
   result.processed = counters["frames/processed"] - processed_before;
   return result;
@@ -157,7 +187,9 @@ int main(int argc, char** argv) {
     std::cout << "  camera_input " << input << ": objects for " << r.latency_ms.size() << " of " << r.sent
               << " frames (perception processed " << r.processed << ", dropped " << r.perception_dropped
               << " in its mailbox); latency p50 " << percentile(r.latency_ms, 0.5) << " ms, p99 "
-              << percentile(r.latency_ms, 0.99) << " ms, max " << percentile(r.latency_ms, 1.0) << " ms\n";
+              << percentile(r.latency_ms, 0.99) << " ms, max " << percentile(r.latency_ms, 1.0)
+              << " ms; CPU per frame: camera_capture " << r.camera_capture_cpu_ms << " ms, perception "
+              << r.perception_cpu_ms << " ms\n";
   }
   return 0;
 }
