@@ -4,6 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
+#include <optional>
+
 #include "scene.pb.h"
 
 #include "artag_extrinsics.pb.h"
@@ -11,6 +14,7 @@
 #include "proxfusion/common/config.h"
 #include "proxfusion/common/proto_geometry.h"
 #include "proxfusion/msgs/convert.h"
+#include "proxfusion/msgs/plain_frame.h"
 #include "proxfusion/topics.h"
 #include "proxfusion/transport/fake_node.h"
 #include "proxfusion/transport/qos.h"
@@ -50,11 +54,32 @@ proxfusion_msgs::msg::ArmState arm_msg(StampNs stamp, const Isometry3& X_BaseWri
   return m;
 }
 
+// The plain frame camera_capture would publish for this colour image (depth left empty).
+std::shared_ptr<proxfusion_msgs::msg::PlainRgbdFrame> plain_frame_msg(const cv::Mat& rgb, StampNs stamp,
+                                                                      const PinholeCamera& c) {
+  auto m = std::make_shared<proxfusion_msgs::msg::PlainRgbdFrame>();
+  m->width(static_cast<uint32_t>(rgb.cols));
+  m->height(static_cast<uint32_t>(rgb.rows));
+  m->fx(static_cast<float>(c.fx));
+  m->fy(static_cast<float>(c.fy));
+  m->cx(static_cast<float>(c.cx));
+  m->cy(static_cast<float>(c.cy));
+  m->depth_scale_m(0.001f);
+  m->stamp_sec(static_cast<int32_t>(stamp / 1'000'000'000));
+  m->stamp_nanosec(static_cast<uint32_t>(stamp % 1'000'000'000));
+  msgs::set_text(m->frame_id(), "camera_color_optical_frame");
+  std::memcpy(m->color().data(), rgb.data, rgb.total() * 3);
+  return m;
+}
+
 struct Bench {
-  Bench() {
+  explicit Bench(bool use_frames = false) {
     EstimatorSettings settings;
     settings.X_WristTag = testing::default_nominal_mounting();
-    adapter = std::make_unique<ArtagExtrinsicsAdapter>(service, settings, AdapterTopics{});
+    AdapterTopics topics;
+    topics.use_frames = use_frames;
+    adapter = std::make_unique<ArtagExtrinsicsAdapter>(service, settings, topics);
+    frame_pub = test.advertise<proxfusion_msgs::msg::PlainRgbdFrame>(topics::kCameraFrame, qos::kFrames);
     image_pub = test.advertise<sensor_msgs::msg::Image>(topics::kColorImage, qos::kSensorLarge);
     info_pub = test.advertise<sensor_msgs::msg::CameraInfo>(topics::kCameraInfo, qos::kLatched);
     arm_pub = test.advertise<proxfusion_msgs::msg::ArmState>(topics::kArmState, qos::kState);
@@ -67,9 +92,14 @@ struct Bench {
     arm_pub.publish(arm_msg(f.stamp - 5'000'000, f.X_BaseWrist));
     arm_pub.publish(arm_msg(f.stamp + 5'000'000, f.X_BaseWrist));
     const size_t before = detections.size();
-    image_pub.publish(image_msg(f.color, f.stamp));
+    if (frame_camera) {
+      frame_pub.publish(*plain_frame_msg(f.color, f.stamp, *frame_camera));
+    } else {
+      image_pub.publish(image_msg(f.color, f.stamp));
+    }
     EXPECT_TRUE(spin_until([&] { return detections.size() > before; }));
   }
+  std::optional<PinholeCamera> frame_camera;  ///< set: play() sends plain frames with these intrinsics
 
   FakeBus bus;
   Executor executor;
@@ -78,6 +108,7 @@ struct Bench {
   FakeNode test{bus, executor, test_diagnostics};
   std::unique_ptr<ArtagExtrinsicsAdapter> adapter;
   Publisher<sensor_msgs::msg::Image> image_pub;
+  Publisher<proxfusion_msgs::msg::PlainRgbdFrame> frame_pub;
   Publisher<sensor_msgs::msg::CameraInfo> info_pub;
   Publisher<proxfusion_msgs::msg::ArmState> arm_pub;
   std::vector<Subscription> subs;
@@ -118,6 +149,34 @@ TEST(ArtagExtrinsicsAdapter, PublishesLatchedExtrinsicsFromImagesAndArmStates) {
   EXPECT_TRUE(d.pose_valid());
   EXPECT_EQ(d.family(), "tag36h11");
   EXPECT_LT(d.corners()[0], d.corners()[2]);  // corner 0 left of corner 1 (upright tag)
+}
+
+TEST(ArtagExtrinsicsAdapter, ThePlainFrameGivesTheExtrinsicsTheImageGives) {
+  const Isometry3 mount = testing::default_nominal_mounting();
+  const auto c = testing::synthetic_extrinsics_case("adapter_frames", mount, mount, 14, 5);
+  Bench from_images;
+  from_images.info_pub.publish(info_msg(c.camera));
+  for (const auto& f : c.frames) from_images.play(f);
+  Bench from_frames(/*use_frames=*/true);
+  from_frames.frame_camera = c.camera;
+  from_frames.info_pub.publish(info_msg(c.camera));
+  for (const auto& f : c.frames) from_frames.play(f);
+  ASSERT_TRUE(from_images.adapter->estimate().has_value());
+  ASSERT_TRUE(from_frames.adapter->estimate().has_value());
+  // The same pixels and stamps: the same estimate.
+  const PoseDifference d =
+      pose_difference(from_frames.adapter->estimate()->X_BaseCamera, from_images.adapter->estimate()->X_BaseCamera);
+  EXPECT_LT(d.translation, 1e-9);
+  EXPECT_LT(d.rotation, 1e-9);
+  EXPECT_EQ(from_frames.detections.back().header().frame_id(), "camera_color_optical_frame");
+  EXPECT_EQ(msgs::to_stamp(from_frames.detections.back().header().stamp()), c.frames.back().stamp);
+
+  // A frame that fails the plain-frame check is dropped and counted on the frame topic.
+  auto bad = plain_frame_msg(c.frames[0].color, c.frames[0].stamp, c.camera);
+  bad->fx(-1.0f);
+  from_frames.frame_pub.publish(*bad);
+  ASSERT_TRUE(from_frames.spin_until(
+      [&] { return from_frames.service_diagnostics.value(std::string("malformed/") + topics::kCameraFrame) == 1; }));
 }
 
 TEST(ArtagExtrinsicsAdapter, BadInputIsCountedAndTheLastExtrinsicsStay) {
@@ -180,6 +239,8 @@ TEST(ArtagExtrinsicsAdapter, TheShippedConfigStatesTheNominalMountingOfEveryShip
   const AdapterTopics t = adapter_topics(config);
   EXPECT_EQ(t.extrinsics, topics::kRawExtrinsics);
   EXPECT_EQ(t.image, topics::kColorImage);
+  EXPECT_TRUE(t.use_frames);  // the plain frame by default
+  EXPECT_EQ(t.frame, topics::kCameraFrame);
   EXPECT_EQ(t.arm_state, topics::kArmState);
 }
 

@@ -7,6 +7,7 @@
 #include "proxfusion/common/log.h"
 #include "proxfusion/common/proto_geometry.h"
 #include "proxfusion/msgs/convert.h"
+#include "proxfusion/msgs/plain_frame.h"
 #include "proxfusion/msgs/validate.h"
 #include "proxfusion/transport/qos.h"
 
@@ -58,6 +59,8 @@ EstimatorSettings estimator_settings(const pb::ArtagExtrinsicsConfig& config) {
 
 AdapterTopics adapter_topics(const pb::ArtagExtrinsicsConfig& config) {
   AdapterTopics t;
+  t.use_frames = config.image_input() == pb::ArtagExtrinsicsConfig::FRAMES;
+  t.frame = config.frame_topic();
   t.image = config.image_topic();
   t.camera_info = config.camera_info_topic();
   t.arm_state = config.arm_state_topic();
@@ -116,6 +119,14 @@ cv::Mat to_gray(const sensor_msgs::msg::Image& image) {
   return gray;
 }
 
+cv::Mat to_gray(const proxfusion_msgs::msg::PlainRgbdFrame& frame) {
+  const cv::Mat view(static_cast<int>(frame.height()), static_cast<int>(frame.width()), CV_8UC3,
+                     const_cast<uint8_t*>(frame.color().data()));
+  cv::Mat gray;
+  cv::cvtColor(view, gray, cv::COLOR_RGB2GRAY);
+  return gray;
+}
+
 ArtagExtrinsicsAdapter::ArtagExtrinsicsAdapter(Node& node, const EstimatorSettings& settings,
                                                const AdapterTopics& topics)
     : node_(node), topics_(topics), estimator_(settings, node.diagnostics()) {
@@ -125,15 +136,23 @@ ArtagExtrinsicsAdapter::ArtagExtrinsicsAdapter(Node& node, const EstimatorSettin
   info_sub_ = node_.subscribe<sensor_msgs::msg::CameraInfo>(
       topics_.camera_info, qos::kLatched, [this](const sensor_msgs::msg::CameraInfo& m) { on_camera_info(m); });
   // Two images at most wait for the detector: a slow frame makes the service skip to the newest.
-  image_sub_ = node_.subscribe<sensor_msgs::msg::Image>(
-      topics_.image, qos::kSensorLarge, [this](const sensor_msgs::msg::Image& m) { on_image(m); }, SubscribeOptions{2});
+  if (topics_.use_frames) {
+    image_sub_ = node_.subscribe<proxfusion_msgs::msg::PlainRgbdFrame>(
+        topics_.frame, qos::kFrames, [this](const proxfusion_msgs::msg::PlainRgbdFrame& m) { on_frame(m); },
+        SubscribeOptions{2});
+  } else {
+    image_sub_ = node_.subscribe<sensor_msgs::msg::Image>(
+        topics_.image, qos::kSensorLarge, [this](const sensor_msgs::msg::Image& m) { on_image(m); },
+        SubscribeOptions{2});
+  }
   // Arm states at ~100 Hz: keep every one (the pairing interpolates between them).
   arm_sub_ = node_.subscribe<proxfusion_msgs::msg::ArmState>(
       topics_.arm_state, qos::kState, [this](const proxfusion_msgs::msg::ArmState& m) { on_arm_state(m); },
       SubscribeOptions{512});
   node_.diagnostics().set_health(Health::kWarn, "no extrinsics yet (waiting for the wrist tag)");
   PF_LOG(Info) << "tag " << settings.detector.family << " id " << settings.tag_id << ", " << settings.tag_size
-               << " m; images " << topics_.image << ", arm " << topics_.arm_state << " -> " << topics_.extrinsics;
+               << " m; images " << (topics_.use_frames ? topics_.frame : topics_.image) << ", arm " << topics_.arm_state
+               << " -> " << topics_.extrinsics;
 }
 
 void ArtagExtrinsicsAdapter::on_camera_info(const sensor_msgs::msg::CameraInfo& info) {
@@ -156,25 +175,42 @@ void ArtagExtrinsicsAdapter::on_image(const sensor_msgs::msg::Image& image) {
     PF_LOG_THROTTLED(Warn, 5.0) << "dropped an image: " << problem;
     return;
   }
+  process(msgs::to_stamp(image.header().stamp()), image.header().frame_id(), image.width(), image.height(),
+          [&] { return to_gray(image); });
+}
+
+void ArtagExtrinsicsAdapter::on_frame(const proxfusion_msgs::msg::PlainRgbdFrame& frame) {
+  const std::string problem = msgs::validate_plain_frame(frame);
+  if (!problem.empty()) {
+    node_.diagnostics().count("malformed/" + topics_.frame);
+    PF_LOG_THROTTLED(Warn, 5.0) << "dropped a frame: " << problem;
+    return;
+  }
+  const StampNs stamp =
+      static_cast<StampNs>(frame.stamp_sec()) * 1000000000 + static_cast<StampNs>(frame.stamp_nanosec());
+  process(stamp, msgs::text_of(frame.frame_id()), frame.width(), frame.height(), [&] { return to_gray(frame); });
+}
+
+void ArtagExtrinsicsAdapter::process(StampNs stamp, const std::string& frame_id, uint32_t width, uint32_t height,
+                                     const std::function<cv::Mat()>& gray) {
   if (!camera_) {
     node_.diagnostics().count("images/no_camera_info");
     PF_LOG_THROTTLED(Info, 5.0) << "image before any camera_info on " << topics_.camera_info << ": skipped";
     return;
   }
-  if (image.width() != camera_width_ || image.height() != camera_height_) {
+  if (width != camera_width_ || height != camera_height_) {
     node_.diagnostics().count("images/size_mismatch");
-    PF_LOG_THROTTLED(Warn, 5.0) << "image " << image.width() << "x" << image.height() << " but camera_info "
-                                << camera_width_ << "x" << camera_height_ << ": skipped";
+    PF_LOG_THROTTLED(Warn, 5.0) << "image " << width << "x" << height << " but camera_info " << camera_width_ << "x"
+                                << camera_height_ << ": skipped";
     return;
   }
-  camera_frame_id_ = image.header().frame_id().empty() ? camera_frame_id_ : image.header().frame_id();
-  const std::vector<PosedDetection> detections =
-      estimator_.process_image(msgs::to_stamp(image.header().stamp()), to_gray(image), *camera_);
+  camera_frame_id_ = frame_id.empty() ? camera_frame_id_ : frame_id;
+  const std::vector<PosedDetection> detections = estimator_.process_image(stamp, gray(), *camera_);
   publish_if_updated();
   if (detections_pub_.matched_subscribers() == 0) return;  // a debug output: built only when wanted
 
   proxfusion_msgs::msg::TagDetectionArray array;
-  array.header(image.header());
+  array.header(msgs::make_header(stamp, camera_frame_id_));
   for (const PosedDetection& d : detections) {
     proxfusion_msgs::msg::TagDetection msg;
     msg.id(d.detection.id);

@@ -1,6 +1,7 @@
 #pragma once
 // artag_extrinsics' DDS side: colour image + camera_info + arm state in, the raw extrinsics
 // X_BaseCamera (TransformStamped, latched) with its quality (latched) and the detections out.
+#include <functional>
 #include <optional>
 #include <string>
 
@@ -14,6 +15,9 @@ class ArtagExtrinsicsConfig;
 namespace proxfusion::artag_extrinsics {
 
 struct AdapterTopics {
+  /// True: the colour image is the plain frame's on `frame` (PlainRgbdFrame); false: `image`.
+  bool use_frames = false;
+  std::string frame = "rt/camera/frame";
   std::string image = "rt/camera/color/image_raw";
   std::string camera_info = "rt/camera/color/camera_info";
   std::string arm_state = "rt/robot/arm/state";
@@ -36,8 +40,11 @@ PinholeCamera to_camera(const sensor_msgs::msg::CameraInfo& info);
 std::string check_color_image(const sensor_msgs::msg::Image& image);
 /// Grey view or conversion of an image that passed check_color_image.
 cv::Mat to_gray(const sensor_msgs::msg::Image& image);
+/// Grey conversion of the colour of a plain frame that passed msgs::validate_plain_frame.
+cv::Mat to_gray(const proxfusion_msgs::msg::PlainRgbdFrame& frame);
 
-/// Subscribes the image (sensor_large), camera_info (latched) and arm state (state); publishes
+/// Subscribes the image (sensor_large; or the plain frame, qos frames, with use_frames), camera_info
+/// (latched) and arm state (state); publishes
 /// TransformStamped (frame_id base_frame_id, child_frame_id the image's frame id) and
 /// ExtrinsicsQuality, both latched (reliable, TRANSIENT_LOCAL: a late joiner gets the last
 /// good value, which stays when later frames are unusable), and TagDetectionArray for every
@@ -45,6 +52,7 @@ cv::Mat to_gray(const sensor_msgs::msg::Image& image);
 ///
 /// Bad input, each dropped and counted (the service carries on):
 ///   malformed/<image topic>        invalid image or unsupported encoding
+///   malformed/<frame topic>        a plain frame that fails msgs::validate_plain_frame
 ///   malformed/<camera_info topic>  zero intrinsics, unknown distortion model
 ///   malformed/<arm state topic>    non-finite or non-unit wrist pose
 ///   images/no_camera_info          an image before any camera_info
@@ -59,6 +67,10 @@ class ArtagExtrinsicsAdapter {
  private:
   void on_camera_info(const sensor_msgs::msg::CameraInfo& info);
   void on_image(const sensor_msgs::msg::Image& image);
+  void on_frame(const proxfusion_msgs::msg::PlainRgbdFrame& frame);
+  /// Both inputs end here: the size check against camera_info, detection, publication.
+  void process(StampNs stamp, const std::string& frame_id, uint32_t width, uint32_t height,
+               const std::function<cv::Mat()>& gray);
   void on_arm_state(const proxfusion_msgs::msg::ArmState& state);
   void publish_if_updated();
 
