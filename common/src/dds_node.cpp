@@ -23,6 +23,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cstdlib>
 #include <map>
 #include <mutex>
@@ -365,14 +366,15 @@ class DdsWriter : public detail::WriterImpl {
   dds::DataWriter* writer_;
   std::string topic_;
   Diagnostics& diagnostics_;
-  bool loans_supported_ = true;
+  std::atomic<bool> loans_supported_{true};  // a publisher may be used from more than one thread
 };
 
 // Samples a reader decodes into, kept for reuse once the service is done with them: a sample of
-// a large type (the 1.5 MB plain frame) then costs no allocation, no zero-fill and no fresh
-// pages (at 30 Hz: a pass over the frame less; measured in tools/bench). Decoding overwrites
-// every member, so a reused sample carries nothing of the last one. Shared with the deleters
-// of samples still out, which may outlive the reader.
+// a large type (the 1.5 MB plain frame) then costs no allocation, no zero-fill by its
+// constructor and no fresh pages. (In tools/bench the frame's latency did not change beyond the
+// bench's run-to-run spread; what it saves is CPU, not hand-over time.) Decoding overwrites
+// every member, so a reused sample carries nothing of the last one. Shared with the deleters of
+// samples still out, which may outlive the reader.
 class SamplePool {
  public:
   explicit SamplePool(dds::TypeSupport type) : type_(std::move(type)) {}

@@ -12,10 +12,10 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
-#include <iterator>
-#include <sstream>
 #include <iostream>
+#include <iterator>
 #include <map>
+#include <sstream>
 #include <thread>
 
 #include "proxfusion/common/time.h"
