@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <string>
 
+#include "proxfusion/common/time.h"
 #include "proxfusion_idl_types.h"
 
 namespace proxfusion::msgs {
@@ -19,6 +20,15 @@ constexpr uint32_t kPlainFrameMaxHeight = 480;
 /// not positive), a text field without its terminating NUL, an unknown extrinsics source, or
 /// extrinsics that are not finite with a unit quaternion.
 std::string validate_plain_frame(const proxfusion_msgs::msg::PlainRgbdFrame& frame);
+
+/// The frame's stamp (stamp_sec, stamp_nanosec) in ns, and back.
+inline StampNs stamp_of(const proxfusion_msgs::msg::PlainRgbdFrame& frame) {
+  return static_cast<StampNs>(frame.stamp_sec()) * 1000000000 + static_cast<StampNs>(frame.stamp_nanosec());
+}
+inline void set_stamp(proxfusion_msgs::msg::PlainRgbdFrame& frame, StampNs stamp) {
+  frame.stamp_sec(static_cast<int32_t>(stamp / 1000000000));
+  frame.stamp_nanosec(static_cast<uint32_t>(stamp % 1000000000));
+}
 
 /// The text of a NUL-terminated fixed-size field (up to the first NUL; all of it when none).
 template <size_t N>

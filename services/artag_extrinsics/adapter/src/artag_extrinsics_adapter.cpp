@@ -186,9 +186,8 @@ void ArtagExtrinsicsAdapter::on_frame(const proxfusion_msgs::msg::PlainRgbdFrame
     PF_LOG_THROTTLED(Warn, 5.0) << "dropped a frame: " << problem;
     return;
   }
-  const StampNs stamp =
-      static_cast<StampNs>(frame.stamp_sec()) * 1000000000 + static_cast<StampNs>(frame.stamp_nanosec());
-  process(stamp, msgs::text_of(frame.frame_id()), frame.width(), frame.height(), [&] { return to_gray(frame); });
+  process(msgs::stamp_of(frame), msgs::text_of(frame.frame_id()), frame.width(), frame.height(),
+          [&] { return to_gray(frame); });
 }
 
 void ArtagExtrinsicsAdapter::process(StampNs stamp, const std::string& frame_id, uint32_t width, uint32_t height,

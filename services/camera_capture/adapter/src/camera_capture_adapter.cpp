@@ -200,9 +200,7 @@ std::string fill_plain_frame(const SourceFrame& frame, const std::string& frame_
   out->extrinsics_rotation_xyzw(
       {static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z()), static_cast<float>(q.w())});
   out->extrinsics_source(extrinsics.source);
-  const int64_t ns = frame.stamp;
-  out->stamp_sec(static_cast<int32_t>(ns / 1000000000));
-  out->stamp_nanosec(static_cast<uint32_t>(ns % 1000000000));
+  msgs::set_stamp(*out, frame.stamp);
   out->sequence_number(frame.sequence);
   out->width(k.width);
   out->height(k.height);

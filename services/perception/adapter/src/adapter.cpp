@@ -185,8 +185,7 @@ void PerceptionAdapter::on_frame(const proxfusion_msgs::msg::PlainRgbdFrame& msg
   const std::string problem = from_plain_frame(msg, &cloud_);
   std::string frame_id = msgs::text_of(msg.frame_id());
   if (frame_id.empty()) frame_id = config_.camera_frame();
-  const StampNs stamp = static_cast<StampNs>(msg.stamp_sec()) * 1000000000 + static_cast<StampNs>(msg.stamp_nanosec());
-  process_cloud(problem, stamp, frame_id, config_.topics().frames());
+  process_cloud(problem, msgs::stamp_of(msg), frame_id, config_.topics().frames());
 }
 
 void PerceptionAdapter::process_cloud(std::string problem, StampNs stamp, const std::string& cloud_frame,
