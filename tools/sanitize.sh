@@ -9,7 +9,8 @@
 # still sees their reads and writes of memory the project allocated, but not their own bugs.
 # Suppressions, each with its reason: tools/sanitize/lsan.supp (leaks at exit inside third-party
 # singletons). Timeouts: ctest's are scaled by PROXFUSION_TEST_TIMEOUT_SCALE (3).
-#   tools/sanitize.sh [CTEST ARGS...]   build and run (e.g. -R coordinator to run a few)
+#   tools/sanitize.sh [CTEST ARGS...]   build and run (e.g. -R coordinator to run a few; with -R
+#                                       the exploration_core_test cases below are left out)
 #   tools/sanitize.sh --build-only
 # Exit: ctest's (0 when every test passed).
 set -euo pipefail
@@ -53,7 +54,31 @@ cmake --build "$SANITIZE_DIR" --parallel "$(nproc)"
 # (Eigen::aligned_malloc) that shared_ptr control blocks instantiated in the project's C++17 code
 # free with operator delete (pcl::GeometricConsistencyGrouping, perception_core_test). Both end in
 # glibc's free; the mismatch is in Debian's PCL build, not fixable here.
-export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1:alloc_dealloc_mismatch=0"
+# new_delete_type_mismatch=0: Fast DDS 2.9's RTPSReader destructor deletes its statistics part
+# (a 64-byte fastdds::statistics::StatisticsReaderImpl) through a 56-byte type; every DDS reader
+# that is deleted reports it, from inside Debian's libfastrtps (allocation and delete both in the
+# library; seen in every DDS test's teardown, 2026-12-18). ASan cannot suppress this report by
+# library, so the check is off for the whole process.
+export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1:alloc_dealloc_mismatch=0:new_delete_type_mismatch=0"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+# Tests that assert a speed (robot_sim's FAST mode outrunning the wall clock) skip that assertion.
+export PROXFUSION_SANITIZED=1
 export LSAN_OPTIONS="suppressions=$root/tools/sanitize/lsan.supp:print_suppressions=0"
-ctest --test-dir "$SANITIZE_DIR" --output-on-failure --parallel "$(nproc)" -LE 'container' "$@"
+# exploration_core_test drives the simulated hand through whole searches (ray casting every
+# finger sensor at every step): 2 min in the release build, and under ASan its first case alone
+# did not finish in 12 min. Here it runs a case of each behaviour and every parameter check (the
+# cases under 7 s in the release build; the others repeat the same code paths on more seeds),
+# after the rest of the suite.
+EXPLORATION_SANITIZED_CASES="FindObjectCentroid.ReportsNotFoundWhenNothingIsThere:FindObjectCentroidBehaviour.*:\
+BehaviourRegistry.*:FindHandle.*:ScanObject.*:FitCircle.*:HandleSearchParameters.*:\
+GraspAndTurn.TurnsTheSimulatedMugByTheRequestedAngleAfterFindHandle:GraspAndTurn.AGraspAtAHandlePoint3CmWrongFailsAndCarriesNothing:\
+GraspAndTurnBehaviour.*:GraspParameters.*:RegionSearch.TheBehaviourChecksItsRegionAndReportsEveryDescent:RegionSearchParameters.*"
+status=0
+ctest --test-dir "$SANITIZE_DIR" --output-on-failure --parallel "$(nproc)" -LE 'container' -E '^exploration_core_test$' "$@" ||
+  status=$?
+if ! printf '%s\n' "$@" | grep -qx -- '-R'; then
+  echo "sanitize: exploration_core_test, the cases of $EXPLORATION_SANITIZED_CASES"
+  (cd "$SANITIZE_DIR" && PROXFUSION_SOURCE_DIR="$root" PROXFUSION_BIN_DIR="$root/$SANITIZE_DIR/bin" ./bin/exploration_core_test --gtest_filter="$EXPLORATION_SANITIZED_CASES") ||
+    status=$?
+fi
+exit "$status"
