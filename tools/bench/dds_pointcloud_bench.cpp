@@ -29,6 +29,7 @@
 #include "proxfusion/common/time.h"
 #include "proxfusion/launch/process.h"
 #include "proxfusion/msgs/convert.h"
+#include "proxfusion/msgs/plain_frame.h"
 #include "proxfusion/transport/dds_node.h"
 #include "proxfusion/transport/qos.h"
 
@@ -89,9 +90,7 @@ int run_receiver(const pf::DdsOptions& options, const std::string& out_path, con
   auto frame_sub = node.subscribe<proxfusion_msgs::msg::PlainRgbdFrame>(
       kFrameTopic, frame_qos,
       [&](const proxfusion_msgs::msg::PlainRgbdFrame& frame) {
-        const pf::StampNs sent =
-            static_cast<pf::StampNs>(frame.stamp_sec()) * 1000000000 + static_cast<pf::StampNs>(frame.stamp_nanosec());
-        const double ms = pf::to_seconds(pf::steady_now_ns() - sent) * 1e3;
+        const double ms = pf::to_seconds(pf::steady_now_ns() - pf::msgs::stamp_of(frame)) * 1e3;
         const int phase = std::atoi(frame.frame_id().data());
         latency_ms[phase].push_back(ms);
         ++received[phase];
@@ -264,8 +263,7 @@ int main(int argc, char** argv) {
     std::memcpy(frame->color().data(), color_image.data(), color_bytes);
     const pf::StampNs now = pf::steady_now_ns();
     fill_ms.push_back(pf::to_seconds(now - fill_start) * 1e3);
-    frame->stamp_sec(static_cast<int32_t>(now / 1000000000));
-    frame->stamp_nanosec(static_cast<uint32_t>(now % 1000000000));
+    pf::msgs::set_stamp(*frame, now);
     frame_pub.publish(std::move(frame));
   };
   auto send_burst = [&](bool frames, int phase, int count, double rate_hz) {

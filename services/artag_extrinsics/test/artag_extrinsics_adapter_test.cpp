@@ -65,8 +65,7 @@ std::shared_ptr<proxfusion_msgs::msg::PlainRgbdFrame> plain_frame_msg(const cv::
   m->cx(static_cast<float>(c.cx));
   m->cy(static_cast<float>(c.cy));
   m->depth_scale_m(0.001f);
-  m->stamp_sec(static_cast<int32_t>(stamp / 1'000'000'000));
-  m->stamp_nanosec(static_cast<uint32_t>(stamp % 1'000'000'000));
+  msgs::set_stamp(*m, stamp);
   msgs::set_text(m->frame_id(), "camera_color_optical_frame");
   std::memcpy(m->color().data(), rgb.data, rgb.total() * 3);
   return m;
@@ -154,13 +153,15 @@ TEST(ArtagExtrinsicsAdapter, PublishesLatchedExtrinsicsFromImagesAndArmStates) {
 TEST(ArtagExtrinsicsAdapter, ThePlainFrameGivesTheExtrinsicsTheImageGives) {
   const Isometry3 mount = testing::default_nominal_mounting();
   const auto c = testing::synthetic_extrinsics_case("adapter_frames", mount, mount, 14, 5);
+  const auto play_all = [&](Bench& b) {
+    b.info_pub.publish(info_msg(c.camera));
+    for (const auto& f : c.frames) b.play(f);
+  };
   Bench from_images;
-  from_images.info_pub.publish(info_msg(c.camera));
-  for (const auto& f : c.frames) from_images.play(f);
+  play_all(from_images);
   Bench from_frames(/*use_frames=*/true);
   from_frames.frame_camera = c.camera;
-  from_frames.info_pub.publish(info_msg(c.camera));
-  for (const auto& f : c.frames) from_frames.play(f);
+  play_all(from_frames);
   ASSERT_TRUE(from_images.adapter->estimate().has_value());
   ASSERT_TRUE(from_frames.adapter->estimate().has_value());
   // The same pixels and stamps: the same estimate.

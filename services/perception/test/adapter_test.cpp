@@ -270,8 +270,7 @@ std::unique_ptr<proxfusion_msgs::msg::PlainRgbdFrame> plain_frame_of(const testi
   frame->cx(static_cast<float>(scene.camera.cx));
   frame->cy(static_cast<float>(scene.camera.cy));
   frame->depth_scale_m(0.001f);
-  frame->stamp_sec(static_cast<int32_t>(stamp / kNsPerSecond));
-  frame->stamp_nanosec(static_cast<uint32_t>(stamp % kNsPerSecond));
+  msgs::set_stamp(*frame, stamp);
   msgs::set_text(frame->frame_id(), "camera_color_optical_frame");
   for (size_t i = 0; i < cloud.points.size(); ++i) {
     const CloudPoint& p = cloud.points[i];
