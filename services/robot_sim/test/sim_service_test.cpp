@@ -65,7 +65,9 @@ TEST(SimService, AnArmCommandCompletesByStateFasterThanTheWallClockInFastMode) {
   EXPECT_GT(simulated, 8.0);
   // A speed claim: the sanitizers' builds (tools/sanitize.sh sets PROXFUSION_SANITIZED) run the
   // simulator several times slower, so there it only has to complete.
-  if (!std::getenv("PROXFUSION_SANITIZED")) EXPECT_LT(wall, simulated / 2) << "FAST mode should outrun the wall clock";
+  if (!std::getenv("PROXFUSION_SANITIZED")) {
+    EXPECT_LT(wall, simulated / 2) << "FAST mode should outrun the wall clock";
+  }
   // A board sample was taken at the moment the motion completed, with the same stamp.
   bool sample_at_completion = false;
   for (const auto& c : counts)
