@@ -31,7 +31,7 @@ proxfusion_add_library(proxfusion_robot_model
   PRIVATE_LINK proxfusion_proto)
 
 proxfusion_add_library(proxfusion_transport
-  SOURCES src/node.cpp src/fake_node.cpp src/convert.cpp src/validate.cpp src/goal_protocol.cpp
+  SOURCES src/node.cpp src/fake_node.cpp src/convert.cpp src/validate.cpp src/goal_protocol.cpp src/leadership.cpp
   PUBLIC_LINK proxfusion_common proxfusion_idl)
 
 proxfusion_add_library(proxfusion_dds
@@ -56,6 +56,7 @@ if(PROXFUSION_BUILD_TESTS)
     LINK proxfusion_robot_model proxfusion_proto LABELS unit)
   proxfusion_add_test(transport_test
     SOURCES test/fake_node_test.cpp test/validate_test.cpp test/convert_test.cpp test/goal_protocol_test.cpp
+            test/leadership_test.cpp
     LINK proxfusion_transport
     LABELS unit)
   proxfusion_add_test(idlcodec_test

@@ -34,8 +34,10 @@
 # Images: proxfusion/<service>:${PROXFUSION_IMAGE_TAG:-latest} (tools/docker-images.sh tags them so);
 # a distinct tag keeps two checkouts on one engine from running each other's binaries.
 #
-# Scaling (README, "Scaling"): robot_sim, calibration, exploration and coordinator are one
-# instance each (they own state or a device; a second one would act twice). camera_capture,
+# Scaling (README, "Scaling"): calibration and exploration scale as active/standby (one replica
+# acts, the others wait; see their entries). robot_sim and the coordinator are one instance each
+# (the simulated robot is a device; a standby coordinator would run the finished job again).
+# camera_capture,
 # artag_extrinsics and perception form one chain per camera, configured by name (instance and
 # topic names), not by --scale. `--scale perception=2` starts two perception replicas that both
 # process every frame and publish the same topic: it is not a throughput gain.
@@ -114,15 +116,24 @@ services:
     image: "proxfusion/finger_sensing:${PROXFUSION_IMAGE_TAG:-latest}"
     depends_on:
       robot_sim: { condition: service_healthy }
+  # calibration and exploration run ACTIVE_STANDBY: `--scale calibration=2` gives one active
+  # replica and a cold standby that takes over after a kill -9 of the active one (lease 1 s, then
+  # it starts from the persisted state). A lone replica waits its claim delay (4 s) at each start.
   calibration:
     <<: *service
     build: { <<: *build, target: calibration }
     image: "proxfusion/calibration:${PROXFUSION_IMAGE_TAG:-latest}"
+    environment:
+      <<: *environment
+      PROXFUSION_REPLICATION: "${PROXFUSION_REPLICATION:-active_standby}"
     depends_on: [dds]
   exploration:
     <<: *service
     build: { <<: *build, target: exploration }
     image: "proxfusion/exploration:${PROXFUSION_IMAGE_TAG:-latest}"
+    environment:
+      <<: *environment
+      PROXFUSION_REPLICATION: "${PROXFUSION_REPLICATION:-active_standby}"
     depends_on:
       finger_sensing: { condition: service_healthy }
   coordinator:

@@ -52,3 +52,6 @@ proxfusion_add_test(frame_sharing_restart_test SOURCES integration/frame_sharing
 
 proxfusion_add_test(restart_rediscovery_test SOURCES integration/restart_rediscovery_test.cpp
   LINK proxfusion_test_harness LABELS integration DEPENDS calibration TIMEOUT 200)
+
+proxfusion_add_test(active_standby_test SOURCES integration/active_standby_test.cpp
+  LINK proxfusion_test_harness LABELS integration DEPENDS calibration TIMEOUT 200)

@@ -14,6 +14,7 @@
 #include "proxfusion/common/time.h"
 #include "proxfusion/msgs/convert.h"
 #include "proxfusion/transport/dds_node.h"
+#include "proxfusion/transport/leadership.h"
 #include "proxfusion/transport/qos.h"
 
 namespace proxfusion {
@@ -148,30 +149,100 @@ int run_service(int argc, char** argv, const std::string& service, gp::Message* 
     return 3;
   }
 
-  Heartbeat heartbeat(*node, service, settings.instance(), settings.heartbeat_period_s());
-  std::shared_ptr<void> instance;
   // Services keep a reference to the context: it lives until they are destroyed, below.
   ServiceContext context{service, settings.instance(), config_path, executor, diagnostics, *node, *config_file, 0};
-  try {
-    instance = make_service(context);
-  } catch (const ConfigError& error) {
-    PF_LOG(Error) << "invalid config: " << error.what();
+  std::shared_ptr<void> instance;
+  // Builds the service; false (with the exit code set) when it cannot start.
+  auto start_service = [&]() {
+    try {
+      instance = make_service(context);
+    } catch (const ConfigError& error) {
+      PF_LOG(Error) << "invalid config: " << error.what();
+      context.exit_code = 2;
+      return false;
+    } catch (const std::exception& error) {
+      PF_LOG(Error) << "cannot start: " << error.what();
+      context.exit_code = 4;
+      return false;
+    }
+    if (diagnostics.health() == Health::kStarting) diagnostics.set_health(Health::kOk);
+    PF_LOG(Info) << "running (config " << config_path << ")";
+    return true;
+  };
+
+  std::string mode_name =
+      settings.replication().mode() == pb::ReplicationSettings::ACTIVE_STANDBY ? "active_standby" : "single";
+  if (const char* env = std::getenv("PROXFUSION_REPLICATION"); env && *env) mode_name = env;
+  if (mode_name != "single" && mode_name != "active_standby") {
+    PF_LOG(Error) << "PROXFUSION_REPLICATION must be single or active_standby, is '" << mode_name << "'";
     return 2;
-  } catch (const std::exception& error) {
-    PF_LOG(Error) << "cannot start: " << error.what();
-    return 4;
   }
-  if (diagnostics.health() == Health::kStarting) diagnostics.set_health(Health::kOk);
-  heartbeat.publish_now();
-  PF_LOG(Info) << "running (config " << config_path << ")";
+  const std::string group = service + "/" + settings.instance();
+  std::unique_ptr<Heartbeat> heartbeat;
+  std::unique_ptr<Leadership> leadership;
+  if (mode_name == "single") {
+    heartbeat = std::make_unique<Heartbeat>(*node, service, settings.instance(), settings.heartbeat_period_s());
+    if (!start_service()) return context.exit_code;
+    heartbeat->publish_now();
+  } else {
+    const auto& replication = settings.replication();
+    if (replication.lease_s() < 3 * replication.announce_period_s()) {
+      PF_LOG(Error) << "invalid config: replication.lease_s (" << replication.lease_s()
+                    << " s) must be at least 3 announce periods (" << replication.announce_period_s() << " s)";
+      return 2;
+    }
+    // A standby's heartbeat has an instance of its own ("<instance>.standby-<pid>"): clients watch
+    // the service instance's heartbeat for a new pid to resend their goals (goal_protocol.h), which
+    // is what a handover must look like to them, and a standby must not look like a restart.
+    heartbeat = std::make_unique<Heartbeat>(
+        *node, service, settings.instance() + ".standby-" + std::to_string(getpid()), settings.heartbeat_period_s());
+    Leadership::Options options;
+    options.group = group;
+    options.replica = replica_name();
+    options.election.lease_s = replication.lease_s();
+    options.election.claim_after_s = replication.claim_after_s();
+    options.election.announce_period_s = replication.announce_period_s();
+    leadership = std::make_unique<Leadership>(*node, options);
+    diagnostics.set_health(Health::kOk, "standby: no active replica heard yet");
+    PF_LOG(Info) << group << ": replica " << options.replica << " waits as a standby (lease "
+                 << options.election.lease_s << " s, claims after " << options.election.claim_after_s << " s)";
+    // The standby's heartbeat names the replica it takes for the active one.
+    const auto standby_timer = executor.every(std::chrono::seconds(1), [&] {
+      if (leadership->active()) return;
+      const std::string leader = leadership->leader();
+      diagnostics.set_health(Health::kOk,
+                             leader.empty() ? "standby: no active replica heard yet" : "standby; active: " + leader);
+    });
+    leadership->on_change([&, standby_timer](bool active) {
+      if (!active) {
+        // Two replicas became active before they heard each other, and this one ranks second:
+        // it stops acting by exiting (its restart policy brings it back as a standby).
+        PF_LOG(Error) << group << ": another replica is active and ranks first; exiting (75) to restart as a standby";
+        context.exit_code = 75;
+        executor.stop();
+        return;
+      }
+      executor.cancel(standby_timer);
+      heartbeat.reset();
+      diagnostics.set_health(Health::kStarting, "taking over as the active replica");
+      heartbeat = std::make_unique<Heartbeat>(*node, service, settings.instance(), settings.heartbeat_period_s());
+      if (!start_service()) {
+        executor.stop();
+        return;
+      }
+      heartbeat->publish_now();
+    });
+  }
 
   executor.spin();
 
   PF_LOG(Info) << "stopping (signal " << stop_signal.signal_number() << ")";
   diagnostics.set_health(Health::kStopping, "stopping");
   // The executor is stopped; publish the last heartbeat directly.
-  heartbeat.publish_now();
+  heartbeat->publish_now();
   instance.reset();
+  // After the service is gone (nothing of it writes any more): a standby may take over at once.
+  if (leadership) leadership->leave();
   return context.exit_code;
 }
 

@@ -60,6 +60,9 @@ inline constexpr const char* kExplorationCancel = "rt/exploration/cancel";
 // every service's heartbeat
 inline constexpr const char* kDiagnostics = "rt/proxfusion/diagnostics";  // ServiceDiagnostics, keyed by instance
 
+// active/standby replicas' election (LeadershipAnnouncement, keyed by group and replica)
+inline constexpr const char* kLeadership = "rt/proxfusion/leadership";
+
 // coordinator
 inline constexpr const char* kExperimentProgress = "rt/experiment/progress";  // ExperimentProgress
 

@@ -1,0 +1,123 @@
+#pragma once
+// Active/standby replicas of a stateful service (calibration, exploration, coordinator): of the
+// replicas of one group that are alive, exactly one is active; the others wait, ready to take
+// over. No DDS type here: LeaderElection is the rule alone (fed with what was heard, asked what
+// to do); Leadership runs it over a Node.
+//
+// The rule (every replica applies it to the same announcements, so they agree):
+//  - a replica is alive while its announcements keep coming: none for `lease_s` and it is gone;
+//    one that announces LEAVING (a clean stop) is gone at once;
+//  - an alive ACTIVE replica stays active; when two are active (a split brain: two replicas that
+//    had not heard each other yet), the one with the lower rank (started first) stays and the
+//    other steps down;
+//  - when no alive replica is active, the alive standby with the lowest rank (rank, then replica
+//    name) becomes active, but only once it has run `claim_after_s`: long enough to have heard an
+//    active replica that discovery had not yet shown it.
+// A restarted replica is the youngest, so it rejoins as a standby and never preempts the one that
+// took over. Ownership (DDS EXCLUSIVE) would pick the writer, not tell a replica whether to act;
+// the election keeps the services' topics SHARED, so every outside subscriber still matches.
+//
+//   Leadership leadership(node, {"calibration/default", replica_name(), options});
+//   leadership.on_change([&](bool active) { ... });   // on the executor thread
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "proxfusion/common/time.h"
+#include "proxfusion/transport/node.h"
+
+namespace proxfusion {
+
+struct ElectionOptions {
+  double lease_s = 1.0;            ///< without an announcement for this long, a replica is gone
+  double claim_after_s = 4.0;      ///< a new replica waits this long before it may become active
+  double announce_period_s = 0.1;  ///< how often each replica announces itself
+};
+
+/// "<hostname>/<pid>": unique per process on a network of hosts with distinct names.
+std::string replica_name();
+
+class LeaderElection {
+ public:
+  enum class Role { kStandby, kActive };
+  /// What the replica must do after decide().
+  enum class Decision {
+    kStayStandby,
+    kBecomeActive,
+    kStayActive,
+    kStepDown,  ///< another active replica ranks first: this one must stop acting
+  };
+
+  /// `rank`: lower wins (the replica's start time, ns since the epoch); `started` on the clock
+  /// decide() is given.
+  LeaderElection(std::string self, int64_t rank, StampNs started, ElectionOptions options);
+
+  /// An announcement from another replica of the group (its own are ignored), heard at `now`.
+  void heard(const std::string& replica, int64_t rank, bool active, bool leaving, StampNs now);
+  /// Applies the rule at `now` and updates this replica's role.
+  Decision decide(StampNs now);
+
+  Role role() const { return role_; }
+  bool active() const { return role_ == Role::kActive; }
+  /// The replica taken for the active one at the last decide(): this one, an alive peer, or "".
+  const std::string& leader() const { return leader_; }
+  /// Alive peers at the last decide() (not this replica).
+  size_t alive_peers() const { return alive_peers_; }
+  const std::string& self() const { return self_; }
+  int64_t rank() const { return rank_; }
+
+ private:
+  struct Peer {
+    int64_t rank = 0;
+    bool active = false;
+    bool leaving = false;
+    StampNs heard = 0;
+  };
+  /// True when (rank_a, name_a) ranks before (rank_b, name_b).
+  static bool ranks_before(int64_t rank_a, const std::string& name_a, int64_t rank_b, const std::string& name_b);
+
+  std::string self_;
+  int64_t rank_;
+  StampNs started_;
+  ElectionOptions options_;
+  Role role_ = Role::kStandby;
+  std::string leader_;
+  size_t alive_peers_ = 0;
+  std::map<std::string, Peer> peers_;
+};
+
+/// LeaderElection over a Node: announces this replica on topics::kLeadership every announce
+/// period, hears the group's other replicas, and decides on every announcement period (on the
+/// node's executor thread). Counters: leadership/became_active, leadership/stepped_down,
+/// malformed/<topic> (announcements with an empty group or replica, or a non-finite lease: dropped).
+class Leadership {
+ public:
+  struct Options {
+    std::string group;    ///< "<service>/<instance>"
+    std::string replica;  ///< replica_name() unless a test names it
+    ElectionOptions election;
+    int64_t rank = 0;  ///< 0: now, ns since the epoch
+  };
+  /// Called with true when this replica becomes active, false when it must step down.
+  using ChangeHandler = std::function<void(bool active)>;
+
+  Leadership(Node& node, Options options);
+  ~Leadership();
+  Leadership(const Leadership&) = delete;
+  Leadership& operator=(const Leadership&) = delete;
+
+  void on_change(ChangeHandler handler);
+  /// Announces LEAVING now (a clean stop): a standby takes over without waiting out the lease.
+  void leave();
+
+  bool active() const;
+  std::string leader() const;
+  const LeaderElection& election() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace proxfusion

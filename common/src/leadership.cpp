@@ -1,0 +1,190 @@
+#include "proxfusion/transport/leadership.h"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <climits>
+#include <cmath>
+
+#include "proxfusion/common/log.h"
+#include "proxfusion/msgs/convert.h"
+#include "proxfusion/topics.h"
+#include "proxfusion/transport/qos.h"
+
+namespace proxfusion {
+
+namespace leadership_role = proxfusion_msgs::msg::LeadershipAnnouncement_Constants;
+
+std::string replica_name() {
+  char host[HOST_NAME_MAX + 1] = {};
+  if (gethostname(host, sizeof(host) - 1) != 0 || host[0] == '\0') std::snprintf(host, sizeof(host), "unknown-host");
+  return std::string(host) + "/" + std::to_string(getpid());
+}
+
+// ------------------------------------------------------------------------------ LeaderElection
+
+LeaderElection::LeaderElection(std::string self, int64_t rank, StampNs started, ElectionOptions options)
+    : self_(std::move(self)), rank_(rank), started_(started), options_(options) {}
+
+bool LeaderElection::ranks_before(int64_t rank_a, const std::string& name_a, int64_t rank_b,
+                                  const std::string& name_b) {
+  return rank_a != rank_b ? rank_a < rank_b : name_a < name_b;
+}
+
+void LeaderElection::heard(const std::string& replica, int64_t rank, bool active, bool leaving, StampNs now) {
+  if (replica == self_) return;  // a reader hears its own participant's writer too
+  Peer& peer = peers_[replica];
+  peer.rank = rank;
+  peer.active = active && !leaving;
+  peer.leaving = leaving;
+  peer.heard = now;
+}
+
+LeaderElection::Decision LeaderElection::decide(StampNs now) {
+  const StampNs lease = from_seconds(options_.lease_s);
+  // The first alive active peer in rank order, and the first alive peer in rank order.
+  const std::string* first_active = nullptr;
+  const Peer* first_active_peer = nullptr;
+  const std::string* first_alive = nullptr;
+  const Peer* first_alive_peer = nullptr;
+  alive_peers_ = 0;
+  for (auto it = peers_.begin(); it != peers_.end();) {
+    const Peer& peer = it->second;
+    if (peer.leaving || now - peer.heard > lease) {
+      it = peers_.erase(it);  // gone; heard again, it comes back as a new peer
+      continue;
+    }
+    ++alive_peers_;
+    if (!first_alive || ranks_before(peer.rank, it->first, first_alive_peer->rank, *first_alive)) {
+      first_alive = &it->first;
+      first_alive_peer = &peer;
+    }
+    if (peer.active && (!first_active || ranks_before(peer.rank, it->first, first_active_peer->rank, *first_active))) {
+      first_active = &it->first;
+      first_active_peer = &peer;
+    }
+    ++it;
+  }
+
+  if (role_ == Role::kActive) {
+    if (first_active && ranks_before(first_active_peer->rank, *first_active, rank_, self_)) {
+      role_ = Role::kStandby;
+      leader_ = *first_active;
+      return Decision::kStepDown;
+    }
+    leader_ = self_;
+    return Decision::kStayActive;
+  }
+  if (first_active) {
+    leader_ = *first_active;
+    return Decision::kStayStandby;
+  }
+  const bool waited = now - started_ >= from_seconds(options_.claim_after_s);
+  const bool first_in_rank = !first_alive || ranks_before(rank_, self_, first_alive_peer->rank, *first_alive);
+  if (waited && first_in_rank) {
+    role_ = Role::kActive;
+    leader_ = self_;
+    return Decision::kBecomeActive;
+  }
+  leader_.clear();
+  return Decision::kStayStandby;
+}
+
+// ---------------------------------------------------------------------------------- Leadership
+
+struct Leadership::Impl {
+  Node& node;
+  Options options;
+  LeaderElection election;
+  Publisher<proxfusion_msgs::msg::LeadershipAnnouncement> publisher;
+  Subscription subscription;
+  Executor::TimerId timer = 0;
+  ChangeHandler on_change;
+  std::atomic<bool> active{false};
+  bool left = false;
+
+  Impl(Node& n, Options o)
+      : node(n),
+        options(std::move(o)),
+        election(options.replica, options.rank != 0 ? options.rank : wall_now_ns(), steady_now_ns(), options.election) {
+  }
+
+  void announce(uint8_t role) {
+    proxfusion_msgs::msg::LeadershipAnnouncement message;
+    message.header(msgs::make_header(wall_now_ns(), ""));
+    message.group(options.group);
+    message.replica(options.replica);
+    message.rank(election.rank());
+    message.role(role);
+    message.leader(election.leader());
+    message.lease(options.election.lease_s);
+    publisher.publish(message);
+  }
+
+  void on_announcement(const proxfusion_msgs::msg::LeadershipAnnouncement& message) {
+    if (message.group() != options.group) return;  // another service's election
+    // An announcement that names no replica, or a lease that is not a positive number, cannot
+    // take part in the rule: dropped and counted (the sender stays unknown to this replica).
+    if (message.replica().empty() || !std::isfinite(message.lease()) || message.lease() <= 0) {
+      node.diagnostics().count(std::string("malformed/") + topics::kLeadership);
+      return;
+    }
+    election.heard(message.replica(), message.rank(), message.role() == leadership_role::ACTIVE,
+                   message.role() == leadership_role::LEAVING, steady_now_ns());
+  }
+
+  void tick() {
+    if (left) return;
+    const LeaderElection::Decision decision = election.decide(steady_now_ns());
+    announce(election.active() ? leadership_role::ACTIVE : leadership_role::STANDBY);
+    switch (decision) {
+      case LeaderElection::Decision::kBecomeActive:
+        active = true;
+        node.diagnostics().count("leadership/became_active");
+        PF_LOG(Info) << options.group << ": " << options.replica << " is now the active replica ("
+                     << election.alive_peers() << " other replica(s) alive)";
+        if (on_change) on_change(true);
+        break;
+      case LeaderElection::Decision::kStepDown:
+        active = false;
+        node.diagnostics().count("leadership/stepped_down");
+        PF_LOG(Warn) << options.group << ": " << election.leader() << " is active and ranks first; " << options.replica
+                     << " steps down";
+        if (on_change) on_change(false);
+        break;
+      case LeaderElection::Decision::kStayActive:
+      case LeaderElection::Decision::kStayStandby:
+        break;
+    }
+  }
+};
+
+Leadership::Leadership(Node& node, Options options) : impl_(std::make_unique<Impl>(node, std::move(options))) {
+  Impl& s = *impl_;
+  s.publisher = node.advertise<proxfusion_msgs::msg::LeadershipAnnouncement>(topics::kLeadership, qos::kSensor);
+  s.subscription = node.subscribe<proxfusion_msgs::msg::LeadershipAnnouncement>(
+      topics::kLeadership, qos::kSensor,
+      [&s](const proxfusion_msgs::msg::LeadershipAnnouncement& message) { s.on_announcement(message); },
+      SubscribeOptions{64});
+  s.timer = node.executor().every(std::chrono::nanoseconds(from_seconds(s.options.election.announce_period_s)),
+                                  [&s] { s.tick(); });
+}
+
+Leadership::~Leadership() {
+  impl_->node.executor().cancel(impl_->timer);
+  if (!impl_->left) leave();
+}
+
+void Leadership::on_change(ChangeHandler handler) { impl_->on_change = std::move(handler); }
+
+void Leadership::leave() {
+  impl_->left = true;
+  impl_->active = false;
+  impl_->announce(leadership_role::LEAVING);
+}
+
+bool Leadership::active() const { return impl_->active; }
+std::string Leadership::leader() const { return impl_->election.leader(); }
+const LeaderElection& Leadership::election() const { return impl_->election; }
+
+}  // namespace proxfusion
