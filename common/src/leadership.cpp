@@ -8,6 +8,7 @@
 
 #include "proxfusion/common/log.h"
 #include "proxfusion/msgs/convert.h"
+#include "proxfusion/transport/goal_protocol.h"
 #include "proxfusion/topics.h"
 #include "proxfusion/transport/qos.h"
 
@@ -18,7 +19,10 @@ namespace leadership_role = proxfusion_msgs::msg::LeadershipAnnouncement_Constan
 std::string replica_name() {
   char host[HOST_NAME_MAX + 1] = {};
   if (gethostname(host, sizeof(host) - 1) != 0 || host[0] == '\0') std::snprintf(host, sizeof(host), "unknown-host");
-  return std::string(host) + "/" + std::to_string(getpid());
+  // Host name and pid alone are not unique: containers that share a network namespace (compose's
+  // network_mode "service:dds") share its host name too, and each service is pid 1 in its own pid
+  // namespace. Two replicas named alike would each take the other's announcements for its own.
+  return std::string(host) + "/" + std::to_string(getpid()) + "-" + random_session_id().substr(0, 8);
 }
 
 // ------------------------------------------------------------------------------ LeaderElection

@@ -114,6 +114,13 @@ TEST(LeaderElection, ItsOwnAnnouncementsAreNotAPeer) {
   EXPECT_EQ(a.alive_peers(), 0u);
 }
 
+TEST(ReplicaName, TwoNamesDrawnInOneProcessDiffer) {
+  // Containers sharing a network namespace share the host name, and each service is pid 1.
+  const std::string a = replica_name(), b = replica_name();
+  EXPECT_NE(a, b);
+  EXPECT_EQ(a.substr(0, a.rfind('-')), b.substr(0, b.rfind('-')));  // same "<host>/<pid>"
+}
+
 // ------------------------------------------------------------------------------ over a bus
 
 struct Replica {

@@ -25,7 +25,7 @@ namespace ids = proxfusion_msgs::msg;
 
 const std::string kReplication = "service { replication { mode: ACTIVE_STANDBY } }\n";
 
-// The replica name's pid ("<host>/<pid>").
+// The replica name's pid ("<host>/<pid>-<random>").
 int pid_of(const std::string& replica) { return std::atoi(replica.substr(replica.rfind('/') + 1).c_str()); }
 
 TEST(ActiveStandby, KillingTheActiveCalibrationHandsOverToTheStandbyWithItsPersistedPairs) {

@@ -35,7 +35,8 @@ struct ElectionOptions {
   double announce_period_s = 0.1;  ///< how often each replica announces itself
 };
 
-/// "<hostname>/<pid>": unique per process on a network of hosts with distinct names.
+/// "<hostname>/<pid>-<8 random hex digits>": unique per process, also among containers that share
+/// a host name and pid numbers.
 std::string replica_name();
 
 class LeaderElection {
