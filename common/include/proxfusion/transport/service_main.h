@@ -14,7 +14,9 @@
 // validates the config (exit 2 naming file, line and field), creates the DDS node from the config's
 // `service.dds` settings and the environment overrides (exit 3 on failure), starts the diagnostics
 // heartbeat, builds the service (exit 4 if that throws), spins the executor on this thread until
-// a stop signal, publishes a last STOPPING heartbeat and returns 0.
+// a stop signal, publishes a last STOPPING heartbeat and returns 0. With `service.replication`
+// ACTIVE_STANDBY (or PROXFUSION_REPLICATION=active_standby) the service is built only once this
+// replica is elected active (transport/leadership.h); until then it heartbeats as a standby.
 //
 // The config message must have a field `service` of type proxfusion.pb.ServiceSettings.
 #include <functional>
