@@ -1,7 +1,9 @@
 // The real camera_capture executable over loopback DDS: replaying a recorded folder, refusing an
 // absent OpenNI2 device and an unknown source at start-up.
 #include <gtest/gtest.h>
+
 #include <sys/stat.h>
+#include <cstdlib>
 
 #include <fstream>
 #include <mutex>
@@ -66,6 +68,14 @@ TEST(CameraCaptureService, ReplaysARecordedFolderOnTheCameraIdsTopicsWithMatchin
 
 TEST(CameraCaptureService, AMissingOpenNI2DeviceIsAClearStartUpErrorAndANonZeroExit) {
   TestSystem system("camera_capture_openni2");
+  // Under tools/sanitize.sh: OpenNI2's driver plug-ins leak what their static constructors
+  // allocate, and LeakSanitizer can tell it is theirs (tools/sanitize/lsan.supp) only with the
+  // slow unwinder, which reaches libOpenNI2's frames through the plug-ins' (no frame pointers).
+  // The child inherits this environment; this process already parsed its own options.
+  if (std::getenv("PROXFUSION_SANITIZED")) {
+    const char* asan = std::getenv("ASAN_OPTIONS");
+    setenv("ASAN_OPTIONS", (std::string(asan ? asan : "") + ":fast_unwind_on_malloc=0").c_str(), 1);
+  }
   auto& process = system.start_service("camera_capture", "camera_capture", "camera_capture.textproto",
                                        "source: \"openni2\" openni2 { device_uri: \"no-such-device\" }");
   ASSERT_TRUE(process.wait_for_exit(30s));
