@@ -39,8 +39,8 @@
 # (the simulated robot is a device; a standby coordinator would run the finished job again).
 # camera_capture,
 # artag_extrinsics and perception form one chain per camera, configured by name (instance and
-# topic names), not by --scale. `--scale perception=2` starts two perception replicas that both
-# process every frame and publish the same topic: it is not a throughput gain.
+# topic names). Within a chain, `--scale perception=2` shares the frames between two perception
+# replicas (more frames per second when one replica cannot keep up with the camera).
 
 x-service: &service
   network_mode: "service:dds"
@@ -104,10 +104,15 @@ services:
     image: "proxfusion/artag_extrinsics:${PROXFUSION_IMAGE_TAG:-latest}"
     depends_on:
       camera_capture: { condition: service_healthy }
+  # perception runs SHARED_STREAM: `--scale perception=2` gives two replicas that split the
+  # camera's frames between them (each frame's objects come once, with one set of track ids).
   perception:
     <<: *service
     build: { <<: *build, target: perception }
     image: "proxfusion/perception:${PROXFUSION_IMAGE_TAG:-latest}"
+    environment:
+      <<: *environment
+      PROXFUSION_REPLICATION: "${PROXFUSION_PERCEPTION_REPLICATION:-shared_stream}"
     depends_on:
       camera_capture: { condition: service_healthy }
   finger_sensing:

@@ -2,14 +2,15 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <climits>
 #include <cmath>
 
 #include "proxfusion/common/log.h"
 #include "proxfusion/msgs/convert.h"
-#include "proxfusion/transport/goal_protocol.h"
 #include "proxfusion/topics.h"
+#include "proxfusion/transport/goal_protocol.h"
 #include "proxfusion/transport/qos.h"
 
 namespace proxfusion {
@@ -68,6 +69,15 @@ LeaderElection::Decision LeaderElection::decide(StampNs now) {
       first_active_peer = &peer;
     }
     ++it;
+  }
+  // Membership in rank order (the same list on every replica that hears the same announcements).
+  std::vector<std::pair<int64_t, std::string>> ranked{{rank_, self_}};
+  for (const auto& [name, peer] : peers_) ranked.emplace_back(peer.rank, name);
+  std::sort(ranked.begin(), ranked.end());
+  members_.clear();
+  for (size_t i = 0; i < ranked.size(); ++i) {
+    members_.push_back(ranked[i].second);
+    if (ranked[i].second == self_) slot_ = i;
   }
 
   if (role_ == Role::kActive) {
@@ -139,6 +149,11 @@ struct Leadership::Impl {
 
   void tick() {
     if (left) return;
+    if (!options.elect) {
+      election.decide(steady_now_ns());  // membership only: the role stays STANDBY, never claimed
+      announce(leadership_role::MEMBER);
+      return;
+    }
     const LeaderElection::Decision decision = election.decide(steady_now_ns());
     announce(election.active() ? leadership_role::ACTIVE : leadership_role::STANDBY);
     switch (decision) {

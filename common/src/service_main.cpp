@@ -170,11 +170,13 @@ int run_service(int argc, char** argv, const std::string& service, gp::Message* 
     return true;
   };
 
-  std::string mode_name =
-      settings.replication().mode() == pb::ReplicationSettings::ACTIVE_STANDBY ? "active_standby" : "single";
+  const auto mode = settings.replication().mode();
+  std::string mode_name = mode == pb::ReplicationSettings::ACTIVE_STANDBY  ? "active_standby"
+                          : mode == pb::ReplicationSettings::SHARED_STREAM ? "shared_stream"
+                                                                           : "single";
   if (const char* env = std::getenv("PROXFUSION_REPLICATION"); env && *env) mode_name = env;
-  if (mode_name != "single" && mode_name != "active_standby") {
-    PF_LOG(Error) << "PROXFUSION_REPLICATION must be single or active_standby, is '" << mode_name << "'";
+  if (mode_name != "single" && mode_name != "active_standby" && mode_name != "shared_stream") {
+    PF_LOG(Error) << "PROXFUSION_REPLICATION must be single, active_standby or shared_stream, is '" << mode_name << "'";
     return 2;
   }
   const std::string group = service + "/" + settings.instance();
@@ -182,6 +184,21 @@ int run_service(int argc, char** argv, const std::string& service, gp::Message* 
   std::unique_ptr<Leadership> leadership;
   if (mode_name == "single") {
     heartbeat = std::make_unique<Heartbeat>(*node, service, settings.instance(), settings.heartbeat_period_s());
+    if (!start_service()) return context.exit_code;
+    heartbeat->publish_now();
+  } else if (mode_name == "shared_stream") {
+    // Every replica acts on its share: each heartbeats under an instance of its own.
+    heartbeat = std::make_unique<Heartbeat>(
+        *node, service, settings.instance() + ".replica-" + std::to_string(getpid()), settings.heartbeat_period_s());
+    Leadership::Options options;
+    options.group = group;
+    options.replica = replica_name();
+    options.election.lease_s = settings.replication().lease_s();
+    options.election.announce_period_s = settings.replication().announce_period_s();
+    options.elect = false;
+    leadership = std::make_unique<Leadership>(*node, options);
+    context.replicas = leadership.get();
+    PF_LOG(Info) << group << ": replica " << options.replica << " shares the input with the group's other replicas";
     if (!start_service()) return context.exit_code;
     heartbeat->publish_now();
   } else {

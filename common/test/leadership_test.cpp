@@ -114,6 +114,24 @@ TEST(LeaderElection, ItsOwnAnnouncementsAreNotAPeer) {
   EXPECT_EQ(a.alive_peers(), 0u);
 }
 
+TEST(LeaderElection, MembersAreTheAliveReplicasInRankOrderTheSameListForEach) {
+  LeaderElection a("a", 300, 0, options()), b("b", 100, 0, options()), c("c", 200, 0, options());
+  for (LeaderElection* e : {&a, &b, &c}) {
+    for (LeaderElection* other : {&a, &b, &c})
+      if (other != e) e->heard(other->self(), other->rank(), false, false, kSecond);
+    e->decide(kSecond);
+  }
+  const std::vector<std::string> order = {"b", "c", "a"};
+  EXPECT_EQ(a.members(), order);
+  EXPECT_EQ(b.members(), order);
+  EXPECT_EQ(a.slot(), 2u);
+  EXPECT_EQ(b.slot(), 0u);
+  EXPECT_EQ(c.slot(), 1u);
+  a.decide(3 * kSecond);  // the others' lease ran out
+  EXPECT_EQ(a.members(), std::vector<std::string>{"a"});
+  EXPECT_EQ(a.slot(), 0u);
+}
+
 TEST(ReplicaName, TwoNamesDrawnInOneProcessDiffer) {
   // Containers sharing a network namespace share the host name, and each service is pid 1.
   const std::string a = replica_name(), b = replica_name();

@@ -6,6 +6,7 @@
 #include "proxfusion/common/log.h"
 #include "proxfusion/perception/adapter.h"
 #include "proxfusion/perception/model_library.h"
+#include "proxfusion/transport/leadership.h"
 #include "proxfusion/transport/service_main.h"
 
 int main(int argc, char** argv) {
@@ -33,6 +34,13 @@ int main(int argc, char** argv) {
       }
       PF_LOG(Info) << "model library " << path << ": " << library->models.size() << " models";
     }
-    return std::make_shared<proxfusion::perception::PerceptionAdapter>(context.node, config, library);
+    proxfusion::perception::ShareProvider share;
+    if (const proxfusion::Leadership* replicas = context.replicas) {
+      // SHARED_STREAM: this replica's place among the alive replicas, as the group sees it now.
+      share = [replicas] {
+        return proxfusion::perception::ReplicaShare{replicas->election().slot(), replicas->election().members().size()};
+      };
+    }
+    return std::make_shared<proxfusion::perception::PerceptionAdapter>(context.node, config, library, share);
   });
 }

@@ -5,7 +5,11 @@
 // just before publish) to the objects' arrival here; frames dropped is what was sent and never
 // came out as objects.
 //
-//   frame_to_objects_bench [--frames 300] [--rate 30] [--inputs points,frames]
+//   frame_to_objects_bench [--frames 300] [--rate 30] [--inputs points,frames] [--replicas 1]
+//
+// --replicas N > 1: N perception processes in SHARED_STREAM mode sharing the frames (each frame's
+// objects from one of them); counters and CPU are summed over the replicas, and a frame whose
+// objects came more than once is counted as duplicated.
 #include <unistd.h>
 
 #include <algorithm>
@@ -92,16 +96,21 @@ double cpu_seconds(pid_t pid) {
 struct Result {
   std::vector<double> latency_ms;
   int sent = 0;
-  uint64_t perception_dropped = 0, processed = 0;
+  uint64_t perception_dropped = 0, processed = 0, duplicated = 0;
   double camera_capture_cpu_ms = 0, perception_cpu_ms = 0;  // per frame
 };
 
-Result run(const std::string& input, int frames, double rate) {
+Result run(const std::string& input, int frames, double rate, int replicas) {
   pf::testing::TestSystem system("frame_to_objects_" + input);
   system.start_service("camera_capture", "camera_capture", "camera_capture.textproto");
-  system.start_service("perception", "perception", "perception.textproto",
-                       std::string("model_library: \"") + PERCEPTION_MODELS_FILE +
-                           "\"\nservice { heartbeat_period_s: 0.5 }\ncamera_input: " + input + "\n");
+  std::vector<std::string> perceptions;
+  for (int r = 0; r < replicas; ++r) {
+    perceptions.push_back(r == 0 ? "perception" : "perception_" + std::to_string(r + 1));
+    system.start_service(
+        perceptions.back(), "perception", "perception.textproto",
+        std::string("model_library: \"") + PERCEPTION_MODELS_FILE + "\"\nservice { heartbeat_period_s: 0.5" +
+            (replicas > 1 ? " replication { mode: SHARED_STREAM }" : "") + " }\ncamera_input: " + input + "\n");
+  }
   auto& node = system.node();
   pf::Isometry3 X_WorldCamera;
   proxfusion_msgs::msg::RgbdFrame frame = scene_frame(&X_WorldCamera);
@@ -109,17 +118,27 @@ Result run(const std::string& input, int frames, double rate) {
   extrinsics.publish(pf::msgs::to_transform_stamped(X_WorldCamera, 1, "base", "camera_color_optical_frame"));
   auto sim = node.advertise<proxfusion_msgs::msg::RgbdFrame>("rt/sim/camera/rgbd", pf::qos::kSensorLarge);
   Result result;
-  std::map<std::string, uint64_t> counters;
+  std::map<std::string, std::map<std::string, uint64_t>> counters_of;  // by instance (one per replica)
   auto diagnostics = node.subscribe<proxfusion_msgs::msg::ServiceDiagnostics>(
       pf::topics::kDiagnostics, pf::qos::kLatched, [&](const proxfusion_msgs::msg::ServiceDiagnostics& d) {
         if (d.service() != "perception") return;
-        for (const auto& c : d.counters()) counters[c.name()] = c.value();
+        for (const auto& c : d.counters()) counters_of[d.instance()][c.name()] = c.value();
       });
+  const auto counter = [&](const std::string& name) {
+    uint64_t sum = 0;
+    for (auto& [instance, counters] : counters_of) sum += counters[name];
+    return sum;
+  };
+  std::map<pf::StampNs, int> objects_per_stamp;
   bool warm = false;
   auto objects = node.subscribe<proxfusion_msgs::msg::DetectedObjectArray>(
       "rt/perception/objects", pf::qos::kState,
       [&](const proxfusion_msgs::msg::DetectedObjectArray& m) {
         if (!warm) return;
+        if (++objects_per_stamp[pf::msgs::to_stamp(m.header().stamp())] > 1) {
+          ++result.duplicated;
+          return;
+        }
         result.latency_ms.push_back(pf::to_seconds(pf::steady_now_ns() - pf::msgs::to_stamp(m.header().stamp())) * 1e3);
       },
       pf::SubscribeOptions{256});
@@ -137,12 +156,19 @@ Result run(const std::string& input, int frames, double rate) {
     std::cerr << input << ": no objects within the warm-up\n" << system.logs();
     return result;
   }
-  system.wait_for([] { return false; }, 1s);
+  // Replicas: long enough for each to hear the others (membership) before measuring.
+  system.wait_for([] { return false; }, replicas > 1 ? 4s : 1s);
   const std::string dropped_key = input == "FRAMES" ? "dropped/rt/camera/frame" : "dropped/rt/camera/points";
-  const uint64_t dropped_before = counters[dropped_key], processed_before = counters["frames/processed"];
+  const uint64_t dropped_before = counter(dropped_key), processed_before = counter("frames/processed");
   warm = true;
-  const pid_t capture_pid = system.process("camera_capture").pid(), perception_pid = system.process("perception").pid();
-  const double capture_cpu = cpu_seconds(capture_pid), perception_cpu = cpu_seconds(perception_pid);
+  const pid_t capture_pid = system.process("camera_capture").pid();
+  const double capture_cpu = cpu_seconds(capture_pid);
+  const auto perception_cpu_now = [&] {
+    double sum = 0;
+    for (const std::string& name : perceptions) sum += cpu_seconds(system.process(name).pid());
+    return sum;
+  };
+  const double perception_cpu = perception_cpu_now();
   // Between frames the executor runs (objects are stamped on arrival in its callback).
   auto next = std::chrono::steady_clock::now();
   for (int i = 0; i < frames; ++i) {
@@ -159,9 +185,9 @@ Result run(const std::string& input, int frames, double rate) {
   system.wait_for([] { return false; }, 2s);  // heartbeats with the last counters
   // (the 2 s idle add a little: heartbeats only)
   result.camera_capture_cpu_ms = (cpu_seconds(capture_pid) - capture_cpu) * 1e3 / result.sent;
-  result.perception_cpu_ms = (cpu_seconds(perception_pid) - perception_cpu) * 1e3 / result.sent;
-  result.perception_dropped = counters[dropped_key] - dropped_before;
-  result.processed = counters["frames/processed"] - processed_before;
+  result.perception_cpu_ms = (perception_cpu_now() - perception_cpu) * 1e3 / result.sent;
+  result.perception_dropped = counter(dropped_key) - dropped_before;
+  result.processed = counter("frames/processed") - processed_before;
   return result;
 }
 
@@ -171,23 +197,25 @@ int main(int argc, char** argv) {
   int frames = 300;
   double rate = 30;
   std::string inputs = "points,frames";
+  int replicas = 1;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string key = argv[i];
     if (key == "--frames") frames = std::stoi(argv[i + 1]);
     if (key == "--rate") rate = std::stod(argv[i + 1]);
     if (key == "--inputs") inputs = argv[i + 1];
+    if (key == "--replicas") replicas = std::max(1, std::stoi(argv[i + 1]));
   }
   std::cout << "frame -> objects through camera_capture and perception, " << frames << " frames at " << rate
-            << " Hz, profile loopback\n";
+            << " Hz, profile loopback, " << replicas << " perception replica(s)\n";
   for (const std::string input : {"POINTS", "FRAMES"}) {
     std::string lower = input;
     std::transform(lower.begin(), lower.end(), lower.begin(), ::tolower);
     if (inputs.find(lower) == std::string::npos) continue;
-    const Result r = run(input, frames, rate);
+    const Result r = run(input, frames, rate, replicas);
     std::cout << "  camera_input " << input << ": objects for " << r.latency_ms.size() << " of " << r.sent
               << " frames (perception processed " << r.processed << ", dropped " << r.perception_dropped
-              << " in its mailbox); latency p50 " << percentile(r.latency_ms, 0.5) << " ms, p99 "
-              << percentile(r.latency_ms, 0.99) << " ms, max " << percentile(r.latency_ms, 1.0)
+              << " in its mailbox, " << r.duplicated << " duplicated); latency p50 " << percentile(r.latency_ms, 0.5)
+              << " ms, p99 " << percentile(r.latency_ms, 0.99) << " ms, max " << percentile(r.latency_ms, 1.0)
               << " ms; CPU per frame: camera_capture " << r.camera_capture_cpu_ms << " ms, perception "
               << r.perception_cpu_ms << " ms\n";
   }

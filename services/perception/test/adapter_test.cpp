@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <set>
 
 #include "perception.pb.h"
 #include "proxfusion/msgs/plain_frame.h"
@@ -339,6 +340,66 @@ TEST_F(AdapterTest, MalformedPlainFramesAreRejectedWithAReason) {
   adapter_->on_frame(*bad);
   EXPECT_EQ(service_diagnostics_.value("malformed/rt/camera/frame"), 1u);
   EXPECT_EQ(objects_.size(), before);
+}
+
+// Two replicas sharing the frames (SHARED_STREAM): each frame's objects come once, from the
+// replica whose share it is, and the two keep one set of track ids.
+TEST(AdapterSharing, TwoReplicasSplitTheFramesPublishEachOnceAndKeepOneSetOfTrackIds) {
+  FakeBus bus;
+  Executor executor;
+  Diagnostics diagnostics_a, diagnostics_b, diagnostics_test;
+  FakeNode node_a(bus, executor, diagnostics_a), node_b(bus, executor, diagnostics_b),
+      test_node(bus, executor, diagnostics_test);
+  pb::PerceptionConfig config;
+  config.mutable_recognition()->set_max_per_frame(0);
+  config.set_camera_input(pb::PerceptionConfig::POINTS);
+  PerceptionAdapter a(node_a, config, library(), [] { return ReplicaShare{0, 2}; });
+  PerceptionAdapter b(node_b, config, library(), [] { return ReplicaShare{1, 2}; });
+  auto cloud_pub = test_node.advertise<sensor_msgs::msg::PointCloud2>("rt/camera/points", qos::kSensorLarge);
+  auto raw_pub = test_node.advertise<geometry_msgs::msg::TransformStamped>("rt/artag/extrinsics", qos::kLatched);
+  std::vector<DetectedObjectArray> objects;
+  auto objects_sub = test_node.subscribe<DetectedObjectArray>(
+      "rt/perception/objects", qos::kState, [&](const DetectedObjectArray& m) { objects.push_back(m); });
+  const CubeFrame& f = cube_frame();
+  raw_pub.publish(
+      msgs::to_transform_stamped(f.scene.X_WorldCamera, 5 * kNsPerSecond, "base", "camera_color_optical_frame"));
+  executor.spin_until([] { return false; }, 50ms);
+
+  const auto handled = [](const Diagnostics& d) {
+    return d.value("frames/processed") + d.value("frames/no_table") + d.value("frames/other_replicas");
+  };
+  constexpr int kFrames = 12;
+  for (int k = 0; k < kFrames; ++k) {
+    const uint64_t a_before = handled(diagnostics_a), b_before = handled(diagnostics_b);
+    const size_t received = objects.size();
+    cloud_pub.publish(testing::to_point_cloud2(f.cloud, 20 * kNsPerSecond + k * kNsPerSecond / 30));
+    ASSERT_TRUE(executor.spin_until(
+        [&] {
+          return handled(diagnostics_a) > a_before && handled(diagnostics_b) > b_before && objects.size() > received;
+        },
+        20s))
+        << "frame " << k;
+    executor.spin_until([] { return false; }, 20ms);  // the other replica hears the result
+  }
+  // Every frame once, from one replica, and both had a share.
+  ASSERT_EQ(objects.size(), static_cast<size_t>(kFrames));
+  std::set<StampNs> stamps;
+  for (const auto& m : objects) stamps.insert(msgs::to_stamp(m.header().stamp()));
+  EXPECT_EQ(stamps.size(), static_cast<size_t>(kFrames));
+  const uint64_t by_a = diagnostics_a.value("frames/processed"), by_b = diagnostics_b.value("frames/processed");
+  EXPECT_EQ(by_a + by_b, static_cast<uint64_t>(kFrames));
+  EXPECT_GT(by_a, 0u);
+  EXPECT_GT(by_b, 0u);
+  EXPECT_EQ(diagnostics_a.value("frames/other_replicas"), by_b);
+  // One set of ids, whichever replica published: the same in every frame after the first of each.
+  const auto ids_of = [](const DetectedObjectArray& m) {
+    std::set<uint32_t> ids;
+    for (const auto& o : m.objects()) ids.insert(o.track_id());
+    return ids;
+  };
+  const std::set<uint32_t> last = ids_of(objects.back());
+  EXPECT_EQ(last.size(), f.centres.size());
+  for (size_t i = 4; i < objects.size(); ++i) EXPECT_EQ(ids_of(objects[i]), last) << "frame " << i;
 }
 
 }  // namespace

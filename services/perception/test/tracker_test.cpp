@@ -119,5 +119,73 @@ TEST(Tracker, LookupTellsWhenAnObjectWasLastTried) {
   EXPECT_FALSE(tracker.lookup(300 * kMs, {0.6, 0, 1}, &info));
 }
 
+// ---- replicas sharing the frames: each adopts the others' results
+
+SharedTrack shared(uint32_t id, const Vector3& centroid, const std::string& label = "", bool recognized = false) {
+  SharedTrack t;
+  t.track_id = id;
+  t.centroid = centroid;
+  t.label = label;
+  t.confidence = label.empty() ? 0.0 : 0.9;
+  t.recognized_this_frame = recognized;
+  return t;
+}
+
+TEST(TrackerSharing, ReplicasGiveIdsFromTheirOwnSlotsSoTheyNeverGiveOneIdAtOnce) {
+  Tracker a(params()), b(params());
+  a.set_id_slot(0);
+  b.set_id_slot(1);
+  const auto from_a = a.update(0, {seen({0.5, 0, 1}), seen({0.7, 0, 1})});
+  const auto from_b = b.update(0, {seen({0.9, 0, 1})});
+  EXPECT_EQ(from_a[0].track_id, 1u);
+  EXPECT_EQ(from_a[1].track_id, 1u + kIdStride);
+  EXPECT_EQ(from_b[0].track_id, 2u);
+}
+
+TEST(TrackerSharing, AnAdoptedTrackKeepsItsIdInTheNextOwnFrame) {
+  Tracker b(params());
+  b.set_id_slot(1);
+  b.adopt(0, {shared(17, {0.5, 0, 1}, "mug", true)});
+  const auto next = b.update(33 * kMs, {seen({0.505, 0, 1})});
+  EXPECT_EQ(next[0].track_id, 17u);
+  EXPECT_EQ(next[0].label, "mug");  // the other replica's recognition counts here too
+  EXPECT_TRUE(next[0].has_pose);
+}
+
+TEST(TrackerSharing, TwoIdsForOneObjectConvergeOnTheLowerOne) {
+  Tracker a(params()), b(params());
+  a.set_id_slot(0);
+  b.set_id_slot(1);
+  // Both saw the new object before hearing each other: a gave 1 + 16, b gave 2.
+  a.update(0, {seen({0.3, 0, 1}), seen({0.5, 0, 1})});  // 1, 17
+  const auto b_first = b.update(33 * kMs, {seen({0.5, 0.002, 1})});
+  ASSERT_EQ(b_first[0].track_id, 2u);
+  a.adopt(33 * kMs, {shared(2, {0.5, 0.002, 1})});
+  b.adopt(0, {shared(1, {0.3, 0, 1}), shared(17, {0.5, 0, 1})});
+  // a keeps 2 (lower than its 17); b already has 2 (lower than a's 17) and takes a's other object.
+  EXPECT_EQ(a.update(66 * kMs, {seen({0.5, 0.001, 1})})[0].track_id, 2u);
+  const auto b_next = b.update(100 * kMs, {seen({0.3, 0, 1}), seen({0.5, 0.001, 1})});
+  EXPECT_EQ(b_next[0].track_id, 1u);
+  EXPECT_EQ(b_next[1].track_id, 2u);
+}
+
+TEST(TrackerSharing, AnIdGivenTwiceToDifferentObjectsIsResolvedByRenamingOurs) {
+  Tracker b(params());
+  b.set_id_slot(1);
+  const auto own = b.update(0, {seen({0.9, 0, 1})});
+  ASSERT_EQ(own[0].track_id, 2u);
+  b.adopt(0, {shared(2, {0.2, 0, 1})});  // another object, same id (slots changed hands)
+  const auto next = b.update(33 * kMs, {seen({0.9, 0, 1}), seen({0.2, 0, 1})});
+  EXPECT_NE(next[0].track_id, 2u);
+  EXPECT_EQ(next[1].track_id, 2u);
+}
+
+TEST(TrackerSharing, ResultsOlderThanTheTimeoutAreIgnored) {
+  Tracker b(params());
+  b.update(10'000 * kMs, {seen({0.9, 0, 1})});
+  b.adopt(1'000 * kMs, {shared(5, {0.2, 0, 1})});
+  EXPECT_EQ(b.live_tracks(), 1u);
+}
+
 }  // namespace
 }  // namespace proxfusion::perception

@@ -23,6 +23,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "proxfusion/common/time.h"
 #include "proxfusion/transport/node.h"
@@ -65,6 +66,10 @@ class LeaderElection {
   const std::string& leader() const { return leader_; }
   /// Alive peers at the last decide() (not this replica).
   size_t alive_peers() const { return alive_peers_; }
+  /// This replica and the alive peers at the last decide(), in rank order.
+  const std::vector<std::string>& members() const { return members_; }
+  /// This replica's place in members().
+  size_t slot() const { return slot_; }
   const std::string& self() const { return self_; }
   int64_t rank() const { return rank_; }
 
@@ -85,6 +90,8 @@ class LeaderElection {
   Role role_ = Role::kStandby;
   std::string leader_;
   size_t alive_peers_ = 0;
+  std::vector<std::string> members_;
+  size_t slot_ = 0;
   std::map<std::string, Peer> peers_;
 };
 
@@ -99,6 +106,9 @@ class Leadership {
     std::string replica;  ///< replica_name() unless a test names it
     ElectionOptions election;
     int64_t rank = 0;  ///< 0: now, ns since the epoch
+    /// False: no election, only the group's membership (SHARED_STREAM): every replica announces
+    /// MEMBER and none ever becomes active; members() and slot() say who shares the stream.
+    bool elect = true;
   };
   /// Called with true when this replica becomes active, false when it must step down.
   using ChangeHandler = std::function<void(bool active)>;
@@ -113,6 +123,7 @@ class Leadership {
   void leave();
 
   bool active() const;
+  /// Executor thread only, like election().
   std::string leader() const;
   const LeaderElection& election() const;
 

@@ -35,6 +35,8 @@ class Message;
 
 namespace proxfusion {
 
+class Leadership;
+
 struct ServiceContext {
   std::string service;   ///< e.g. "perception"
   std::string instance;  ///< from the config, e.g. "cam0"
@@ -45,6 +47,9 @@ struct ServiceContext {
   const ConfigFile& config_file;  ///< for service-specific checks: config_file.fail("field", "why")
   /// What run_service returns once the executor stops (0 unless the service says otherwise).
   int exit_code = 0;
+  /// SHARED_STREAM replication: the group of replicas sharing the input (members(), slot() of
+  /// its election(), on the executor thread); null otherwise.
+  const Leadership* replicas = nullptr;
 };
 
 using ServiceFactory = std::function<std::shared_ptr<void>(ServiceContext& context)>;

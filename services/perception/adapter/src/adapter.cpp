@@ -118,10 +118,11 @@ sensor_msgs::msg::PointCloud2 clusters_to_point_cloud2(const Cloud& cloud, const
 }
 
 PerceptionAdapter::PerceptionAdapter(Node& node, const pb::PerceptionConfig& config,
-                                     std::shared_ptr<const ModelLibrary> library)
+                                     std::shared_ptr<const ModelLibrary> library, ShareProvider share)
     : diagnostics_(node.diagnostics()),
       config_(config),
-      pipeline_(pipeline_params(config), config.recognition().enabled() ? std::move(library) : nullptr) {
+      pipeline_(pipeline_params(config), config.recognition().enabled() ? std::move(library) : nullptr),
+      share_(std::move(share)) {
   const pb::PerceptionTopics& topics = config_.topics();
   objects_pub_ = node.advertise<proxfusion_msgs::msg::DetectedObjectArray>(topics.objects(), qos::kState);
   table_pub_ = node.advertise<proxfusion_msgs::msg::TablePlane>(topics.table(), qos::kLatched);
@@ -133,15 +134,24 @@ PerceptionAdapter::PerceptionAdapter(Node& node, const pb::PerceptionConfig& con
       topics.corrected_extrinsics(), qos::kLatched,
       [this](const geometry_msgs::msg::TransformStamped& m) { on_extrinsics(m, true); });
   // A mailbox of one: the latest frame waits, older ones are dropped (and counted) while we work.
+  // Sharing, two: every replica hears every frame, and the latest of its own must not be pushed
+  // out by another replica's frame that arrived after it.
+  const SubscribeOptions mailbox{share_ ? size_t{2} : size_t{1}};
   const bool frames = config_.camera_input() == pb::PerceptionConfig::FRAMES;
   const std::string& input = frames ? topics.frames() : topics.points();
   if (frames) {
     input_sub_ = node.subscribe<proxfusion_msgs::msg::PlainRgbdFrame>(
-        input, qos::kFrames, [this](const proxfusion_msgs::msg::PlainRgbdFrame& m) { on_frame(m); },
-        SubscribeOptions{1});
+        input, qos::kFrames, [this](const proxfusion_msgs::msg::PlainRgbdFrame& m) { on_frame(m); }, mailbox);
   } else {
     input_sub_ = node.subscribe<sensor_msgs::msg::PointCloud2>(
-        input, qos::kSensorLarge, [this](const sensor_msgs::msg::PointCloud2& m) { on_cloud(m); }, SubscribeOptions{1});
+        input, qos::kSensorLarge, [this](const sensor_msgs::msg::PointCloud2& m) { on_cloud(m); }, mailbox);
+  }
+  if (share_) {
+    // The replicas' results, this one's included (adopting its own changes nothing).
+    shared_sub_ = node.subscribe<proxfusion_msgs::msg::DetectedObjectArray>(
+        topics.objects(), qos::kState,
+        [this](const proxfusion_msgs::msg::DetectedObjectArray& m) { on_shared_objects(m); }, SubscribeOptions{16});
+    diagnostics_.counter("frames/other_replicas");
   }
   for (const char* name : {"frames/processed", "frames/no_table", "objects/published", "objects/recognized"}) {
     diagnostics_.counter(name);
@@ -175,13 +185,51 @@ void PerceptionAdapter::on_extrinsics(const geometry_msgs::msg::TransformStamped
   e.stamp = msgs::to_stamp(msg.header().stamp());
 }
 
+bool PerceptionAdapter::is_mine(StampNs stamp) {
+  if (!share_) return true;
+  const ReplicaShare share = share_();
+  pipeline_.tracker().set_id_slot(static_cast<uint32_t>(share.slot));
+  if (frame_share(stamp, share.count) == share.slot) return true;
+  diagnostics_.count("frames/other_replicas");
+  return false;
+}
+
+void PerceptionAdapter::on_shared_objects(const proxfusion_msgs::msg::DetectedObjectArray& msg) {
+  // Poses come in the output frame; the tracker keeps them in the camera frame, through the
+  // extrinsics the message says were used (as this replica holds them).
+  namespace C = proxfusion_msgs::msg::DetectedObjectArray_Constants;
+  const Extrinsics* used = msg.extrinsics_source() == C::EXTRINSICS_CORRECTED ? &corrected_
+                           : msg.extrinsics_source() == C::EXTRINSICS_RAW     ? &raw_
+                                                                              : nullptr;
+  if (used && !used->received) return;  // cannot place its poses yet; its next frame will do
+  const Isometry3 X_CameraOut = used ? used->X_ParentCamera.inverse() : Isometry3::Identity();
+  std::vector<SharedTrack> tracks;
+  tracks.reserve(msg.objects().size());
+  for (const auto& o : msg.objects()) {
+    SharedTrack t;
+    t.track_id = o.track_id();
+    t.centroid = msgs::to_eigen(o.centroid_camera());
+    if (!t.centroid.allFinite()) continue;  // nothing to place it by: skipped
+    if (o.label() != "unknown") {
+      t.label = o.label();
+      t.confidence = o.confidence();
+      t.pose = X_CameraOut * msgs::to_eigen(o.pose());
+    }
+    t.recognized_this_frame = o.recognized_this_frame();
+    tracks.push_back(std::move(t));
+  }
+  pipeline_.tracker().adopt(msgs::to_stamp(msg.header().stamp()), tracks);
+}
+
 void PerceptionAdapter::on_cloud(const sensor_msgs::msg::PointCloud2& msg) {
+  if (!is_mine(msgs::to_stamp(msg.header().stamp()))) return;
   const std::string problem = from_point_cloud2(msg, &cloud_);
   const std::string& cloud_frame = msg.header().frame_id().empty() ? config_.camera_frame() : msg.header().frame_id();
   process_cloud(problem, msgs::to_stamp(msg.header().stamp()), cloud_frame, config_.topics().points());
 }
 
 void PerceptionAdapter::on_frame(const proxfusion_msgs::msg::PlainRgbdFrame& msg) {
+  if (!is_mine(msgs::stamp_of(msg))) return;
   const std::string problem = from_plain_frame(msg, &cloud_);
   std::string frame_id = msgs::text_of(msg.frame_id());
   if (frame_id.empty()) frame_id = config_.camera_frame();

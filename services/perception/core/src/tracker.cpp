@@ -54,7 +54,7 @@ std::vector<TrackedObservation> Tracker::update(StampNs stamp, const std::vector
   for (size_t o = 0; o < observations.size(); ++o) {
     if (track_of[o] >= 0) continue;
     Track track;
-    track.id = next_id_++;
+    track.id = new_id();
     track.centroid = observations[o].centroid;
     tracks_.push_back(track);
     track_of[o] = static_cast<int>(tracks_.size() - 1);
@@ -92,6 +92,61 @@ std::vector<TrackedObservation> Tracker::update(StampNs stamp, const std::vector
     }
   }
   return out;
+}
+
+uint32_t Tracker::new_id() {
+  if (id_slot_ < 0) return next_id_++;
+  // next_id_ counts the ids given; each replica's ids are its slot plus multiples of the stride.
+  return static_cast<uint32_t>(id_slot_) + 1 + kIdStride * (next_id_++ - 1);
+}
+
+void Tracker::adopt(StampNs stamp, const std::vector<SharedTrack>& shared) {
+  const StampNs timeout = from_seconds(params_.track_timeout_s);
+  if (started_ && stamp + timeout < last_stamp_) return;  // too old to say anything about now
+  for (const SharedTrack& s : shared) {
+    if (s.track_id == 0) continue;
+    Track* same = nullptr;
+    Track* nearest = nullptr;
+    double nearest_distance = params_.gate_m;
+    for (Track& t : tracks_) {
+      const double d = (t.centroid - s.centroid).norm();
+      if (t.id == s.track_id) {
+        if (d <= params_.gate_m) {
+          same = &t;
+        } else {
+          t.id = new_id();  // two replicas gave one id to two objects: ours gets another
+        }
+      } else if (stamp - t.last_seen <= timeout && d <= nearest_distance) {
+        nearest = &t;
+        nearest_distance = d;
+      }
+    }
+    Track* track = same;
+    if (!track && nearest) {
+      track = nearest;
+      track->id = std::min(track->id, s.track_id);
+    }
+    if (!track) {
+      tracks_.emplace_back();
+      track = &tracks_.back();
+      track->id = s.track_id;
+    }
+    if (stamp >= track->last_seen) {
+      track->centroid = s.centroid;
+      track->last_seen = stamp;
+    }
+    if (!s.label.empty() && s.label != "unknown" && (s.recognized_this_frame || track->label.empty())) {
+      track->label = s.label;
+      track->confidence = s.confidence;
+      track->pose = s.pose;
+      track->centroid_at_pose = s.centroid;
+      // The other replica holds the label at `stamp` (it recognised it then, or within its hold).
+      track->last_recognized = std::max(track->last_recognized, stamp);
+      if (s.recognized_this_frame) track->last_attempt = std::max(track->last_attempt, stamp);
+    }
+  }
+  started_ = true;
+  last_stamp_ = std::max(last_stamp_, stamp);
 }
 
 }  // namespace proxfusion::perception

@@ -16,11 +16,13 @@
 // Frames without a table are counted as "frames/no_table" and publish nothing. Clouds that arrive
 // while one is processed wait in a mailbox of one: older ones are dropped and counted by the
 // transport as "dropped/<topic>", so the service always works on the latest frame.
+#include <functional>
 #include <memory>
 #include <string>
 
 #include "perception.pb.h"
 #include "proxfusion/perception/pipeline.h"
+#include "proxfusion/perception/sharing.h"
 #include "proxfusion/transport/node.h"
 
 namespace proxfusion::perception {
@@ -39,16 +41,25 @@ sensor_msgs::msg::PointCloud2 clusters_to_point_cloud2(const Cloud& cloud, const
                                                        const Isometry3& X_OutCamera,
                                                        const std_msgs::msg::Header& header);
 
+/// This replica's share of the frames now (perception/sharing.h); asked on every frame.
+using ShareProvider = std::function<ReplicaShare()>;
+
 class PerceptionAdapter {
  public:
   /// Subscribes and advertises on `node` with the config's topics. `library` may be null when
-  /// recognition is disabled.
-  PerceptionAdapter(Node& node, const pb::PerceptionConfig& config, std::shared_ptr<const ModelLibrary> library);
+  /// recognition is disabled. With `share` (replicas sharing the frames), the adapter processes
+  /// only the frames of its share (the others are counted as frames/other_replicas), gives track
+  /// ids from its slot, and takes in the other replicas' objects (subscribing to its own output
+  /// topic) so that all of them keep one set of track ids and labels.
+  PerceptionAdapter(Node& node, const pb::PerceptionConfig& config, std::shared_ptr<const ModelLibrary> library,
+                    ShareProvider share = nullptr);
 
   /// What the input subscription does with a cloud or a frame (public for tests and benchmarks).
   void on_cloud(const sensor_msgs::msg::PointCloud2& msg);
   void on_frame(const proxfusion_msgs::msg::PlainRgbdFrame& msg);
   void on_extrinsics(const geometry_msgs::msg::TransformStamped& msg, bool corrected);
+  /// Another replica's (or this one's own) published objects, when sharing.
+  void on_shared_objects(const proxfusion_msgs::msg::DetectedObjectArray& msg);
 
   const Pipeline& pipeline() const { return pipeline_; }
 
@@ -63,16 +74,19 @@ class PerceptionAdapter {
   /// Runs the pipeline on cloud_ (filled from a message of `topic`; `problem` non-empty when it
   /// was not usable) and publishes the results.
   void process_cloud(std::string problem, StampNs stamp, const std::string& cloud_frame, const std::string& topic);
+  /// False (counted) when the frame of `stamp` is another replica's to process.
+  bool is_mine(StampNs stamp);
 
   Diagnostics& diagnostics_;
   pb::PerceptionConfig config_;
   Pipeline pipeline_;
   Extrinsics raw_, corrected_;
   Cloud cloud_;  // reused between frames
+  ShareProvider share_;
   Publisher<proxfusion_msgs::msg::DetectedObjectArray> objects_pub_;
   Publisher<proxfusion_msgs::msg::TablePlane> table_pub_;
   Publisher<sensor_msgs::msg::PointCloud2> clusters_pub_;
-  Subscription input_sub_, raw_sub_, corrected_sub_;
+  Subscription input_sub_, raw_sub_, corrected_sub_, shared_sub_;
 };
 
 }  // namespace proxfusion::perception

@@ -81,6 +81,8 @@ class Pipeline {
   const PipelineParams& params() const { return params_; }
   const Recognizer* recognizer() const { return recognizer_.get(); }
   const Tracker& tracker() const { return tracker_; }
+  /// Replicas sharing the frames: see Tracker::adopt and Tracker::set_id_slot.
+  Tracker& tracker() { return tracker_; }
 
  private:
   PipelineParams params_;

@@ -44,9 +44,34 @@ struct TrackInfo {
   StampNs last_attempt = 0;  ///< stamp of the last frame recognition was tried
 };
 
+/// An object another replica of this perception published (replicas sharing one camera's frames
+/// keep one set of track ids by adopting each other's results).
+struct SharedTrack {
+  uint32_t track_id = 0;
+  Vector3 centroid = Vector3::Zero();  ///< camera frame
+  std::string label;                   ///< empty when it held none
+  double confidence = 0.0;
+  bool recognized_this_frame = false;
+  Isometry3 pose = Isometry3::Identity();  ///< X_CameraModel when labelled
+};
+
+/// Ids a tracker gives new tracks: 1, 2, 3, ... alone; with replicas sharing the frames
+/// (`id_slot` set), slot + 1 + kIdStride * k, so that replicas never give one id at once.
+inline constexpr uint32_t kIdStride = 16;
+
 class Tracker {
  public:
   explicit Tracker(const TrackingParams& params) : params_(params) {}
+
+  /// Replicas sharing one stream: this one's slot (0 .. kIdStride-1) for the ids it gives.
+  void set_id_slot(uint32_t slot) { id_slot_ = static_cast<int>(slot % kIdStride); }
+
+  /// Takes in another replica's results for a frame of `stamp` (ignored when older than the
+  /// timeout): a track with the same id follows it; else the nearest live track within the gate
+  /// takes the lower of the two ids (so replicas converge on one id per object); else a track is
+  /// started with its id. A local track with that id elsewhere (a collision of ids given by two
+  /// replicas) gets a new id. Labels are taken over with their recognition time.
+  void adopt(StampNs stamp, const std::vector<SharedTrack>& tracks);
 
   /// The live track nearest to `centroid` within the gate at `stamp`, if any (changes nothing).
   bool lookup(StampNs stamp, const Vector3& centroid, TrackInfo* info) const;
@@ -73,8 +98,11 @@ class Tracker {
     Vector3 centroid_at_pose = Vector3::Zero();
   };
   TrackingParams params_;
+  uint32_t new_id();
+
   std::vector<Track> tracks_;
   uint32_t next_id_ = 1;
+  int id_slot_ = -1;  ///< < 0: alone (ids 1, 2, 3, ...)
   StampNs last_stamp_ = 0;
   bool started_ = false;
   uint64_t restarts_ = 0;
