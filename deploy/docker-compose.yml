@@ -130,7 +130,7 @@ services:
     image: "proxfusion/calibration:${PROXFUSION_IMAGE_TAG:-latest}"
     environment:
       <<: *environment
-      PROXFUSION_REPLICATION: "${PROXFUSION_REPLICATION:-active_standby}"
+      PROXFUSION_REPLICATION: "${PROXFUSION_CALIBRATION_REPLICATION:-active_standby}"
     depends_on: [dds]
   exploration:
     <<: *service
@@ -138,7 +138,7 @@ services:
     image: "proxfusion/exploration:${PROXFUSION_IMAGE_TAG:-latest}"
     environment:
       <<: *environment
-      PROXFUSION_REPLICATION: "${PROXFUSION_REPLICATION:-active_standby}"
+      PROXFUSION_REPLICATION: "${PROXFUSION_EXPLORATION_REPLICATION:-active_standby}"
     depends_on:
       finger_sensing: { condition: service_healthy }
   coordinator:

@@ -66,7 +66,8 @@ for service in "${SERVICES[@]}"; do
   active="" standby=""
   for c in "${replicas[@]}"; do
     since=$(docker inspect -f '{{.State.StartedAt}}' "$c")
-    if docker logs --since "$since" "$c" 2>&1 | grep -q "$ACTIVE_LINE"; then active=$c; else standby=$c; fi
+    log=$(docker logs --since "$since" "$c" 2>&1 || true)  # whole, then grep: no SIGPIPE under pipefail
+    if grep -q "$ACTIVE_LINE" <<<"$log"; then active=$c; else standby=$c; fi
   done
   if [ -z "$active" ] || [ -z "$standby" ]; then
     echo "handover $service $PROFILE FAILED: not one active and one standby"; exit 1
@@ -77,7 +78,7 @@ for service in "${SERVICES[@]}"; do
   t0_iso=$(date -u -d "@${t0%.*}" +%Y-%m-%dT%H:%M:%SZ)
   kill -9 "$pid"
   handed=1
-  until docker logs --since "$t0_iso" "$standby" 2>&1 | grep -q "$ACTIVE_LINE"; do
+  until grep -q "$ACTIVE_LINE" <<<"$(docker logs --since "$t0_iso" "$standby" 2>&1 || true)"; do
     sleep 0.1
     if [ "$(elapsed "$t0" "$(now)" | cut -d. -f1)" -gt 60 ]; then handed=0; break; fi
   done
@@ -90,8 +91,8 @@ for service in "${SERVICES[@]}"; do
   sleep 6  # past its claim delay (4 s)
   since=$(docker inspect -f '{{.State.StartedAt}}' "$active")
   rejoined=no
-  if docker logs --since "$since" "$active" 2>&1 | grep -q "waits as a standby" &&
-     ! docker logs --since "$since" "$active" 2>&1 | grep -q "$ACTIVE_LINE"; then rejoined=yes; fi
+  log=$(docker logs --since "$since" "$active" 2>&1 || true)
+  if grep -q "waits as a standby" <<<"$log" && ! grep -q "$ACTIVE_LINE" <<<"$log"; then rejoined=yes; fi
   if [ $handed = 1 ]; then
     echo "handover $service $PROFILE handover_s=$(elapsed "$t0" "$t1") at t=$(elapsed "$started" "$t0") s" \
          "rejoined_as_standby=$rejoined"

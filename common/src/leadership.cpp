@@ -36,17 +36,18 @@ bool LeaderElection::ranks_before(int64_t rank_a, const std::string& name_a, int
   return rank_a != rank_b ? rank_a < rank_b : name_a < name_b;
 }
 
-void LeaderElection::heard(const std::string& replica, int64_t rank, bool active, bool leaving, StampNs now) {
+void LeaderElection::heard(const std::string& replica, int64_t rank, bool active, bool leaving, StampNs now,
+                           double lease_s) {
   if (replica == self_) return;  // a reader hears its own participant's writer too
   Peer& peer = peers_[replica];
   peer.rank = rank;
   peer.active = active && !leaving;
   peer.leaving = leaving;
   peer.heard = now;
+  peer.lease = from_seconds(lease_s > 0 ? lease_s : options_.lease_s);
 }
 
 LeaderElection::Decision LeaderElection::decide(StampNs now) {
-  const StampNs lease = from_seconds(options_.lease_s);
   // The first alive active peer in rank order, and the first alive peer in rank order.
   const std::string* first_active = nullptr;
   const Peer* first_active_peer = nullptr;
@@ -55,8 +56,8 @@ LeaderElection::Decision LeaderElection::decide(StampNs now) {
   alive_peers_ = 0;
   for (auto it = peers_.begin(); it != peers_.end();) {
     const Peer& peer = it->second;
-    if (peer.leaving || now - peer.heard > lease) {
-      it = peers_.erase(it);  // gone; heard again, it comes back as a new peer
+    if (peer.leaving || now - peer.heard > peer.lease) {  // the lease the peer announced
+      it = peers_.erase(it);                              // gone; heard again, it comes back as a new peer
       continue;
     }
     ++alive_peers_;
@@ -116,6 +117,7 @@ struct Leadership::Impl {
   ChangeHandler on_change;
   std::atomic<bool> active{false};
   bool left = false;
+  StampNs last_tick_end = 0;
 
   Impl(Node& n, Options o)
       : node(n),
@@ -137,20 +139,45 @@ struct Leadership::Impl {
 
   void on_announcement(const proxfusion_msgs::msg::LeadershipAnnouncement& message) {
     if (message.group() != options.group) return;  // another service's election
-    // An announcement that names no replica, or a lease that is not a positive number, cannot
-    // take part in the rule: dropped and counted (the sender stays unknown to this replica).
-    if (message.replica().empty() || !std::isfinite(message.lease()) || message.lease() <= 0) {
+    // An announcement that cannot take part in the rule is dropped and counted (the sender stays
+    // unknown to this replica): no replica name, a lease that is not a positive number, a rank
+    // that is not a start time (<= 0 would win every election), an unknown role, or a role of
+    // the other mode (a MEMBER in an election would be a standby that never claims).
+    const uint8_t role = message.role();
+    const bool role_fits = options.elect ? role == leadership_role::STANDBY || role == leadership_role::ACTIVE ||
+                                               role == leadership_role::LEAVING
+                                         : role == leadership_role::MEMBER || role == leadership_role::LEAVING;
+    if (message.replica().empty() || !std::isfinite(message.lease()) || message.lease() <= 0 || message.rank() <= 0 ||
+        !role_fits) {
       node.diagnostics().count(std::string("malformed/") + topics::kLeadership);
       return;
     }
-    election.heard(message.replica(), message.rank(), message.role() == leadership_role::ACTIVE,
-                   message.role() == leadership_role::LEAVING, steady_now_ns());
+    election.heard(message.replica(), message.rank(), role == leadership_role::ACTIVE, role == leadership_role::LEAVING,
+                   steady_now_ns(), message.lease());
   }
 
   void tick() {
     if (left) return;
+    const StampNs now = steady_now_ns();
+    const StampNs gap = last_tick_end > 0 ? now - last_tick_end : 0;
+    if (options.elect && active && gap > from_seconds(options.election.lease_s)) {
+      // This replica was silent longer than its lease (stopped, paused, starved): the others
+      // took it for gone, and a standby may have taken over from the persisted state. Acting on
+      // would overwrite what that one saved, so it stops acting, whatever rank it has.
+      active = false;
+      election.resign();
+      node.diagnostics().count("leadership/stepped_down");
+      PF_LOG(Error) << options.group << ": " << options.replica << " was silent for " << to_seconds(gap) << " s (lease "
+                    << options.election.lease_s << " s); it stops acting";
+      if (on_change) on_change(false);
+      return;
+    }
+    struct TickEnd {
+      StampNs& at;
+      ~TickEnd() { at = steady_now_ns(); }  // after a start the tick ran (its time is not a silence)
+    } tick_end{last_tick_end};
     if (!options.elect) {
-      election.decide(steady_now_ns());  // membership only: the role stays STANDBY, never claimed
+      election.decide(steady_now_ns());  // membership only: members() and slot(); no role is acted on
       announce(leadership_role::MEMBER);
       return;
     }
@@ -199,7 +226,9 @@ void Leadership::on_change(ChangeHandler handler) { impl_->on_change = std::move
 void Leadership::leave() {
   impl_->left = true;
   impl_->active = false;
-  impl_->announce(leadership_role::LEAVING);
+  // Best effort, like every announcement: three times, so that one lost sample does not make the
+  // standby wait out the lease.
+  for (int i = 0; i < 3; ++i) impl_->announce(leadership_role::LEAVING);
 }
 
 bool Leadership::active() const { return impl_->active; }

@@ -179,7 +179,16 @@ int run_service(int argc, char** argv, const std::string& service, gp::Message* 
     PF_LOG(Error) << "PROXFUSION_REPLICATION must be single, active_standby or shared_stream, is '" << mode_name << "'";
     return 2;
   }
+  if (mode_name != "single" && settings.replication().lease_s() < 3 * settings.replication().announce_period_s()) {
+    PF_LOG(Error) << "invalid config: replication.lease_s (" << settings.replication().lease_s()
+                  << " s) must be at least 3 announce periods (" << settings.replication().announce_period_s() << " s)";
+    return 2;
+  }
   const std::string group = service + "/" + settings.instance();
+  // "<host>/<pid>-<random>"; the part after the host names this replica's own heartbeat instance
+  // (in containers every service is pid 1, so the pid alone would be one name for all replicas).
+  const std::string replica = replica_name();
+  const std::string replica_suffix = replica.substr(replica.rfind('/') + 1);
   std::unique_ptr<Heartbeat> heartbeat;
   std::unique_ptr<Leadership> leadership;
   if (mode_name == "single") {
@@ -188,11 +197,11 @@ int run_service(int argc, char** argv, const std::string& service, gp::Message* 
     heartbeat->publish_now();
   } else if (mode_name == "shared_stream") {
     // Every replica acts on its share: each heartbeats under an instance of its own.
-    heartbeat = std::make_unique<Heartbeat>(
-        *node, service, settings.instance() + ".replica-" + std::to_string(getpid()), settings.heartbeat_period_s());
+    heartbeat = std::make_unique<Heartbeat>(*node, service, settings.instance() + ".replica-" + replica_suffix,
+                                            settings.heartbeat_period_s());
     Leadership::Options options;
     options.group = group;
-    options.replica = replica_name();
+    options.replica = replica;
     options.election.lease_s = settings.replication().lease_s();
     options.election.announce_period_s = settings.replication().announce_period_s();
     options.elect = false;
@@ -203,19 +212,15 @@ int run_service(int argc, char** argv, const std::string& service, gp::Message* 
     heartbeat->publish_now();
   } else {
     const auto& replication = settings.replication();
-    if (replication.lease_s() < 3 * replication.announce_period_s()) {
-      PF_LOG(Error) << "invalid config: replication.lease_s (" << replication.lease_s()
-                    << " s) must be at least 3 announce periods (" << replication.announce_period_s() << " s)";
-      return 2;
-    }
-    // A standby's heartbeat has an instance of its own ("<instance>.standby-<pid>"): clients watch
-    // the service instance's heartbeat for a new pid to resend their goals (goal_protocol.h), which
-    // is what a handover must look like to them, and a standby must not look like a restart.
-    heartbeat = std::make_unique<Heartbeat>(
-        *node, service, settings.instance() + ".standby-" + std::to_string(getpid()), settings.heartbeat_period_s());
+    // A standby's heartbeat has an instance of its own ("<instance>.standby-<pid>-<random>"):
+    // clients watch the service instance's heartbeat for a new pid or an uptime that starts over
+    // to resend their goals (goal_protocol.h), which is what a handover must look like to them,
+    // and a standby must not look like a restart.
+    heartbeat = std::make_unique<Heartbeat>(*node, service, settings.instance() + ".standby-" + replica_suffix,
+                                            settings.heartbeat_period_s());
     Leadership::Options options;
     options.group = group;
-    options.replica = replica_name();
+    options.replica = replica;
     options.election.lease_s = replication.lease_s();
     options.election.claim_after_s = replication.claim_after_s();
     options.election.announce_period_s = replication.announce_period_s();
@@ -236,6 +241,9 @@ int run_service(int argc, char** argv, const std::string& service, gp::Message* 
         // it stops acting by exiting (its restart policy brings it back as a standby).
         PF_LOG(Error) << group << ": another replica is active and ranks first; exiting (75) to restart as a standby";
         context.exit_code = 75;
+        // No last heartbeat under the service instance's name: that one belongs to the replica
+        // that acts now (a STOPPING from this pid would look like its restart to goal clients).
+        heartbeat.reset();
         executor.stop();
         return;
       }
@@ -256,7 +264,7 @@ int run_service(int argc, char** argv, const std::string& service, gp::Message* 
   PF_LOG(Info) << "stopping (signal " << stop_signal.signal_number() << ")";
   diagnostics.set_health(Health::kStopping, "stopping");
   // The executor is stopped; publish the last heartbeat directly.
-  heartbeat->publish_now();
+  if (heartbeat) heartbeat->publish_now();
   instance.reset();
   // After the service is gone (nothing of it writes any more): a standby may take over at once.
   if (leadership) leadership->leave();

@@ -236,6 +236,23 @@ TEST(Leadership, ACleanStopHandsOverWithoutWaitingOutTheLease) {
   EXPECT_LT(to_seconds(b.became_active_ns.load() - stopped), 0.25);  // well inside the 0.3 s lease
 }
 
+TEST(Leadership, AnActiveReplicaSilentForLongerThanItsLeaseStepsDownWhenItResumes) {
+  FakeBus bus;
+  Replica a(bus, "a", 100);
+  Replica b(bus, "b", 200);
+  ASSERT_TRUE(wait_for([&] { return a.active(); }, 3s));
+  std::this_thread::sleep_for(400ms);
+  // a's executor stalls for 0.6 s (its lease is 0.3 s): b takes over meanwhile.
+  a.executor.post([] { std::this_thread::sleep_for(600ms); });
+  ASSERT_TRUE(wait_for([&] { return b.active(); }, 3s));
+  // a resumes, ranks first, but must not act on over b.
+  ASSERT_TRUE(wait_for([&] { return a.stepped_down.load(); }, 3s));
+  EXPECT_FALSE(a.active());
+  std::this_thread::sleep_for(100ms);
+  EXPECT_TRUE(b.active());
+  EXPECT_EQ(counter(a.diagnostics, "leadership/stepped_down"), 1u);
+}
+
 TEST(Leadership, AMalformedAnnouncementIsCountedAndChangesNothing) {
   FakeBus bus;
   Replica a(bus, "a", 100);
@@ -254,8 +271,14 @@ TEST(Leadership, AMalformedAnnouncementIsCountedAndChangesNothing) {
   bad.replica("z");
   bad.lease(std::nan(""));
   pub.publish(bad);
+  bad.lease(1.0);
+  bad.rank(0);  // not a start time: it would win every election
+  pub.publish(bad);
+  bad.rank(1);
+  bad.role(proxfusion_msgs::msg::LeadershipAnnouncement_Constants::MEMBER);  // of the other mode
+  pub.publish(bad);
   ASSERT_TRUE(
-      wait_for([&] { return counter(a.diagnostics, std::string("malformed/") + topics::kLeadership) == 2; }, 2s));
+      wait_for([&] { return counter(a.diagnostics, std::string("malformed/") + topics::kLeadership) == 4; }, 2s));
   std::this_thread::sleep_for(100ms);
   EXPECT_TRUE(a.active());
   EXPECT_FALSE(a.stepped_down);

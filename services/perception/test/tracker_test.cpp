@@ -180,6 +180,27 @@ TEST(TrackerSharing, AnIdGivenTwiceToDifferentObjectsIsResolvedByRenamingOurs) {
   EXPECT_EQ(next[1].track_id, 2u);
 }
 
+TEST(TrackerSharing, AReplicaNeverGivesAnIdTheGroupAlreadyUses) {
+  // b took over slot 0 after a replica left, and has heard ids of that slot up to 33 (= 1 + 2 * 16).
+  Tracker b(params());
+  b.set_id_slot(0);
+  b.adopt(0, {shared(1, {0.1, 0, 1}), shared(33, {0.3, 0, 1})});
+  const auto next = b.update(33 * kMs, {seen({0.1, 0, 1}), seen({0.3, 0, 1}), seen({0.6, 0, 1})});
+  EXPECT_EQ(next[0].track_id, 1u);
+  EXPECT_EQ(next[1].track_id, 33u);
+  EXPECT_GT(next[2].track_id, 33u);                   // a new object: past every id heard
+  EXPECT_EQ((next[2].track_id - 1) % kIdStride, 0u);  // and still of its slot
+}
+
+TEST(Tracker, AfterASourceRestartTheNewRunsFramesAreNotTakenForRestartsAgain) {
+  Tracker tracker(params());
+  tracker.update(100'000 * kMs, {seen({0.5, 0, 1})});
+  const auto first = tracker.update(1'000 * kMs, {seen({0.5, 0, 1})});  // time went back: restart
+  const auto second = tracker.update(1'033 * kMs, {seen({0.5, 0, 1})});
+  EXPECT_EQ(tracker.restarts(), 1u);
+  EXPECT_EQ(first[0].track_id, second[0].track_id);
+}
+
 TEST(TrackerSharing, ResultsOlderThanTheTimeoutAreIgnored) {
   Tracker b(params());
   b.update(10'000 * kMs, {seen({0.9, 0, 1})});

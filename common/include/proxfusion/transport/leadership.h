@@ -55,10 +55,13 @@ class LeaderElection {
   /// decide() is given.
   LeaderElection(std::string self, int64_t rank, StampNs started, ElectionOptions options);
 
-  /// An announcement from another replica of the group (its own are ignored), heard at `now`.
-  void heard(const std::string& replica, int64_t rank, bool active, bool leaving, StampNs now);
+  /// An announcement from another replica of the group (its own are ignored), heard at `now`;
+  /// `lease_s` is the lease it announced (<= 0: this replica's own).
+  void heard(const std::string& replica, int64_t rank, bool active, bool leaving, StampNs now, double lease_s = 0);
   /// Applies the rule at `now` and updates this replica's role.
   Decision decide(StampNs now);
+  /// Stops being active without a decision (this replica cannot trust that it still is).
+  void resign() { role_ = Role::kStandby; }
 
   Role role() const { return role_; }
   bool active() const { return role_ == Role::kActive; }
@@ -79,6 +82,7 @@ class LeaderElection {
     bool active = false;
     bool leaving = false;
     StampNs heard = 0;
+    StampNs lease = 0;
   };
   /// True when (rank_a, name_a) ranks before (rank_b, name_b).
   static bool ranks_before(int64_t rank_a, const std::string& name_a, int64_t rank_b, const std::string& name_b);
@@ -97,8 +101,11 @@ class LeaderElection {
 
 /// LeaderElection over a Node: announces this replica on topics::kLeadership every announce
 /// period, hears the group's other replicas, and decides on every announcement period (on the
-/// node's executor thread). Counters: leadership/became_active, leadership/stepped_down,
-/// malformed/<topic> (announcements with an empty group or replica, or a non-finite lease: dropped).
+/// node's executor thread). An active replica whose executor was silent for longer than its lease
+/// (stopped, paused, starved: the others took it for gone) steps down on its next tick, so that it
+/// never acts on over a successor. Counters: leadership/became_active, leadership/stepped_down,
+/// malformed/<topic> (announcements without a replica name, with a lease that is not positive, a
+/// rank <= 0, or a role unknown or of the other mode: dropped; another group's are ignored).
 class Leadership {
  public:
   struct Options {

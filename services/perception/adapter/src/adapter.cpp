@@ -1,5 +1,6 @@
 #include "proxfusion/perception/adapter.h"
 
+#include <cmath>
 #include <cstring>
 
 #include "proxfusion/common/back_projection.h"
@@ -134,9 +135,9 @@ PerceptionAdapter::PerceptionAdapter(Node& node, const pb::PerceptionConfig& con
       topics.corrected_extrinsics(), qos::kLatched,
       [this](const geometry_msgs::msg::TransformStamped& m) { on_extrinsics(m, true); });
   // A mailbox of one: the latest frame waits, older ones are dropped (and counted) while we work.
-  // Sharing, two: every replica hears every frame, and the latest of its own must not be pushed
-  // out by another replica's frame that arrived after it.
-  const SubscribeOptions mailbox{share_ ? size_t{2} : size_t{1}};
+  // Sharing, four: every replica hears every frame (the share is decided in the callback), and the
+  // frames are spread by a hash, so a replica's own may come several in a row among the others'.
+  const SubscribeOptions mailbox{share_ ? size_t{4} : size_t{1}};
   const bool frames = config_.camera_input() == pb::PerceptionConfig::FRAMES;
   const std::string& input = frames ? topics.frames() : topics.points();
   if (frames) {
@@ -202,6 +203,8 @@ void PerceptionAdapter::on_shared_objects(const proxfusion_msgs::msg::DetectedOb
                            : msg.extrinsics_source() == C::EXTRINSICS_RAW     ? &raw_
                                                                               : nullptr;
   if (used && !used->received) return;  // cannot place its poses yet; its next frame will do
+  // Its poses are usable only through the same extrinsics (not those of before a correction).
+  const bool same_extrinsics = !used || msgs::to_stamp(msg.extrinsics_stamp()) == used->stamp;
   const Isometry3 X_CameraOut = used ? used->X_ParentCamera.inverse() : Isometry3::Identity();
   std::vector<SharedTrack> tracks;
   tracks.reserve(msg.objects().size());
@@ -209,11 +212,17 @@ void PerceptionAdapter::on_shared_objects(const proxfusion_msgs::msg::DetectedOb
     SharedTrack t;
     t.track_id = o.track_id();
     t.centroid = msgs::to_eigen(o.centroid_camera());
-    if (!t.centroid.allFinite()) continue;  // nothing to place it by: skipped
-    if (o.label() != "unknown") {
+    if (!t.centroid.allFinite()) {  // nothing to place it by: skipped and counted
+      diagnostics_.count("malformed/" + config_.topics().objects());
+      continue;
+    }
+    const Isometry3 pose = msgs::to_eigen(o.pose());
+    // A label travels only with a usable pose and confidence (else the object is taken as unlabelled).
+    if (o.label() != "unknown" && !o.label().empty() && same_extrinsics && pose.matrix().allFinite() &&
+        std::isfinite(o.confidence())) {
       t.label = o.label();
       t.confidence = o.confidence();
-      t.pose = X_CameraOut * msgs::to_eigen(o.pose());
+      t.pose = X_CameraOut * pose;
     }
     t.recognized_this_frame = o.recognized_this_frame();
     tracks.push_back(std::move(t));

@@ -28,6 +28,7 @@ std::vector<TrackedObservation> Tracker::update(StampNs stamp, const std::vector
   if (started_ && stamp + timeout < last_stamp_) {  // time went back: a new run of the source
     tracks_.clear();
     ++restarts_;
+    last_stamp_ = stamp;  // the new run's time from here (else every later frame restarts again)
   }
   started_ = true;
   last_stamp_ = std::max(last_stamp_, stamp);
@@ -96,8 +97,13 @@ std::vector<TrackedObservation> Tracker::update(StampNs stamp, const std::vector
 
 uint32_t Tracker::new_id() {
   if (id_slot_ < 0) return next_id_++;
-  // next_id_ counts the ids given; each replica's ids are its slot plus multiples of the stride.
-  return static_cast<uint32_t>(id_slot_) + 1 + kIdStride * (next_id_++ - 1);
+  // Each replica's ids are its slot plus multiples of the stride; next_id_ counts the multiples,
+  // and one that a live track holds already (adopted, or given under another slot) is skipped.
+  for (;;) {
+    const uint32_t id = static_cast<uint32_t>(id_slot_) + 1 + kIdStride * (next_id_++ - 1);
+    const bool live = std::any_of(tracks_.begin(), tracks_.end(), [&](const Track& t) { return t.id == id; });
+    if (!live) return id;
+  }
 }
 
 void Tracker::adopt(StampNs stamp, const std::vector<SharedTrack>& shared) {
@@ -105,6 +111,9 @@ void Tracker::adopt(StampNs stamp, const std::vector<SharedTrack>& shared) {
   if (started_ && stamp + timeout < last_stamp_) return;  // too old to say anything about now
   for (const SharedTrack& s : shared) {
     if (s.track_id == 0) continue;
+    // Our counter moves past every id the group gave, so that a replica that restarted (or
+    // changed slot) does not give an id the others use for a long-lived object.
+    next_id_ = std::max(next_id_, (s.track_id - 1) / kIdStride + 2);
     Track* same = nullptr;
     Track* nearest = nullptr;
     double nearest_distance = params_.gate_m;
