@@ -63,6 +63,10 @@ export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:dete
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 # Tests that assert a speed (robot_sim's FAST mode outrunning the wall clock) skip that assertion.
 export PROXFUSION_SANITIZED=1
+# The goals' wall-time budgets (goal_protocol.h) are sized for the release build; under ASan a
+# find_object_centroid ran out of its budget in scene_calibration_test, handle_experiment_test and
+# occluded_search_test (2026-12-22), with the machine idle too. Four times the budget here.
+export PROXFUSION_TIME_BUDGET_SCALE="${PROXFUSION_TIME_BUDGET_SCALE:-4}"
 export LSAN_OPTIONS="suppressions=$root/tools/sanitize/lsan.supp:print_suppressions=0"
 # exploration_core_test drives the simulated hand through whole searches (ray casting every
 # finger sensor at every step): 2 min in the release build, and under ASan its first case alone

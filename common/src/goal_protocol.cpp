@@ -1,9 +1,26 @@
 #include "proxfusion/transport/goal_protocol.h"
 
+#include <cstdlib>
+
 #include <fstream>
 #include <random>
 
 namespace proxfusion {
+
+double time_budget_scale() {
+  static const double scale = [] {
+    const char* text = std::getenv("PROXFUSION_TIME_BUDGET_SCALE");
+    if (!text || !*text) return 1.0;
+    char* end = nullptr;
+    const double value = std::strtod(text, &end);
+    if (*end != '\0' || !(value >= 1.0 && value <= 100.0)) {
+      PF_LOG(Warn) << "PROXFUSION_TIME_BUDGET_SCALE='" << text << "' is not a number from 1 to 100: ignored";
+      return 1.0;
+    }
+    return value;
+  }();
+  return scale;
+}
 
 std::string random_session_id() {
   unsigned char bytes[16] = {};

@@ -71,6 +71,11 @@ struct GoalIdParts {
 std::optional<GoalIdParts> parse_goal_id(const std::string& goal_id);
 /// Text of a GoalStatus_Constants value ("SUCCEEDED", ...).
 const char* goal_status_name(uint8_t status);
+/// Factor on the goals' wall-time budgets (the server's watchdog and the client's wait): 1, or
+/// PROXFUSION_TIME_BUDGET_SCALE (1..100) for builds that run several times slower than release,
+/// such as the sanitizers' (tools/sanitize.sh sets it). Another value is ignored (1), with a
+/// warning; read once.
+double time_budget_scale();
 
 // ============================================================================ server
 
@@ -261,7 +266,7 @@ class GoalServer {
     s.running = true;
     s.active_goal = id;
     std::weak_ptr<State> weak = shared;
-    const double timeout = s.handlers.timeout_s ? s.handlers.timeout_s(goal) : 0.0;
+    const double timeout = (s.handlers.timeout_s ? s.handlers.timeout_s(goal) : 0.0) * time_budget_scale();
     if (timeout > 0.0) {
       s.watchdog = s.node.executor().after(std::chrono::nanoseconds(from_seconds(timeout)), [weak, id] {
         auto s = weak.lock();
@@ -395,6 +400,7 @@ class GoalClient {
   /// node's executor thread) for its result, at most `timeout_s` seconds of wall time. Throws
   /// GoalClientStopped when stop() is called meanwhile.
   Outcome call(Goal goal, double timeout_s) {
+    timeout_s *= time_budget_scale();
     State& s = *state_;
     Outcome outcome;
     outcome.goal_id = s.options.client_name + "/" + s.session + "/" + std::to_string(++s.counter);
