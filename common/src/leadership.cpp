@@ -6,6 +6,7 @@
 #include <atomic>
 #include <climits>
 #include <cmath>
+#include <iterator>
 
 #include "proxfusion/common/log.h"
 #include "proxfusion/msgs/convert.h"
@@ -31,11 +32,6 @@ std::string replica_name() {
 LeaderElection::LeaderElection(std::string self, int64_t rank, StampNs started, ElectionOptions options)
     : self_(std::move(self)), rank_(rank), started_(started), options_(options) {}
 
-bool LeaderElection::ranks_before(int64_t rank_a, const std::string& name_a, int64_t rank_b,
-                                  const std::string& name_b) {
-  return rank_a != rank_b ? rank_a < rank_b : name_a < name_b;
-}
-
 void LeaderElection::heard(const std::string& replica, int64_t rank, bool active, bool leaving, StampNs now,
                            double lease_s) {
   if (replica == self_) return;  // a reader hears its own participant's writer too
@@ -47,31 +43,13 @@ void LeaderElection::heard(const std::string& replica, int64_t rank, bool active
   peer.lease = from_seconds(lease_s > 0 ? lease_s : options_.lease_s);
 }
 
-LeaderElection::Decision LeaderElection::decide(StampNs now) {
-  // The first alive active peer in rank order, and the first alive peer in rank order.
-  const std::string* first_active = nullptr;
-  const Peer* first_active_peer = nullptr;
-  const std::string* first_alive = nullptr;
-  const Peer* first_alive_peer = nullptr;
-  alive_peers_ = 0;
+void LeaderElection::refresh(StampNs now) {
   for (auto it = peers_.begin(); it != peers_.end();) {
     const Peer& peer = it->second;
-    if (peer.leaving || now - peer.heard > peer.lease) {  // the lease the peer announced
-      it = peers_.erase(it);                              // gone; heard again, it comes back as a new peer
-      continue;
-    }
-    ++alive_peers_;
-    if (!first_alive || ranks_before(peer.rank, it->first, first_alive_peer->rank, *first_alive)) {
-      first_alive = &it->first;
-      first_alive_peer = &peer;
-    }
-    if (peer.active && (!first_active || ranks_before(peer.rank, it->first, first_active_peer->rank, *first_active))) {
-      first_active = &it->first;
-      first_active_peer = &peer;
-    }
-    ++it;
+    const bool gone = peer.leaving || now - peer.heard > peer.lease;  // the lease the peer announced
+    it = gone ? peers_.erase(it) : std::next(it);                     // gone; heard again, it comes back as a new peer
   }
-  // Membership in rank order (the same list on every replica that hears the same announcements).
+  // Rank order: rank, then name (the same list on every replica that hears the same announcements).
   std::vector<std::pair<int64_t, std::string>> ranked{{rank_, self_}};
   for (const auto& [name, peer] : peers_) ranked.emplace_back(peer.rank, name);
   std::sort(ranked.begin(), ranked.end());
@@ -80,23 +58,33 @@ LeaderElection::Decision LeaderElection::decide(StampNs now) {
     members_.push_back(ranked[i].second);
     if (ranked[i].second == self_) slot_ = i;
   }
+  alive_peers_ = peers_.size();
+}
+
+LeaderElection::Decision LeaderElection::decide(StampNs now) {
+  refresh(now);
+  // The first alive active peer in rank order (its slot, members_.size() when none).
+  size_t first_active = members_.size();
+  for (size_t i = 0; i < members_.size() && first_active == members_.size(); ++i) {
+    if (i != slot_ && peers_.at(members_[i]).active) first_active = i;
+  }
+  const bool an_active_peer = first_active < members_.size();
 
   if (role_ == Role::kActive) {
-    if (first_active && ranks_before(first_active_peer->rank, *first_active, rank_, self_)) {
+    if (an_active_peer && first_active < slot_) {
       role_ = Role::kStandby;
-      leader_ = *first_active;
+      leader_ = members_[first_active];
       return Decision::kStepDown;
     }
     leader_ = self_;
     return Decision::kStayActive;
   }
-  if (first_active) {
-    leader_ = *first_active;
+  if (an_active_peer) {
+    leader_ = members_[first_active];
     return Decision::kStayStandby;
   }
   const bool waited = now - started_ >= from_seconds(options_.claim_after_s);
-  const bool first_in_rank = !first_alive || ranks_before(rank_, self_, first_alive_peer->rank, *first_alive);
-  if (waited && first_in_rank) {
+  if (waited && slot_ == 0) {  // no alive replica ranks before this one
     role_ = Role::kActive;
     leader_ = self_;
     return Decision::kBecomeActive;
@@ -177,7 +165,7 @@ struct Leadership::Impl {
       ~TickEnd() { at = steady_now_ns(); }  // after a start the tick ran (its time is not a silence)
     } tick_end{last_tick_end};
     if (!options.elect) {
-      election.decide(steady_now_ns());  // membership only: members() and slot(); no role is acted on
+      election.refresh(steady_now_ns());  // membership only: members() and slot(), no role
       announce(leadership_role::MEMBER);
       return;
     }

@@ -58,6 +58,9 @@ class LeaderElection {
   /// An announcement from another replica of the group (its own are ignored), heard at `now`;
   /// `lease_s` is the lease it announced (<= 0: this replica's own).
   void heard(const std::string& replica, int64_t rank, bool active, bool leaving, StampNs now, double lease_s = 0);
+  /// Forgets the peers that are gone at `now` and orders the rest: members(), slot(),
+  /// alive_peers() (what a group without an election needs; decide() does it first).
+  void refresh(StampNs now);
   /// Applies the rule at `now` and updates this replica's role.
   Decision decide(StampNs now);
   /// Stops being active without a decision (this replica cannot trust that it still is).
@@ -67,9 +70,9 @@ class LeaderElection {
   bool active() const { return role_ == Role::kActive; }
   /// The replica taken for the active one at the last decide(): this one, an alive peer, or "".
   const std::string& leader() const { return leader_; }
-  /// Alive peers at the last decide() (not this replica).
+  /// Alive peers at the last refresh() (not this replica).
   size_t alive_peers() const { return alive_peers_; }
-  /// This replica and the alive peers at the last decide(), in rank order.
+  /// This replica and the alive peers at the last refresh(), in rank order.
   const std::vector<std::string>& members() const { return members_; }
   /// This replica's place in members().
   size_t slot() const { return slot_; }
@@ -84,8 +87,6 @@ class LeaderElection {
     StampNs heard = 0;
     StampNs lease = 0;
   };
-  /// True when (rank_a, name_a) ranks before (rank_b, name_b).
-  static bool ranks_before(int64_t rank_a, const std::string& name_a, int64_t rank_b, const std::string& name_b);
 
   std::string self_;
   int64_t rank_;
