@@ -81,6 +81,7 @@ LeaderElection::Decision LeaderElection::decide(StampNs now) {
   }
   if (an_active_peer) {
     leader_ = members_[first_active];
+    predecessor_ = leader_;
     return Decision::kStayStandby;
   }
   const bool waited = now - started_ >= from_seconds(options_.claim_after_s);

@@ -189,6 +189,7 @@ int run_service(int argc, char** argv, const std::string& service, gp::Message* 
   // (in containers every service is pid 1, so the pid alone would be one name for all replicas).
   const std::string replica = replica_name();
   const std::string replica_suffix = replica.substr(replica.rfind('/') + 1);
+  context.replica = replica;
   std::unique_ptr<Heartbeat> heartbeat;
   std::unique_ptr<Leadership> leadership;
   if (mode_name == "single") {
@@ -250,6 +251,7 @@ int run_service(int argc, char** argv, const std::string& service, gp::Message* 
       executor.cancel(standby_timer);
       heartbeat.reset();
       diagnostics.set_health(Health::kStarting, "taking over as the active replica");
+      context.predecessor = leadership->election().predecessor();
       heartbeat = std::make_unique<Heartbeat>(*node, service, settings.instance(), settings.heartbeat_period_s());
       if (!start_service()) {
         executor.stop();

@@ -132,6 +132,51 @@ TEST(LeaderElection, MembersAreTheAliveReplicasInRankOrderTheSameListForEach) {
   EXPECT_EQ(a.slot(), 0u);
 }
 
+TEST(LeaderElection, MembershipFollowsReplicasJoiningAndDyingAndSlotsMoveWithIt) {
+  // What a SHARED_STREAM group's split of the input follows: every join and every death
+  // renumbers the slots after it, on each replica at its next refresh.
+  LeaderElection a("a", 200, 0, options());
+  a.refresh(kSecond);
+  EXPECT_EQ(a.members(), std::vector<std::string>{"a"});
+  a.heard("b", 300, false, false, kSecond);  // a younger replica joins: it goes last
+  a.refresh(kSecond);
+  EXPECT_EQ(a.members(), (std::vector<std::string>{"a", "b"}));
+  EXPECT_EQ(a.slot(), 0u);
+  a.heard("c", 100, false, false, kSecond + 1);  // an older one (restarted clock aside): first
+  a.refresh(kSecond + 1);
+  EXPECT_EQ(a.members(), (std::vector<std::string>{"c", "a", "b"}));
+  EXPECT_EQ(a.slot(), 1u);
+  a.heard("c", 100, false, false, 2 * kSecond);  // c keeps announcing, b falls silent
+  a.refresh(2 * kSecond + kSecond / 2);
+  EXPECT_EQ(a.members(), (std::vector<std::string>{"c", "a"}));
+  EXPECT_EQ(a.slot(), 1u);
+  a.heard("c", 100, false, /*leaving=*/true, 2 * kSecond + kSecond / 2);  // c stops cleanly
+  a.refresh(2 * kSecond + kSecond / 2);
+  EXPECT_EQ(a.members(), std::vector<std::string>{"a"});
+  EXPECT_EQ(a.slot(), 0u);
+  a.heard("b", 300, false, false, 3 * kSecond);  // b comes back: a new member again
+  a.refresh(3 * kSecond);
+  EXPECT_EQ(a.members(), (std::vector<std::string>{"a", "b"}));
+}
+
+TEST(LeaderElection, TheGroupsFirstActiveHasNoPredecessorAndASuccessorNamesTheReplicaItTookOverFrom) {
+  LeaderElection a("a", 100, 0, options());
+  LeaderElection b("b", 200, 0, options());
+  b.heard("a", 100, false, false, kSecond);  // both standby: nobody to take over from yet
+  EXPECT_EQ(b.decide(kSecond), Decision::kStayStandby);
+  EXPECT_EQ(b.predecessor(), "");
+  EXPECT_EQ(a.decide(2 * kSecond), Decision::kBecomeActive);
+  EXPECT_EQ(a.predecessor(), "");  // a fresh job, not a continued one
+  b.heard("a", 100, true, false, 2 * kSecond);
+  EXPECT_EQ(b.decide(2 * kSecond), Decision::kStayStandby);
+  EXPECT_EQ(b.decide(4 * kSecond), Decision::kBecomeActive);  // a's lease ran out
+  EXPECT_EQ(b.predecessor(), "a");
+  // A replica that started after the active one was gone has nobody to continue.
+  LeaderElection c("c", 300, 5 * kSecond, options());
+  EXPECT_EQ(c.decide(8 * kSecond), Decision::kBecomeActive);
+  EXPECT_EQ(c.predecessor(), "");
+}
+
 TEST(ReplicaName, TwoNamesDrawnInOneProcessDiffer) {
   // Containers sharing a network namespace share the host name, and each service is pid 1.
   const std::string a = replica_name(), b = replica_name();

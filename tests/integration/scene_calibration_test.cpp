@@ -7,6 +7,7 @@
 #include <google/protobuf/util/json_util.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <csignal>
 #include <fstream>
 #include <mutex>
@@ -32,7 +33,10 @@ struct Experiment {
 
   std::string coordinator_config;
 
-  explicit Experiment(const std::string& name, const std::string& seeds = "seeds: 7") : system(name) {
+  /// `coordinator_replicas`: 0 starts one coordinator, "coordinator", without replication; N > 0
+  /// starts N ACTIVE_STANDBY replicas, "coordinator_0" and on (the election picks the active one).
+  explicit Experiment(const std::string& name, const std::string& seeds = "seeds: 7", int coordinator_replicas = 0)
+      : system(name) {
     const std::string dir = system.log_dir();
     system.start_service("robot_sim", "robot_sim", "robot_sim.textproto");
     system.start_service("camera_capture", "camera_capture", "camera_capture.textproto");
@@ -71,10 +75,17 @@ exit_when_done: true
 report_dir: ")" + dir + R"(/reports"
 state_dir: ")" + dir + R"(/state"
 )");
-    start_coordinator();
+    if (coordinator_replicas == 0) start_coordinator();
+    for (int i = 0; i < coordinator_replicas; ++i) start_coordinator_replica("coordinator_" + std::to_string(i));
   }
 
   void start_coordinator() { system.start("coordinator", "coordinator", {"--config", coordinator_config}); }
+  /// A coordinator replica in ACTIVE_STANDBY mode: of those started, the first claims the job.
+  launch::Process& start_coordinator_replica(const std::string& name) {
+    const std::string replication =
+        system.write_file("coordinator_replication.textproto", "service { replication { mode: ACTIVE_STANDBY } }\n");
+    return system.start(name, "coordinator", {"--config", coordinator_config, "--override", replication});
+  }
 
   void start_calibration() {
     system.start_service("calibration", "calibration", "calibration.textproto",
@@ -94,6 +105,15 @@ state_dir: ")" + dir + R"(/state"
     const bool done = system.wait_for([&] { return !coordinator.running(); }, 300s, true);
     EXPECT_TRUE(done) << system.logs();
     EXPECT_EQ(coordinator.exit_code(), 0) << system.logs();
+    return read_report();
+  }
+
+  std::string log_of(const std::string& process) const {
+    std::ifstream in(system.log_dir() + "/" + process + ".log");
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  }
+
+  pb::SceneCalibrationReport read_report() const {
     std::ifstream in(system.log_dir() + "/reports/table1.json");
     std::ostringstream json;
     json << in.rdbuf();
@@ -230,6 +250,54 @@ TEST(SceneCalibration, KillingTheCoordinatorMidSeedStillReportsEverySeed) {
   // that matches the new coordinator late sees only its latest line, never the "skipped" one.
   EXPECT_TRUE(report.runs(0).carried_over()) << "seed 7 was not carried over from the state file";
   EXPECT_FALSE(report.runs(1).carried_over());
+}
+
+TEST(SceneCalibration, AStandbyCoordinatorFinishesTheJobOfAKilledActiveAndTheNextFindsItDone) {
+  // Three ACTIVE_STANDBY coordinators. The active one is killed in seed 8 (after its first cube):
+  // a standby takes over, skips seed 7 (persisted), runs seed 8 again and exits 0 when the job is
+  // done; the last one then takes over from it, finds the job's end and exits 0 without running it.
+  Experiment experiment("scene_calibration_coordinator_standby", "seeds: [7, 8]", 3);
+  const std::vector<std::string> replicas = {"coordinator_0", "coordinator_1", "coordinator_2"};
+  ASSERT_TRUE(experiment.system.wait_for([&] { return experiment.saw("measured", 1, 1); }, 300s))
+      << experiment.system.logs();
+  const auto acted = [&](const std::string& name) {
+    return experiment.log_of(name).find("is now the active replica") != std::string::npos;
+  };
+  const auto active = std::find_if(replicas.begin(), replicas.end(), acted);
+  ASSERT_NE(active, replicas.end()) << experiment.system.logs();
+  ASSERT_EQ(std::count_if(replicas.begin(), replicas.end(), acted), 1) << experiment.system.logs();
+  experiment.system.process(*active).send_signal(SIGKILL);
+  ASSERT_TRUE(experiment.system.process(*active).wait_for_exit(5s));
+
+  std::vector<std::string> others;
+  for (const auto& name : replicas)
+    if (name != *active) others.push_back(name);
+  ASSERT_TRUE(experiment.system.wait_for(
+      [&] {
+        return !experiment.system.process(others[0]).running() && !experiment.system.process(others[1]).running();
+      },
+      300s, true))
+      << experiment.system.logs();
+  int finished_the_job = 0, found_it_done = 0;
+  for (const auto& name : others) {
+    EXPECT_EQ(experiment.system.process(name).exit_code(), 0) << name << "\n" << experiment.system.logs();
+    const std::string log = experiment.log_of(name);
+    const bool ran = log.find("Table I") != std::string::npos, done = log.find("nothing to run") != std::string::npos;
+    EXPECT_NE(ran, done) << name << " must either finish the job or find it done:\n" << log;
+    finished_the_job += ran;
+    found_it_done += done;
+  }
+  EXPECT_EQ(finished_the_job, 1);
+  EXPECT_EQ(found_it_done, 1);
+
+  const pb::SceneCalibrationReport report = experiment.read_report();
+  expect_calibration_helped(report);
+  ASSERT_EQ(report.runs_size(), 2) << report.DebugString();
+  EXPECT_TRUE(report.runs(0).carried_over()) << "seed 7 was not carried over from the killed replica's state";
+  EXPECT_EQ(report.runs(1).attempts(), 2u) << "the try the killed replica died in counts";
+  // The job's end stays for a successor; the progress stores are gone.
+  EXPECT_TRUE(std::ifstream(experiment.system.log_dir() + "/state/job_done.textproto").good());
+  EXPECT_FALSE(std::ifstream(experiment.system.log_dir() + "/state/experiment.state.textproto").good());
 }
 
 }  // namespace

@@ -70,6 +70,11 @@ class LeaderElection {
   bool active() const { return role_ == Role::kActive; }
   /// The replica taken for the active one at the last decide(): this one, an alive peer, or "".
   const std::string& leader() const { return leader_; }
+  /// The last peer this replica heard as active while it was a standby ("" when it never heard
+  /// one). Once this replica is active, a non-empty predecessor means it took over that peer's
+  /// work (the coordinator finishes that peer's job, or knows it is done); an empty one means it
+  /// is the group's first active replica.
+  const std::string& predecessor() const { return predecessor_; }
   /// Alive peers at the last refresh() (not this replica).
   size_t alive_peers() const { return alive_peers_; }
   /// This replica and the alive peers at the last refresh(), in rank order.
@@ -94,6 +99,7 @@ class LeaderElection {
   ElectionOptions options_;
   Role role_ = Role::kStandby;
   std::string leader_;
+  std::string predecessor_;
   size_t alive_peers_ = 0;
   std::vector<std::string> members_;
   size_t slot_ = 0;

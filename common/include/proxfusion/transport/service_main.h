@@ -50,6 +50,12 @@ struct ServiceContext {
   /// SHARED_STREAM replication: the group of replicas sharing the input (members(), slot() of
   /// its election(), on the executor thread); null otherwise.
   const Leadership* replicas = nullptr;
+  /// ACTIVE_STANDBY replication: the replica this one took over from when it became active
+  /// (LeaderElection::predecessor()); "" for the group's first active replica and without
+  /// replication. A service whose job can end (the coordinator) reads its predecessor's end.
+  std::string predecessor{};
+  /// This process's replica name (replica_name(), "<host>/<pid>-<random>"), in every mode.
+  std::string replica{};
 };
 
 using ServiceFactory = std::function<std::shared_ptr<void>(ServiceContext& context)>;

@@ -643,6 +643,8 @@ struct CoordinatorService::Impl {
     const DurableStore table1_store(state_dir + "/experiment.state.textproto");
     const DurableStore table2_store(state_dir + "/handle_search.state.textproto");
     const DurableStore occluded_store(state_dir + "/occluded_search.state.textproto");
+    const DurableStore job_end_store(state_dir + "/job_done.textproto");
+    if (job_already_done(job_end_store)) return;
     uint32_t failures = 0;
     std::string failure_message;
     if (config.run_scene_calibration()) {
@@ -719,6 +721,25 @@ struct CoordinatorService::Impl {
       lab.progress({"occluded_search", "finished", "report in " + report_dir, 0, occluded.searches(),
                     occluded.searches(), 0, true});
     }
+    if (failures > 0) {
+      context.diagnostics.set_health(Health::kError, failure_message);
+      context.exit_code = config.failed_seeds_exit_code();
+    }
+    // The job's end first, then the progress it replaces: a standby that takes over between the
+    // two finds the end; one that takes over before it finds the progress and resumes.
+    pb::CoordinatorJobEnd end;
+    end.set_finished_ns(wall_now_ns());
+    end.set_exit_code(context.exit_code);
+    end.set_failure(failure_message);
+    end.set_replica(context.replica);
+    end.set_report_dir(report_dir);
+    try {
+      job_end_store.save(end);
+    } catch (const std::exception& error) {
+      // Without it a standby would run the job again; the reports are written all the same.
+      PF_LOG(Error) << error.what();
+      context.diagnostics.count("state/write_failed");
+    }
     for (const DurableStore* store : {&table1_store, &table2_store, &occluded_store}) {
       try {
         store->remove();  // the job is over; the next run starts from scratch
@@ -726,10 +747,41 @@ struct CoordinatorService::Impl {
         PF_LOG(Error) << error.what();
       }
     }
-    if (failures > 0) {
-      context.diagnostics.set_health(Health::kError, failure_message);
-      context.exit_code = config.failed_seeds_exit_code();
+  }
+
+  // True when this replica took over from one that had finished the job (its end is in
+  // `store`): this one ends the same way, with the same exit code, and runs nothing. Otherwise an
+  // end in the store is an earlier job's (this replica is the first of a new job: started alone,
+  // restarted after a crash, or the group's first active replica) and is removed.
+  bool job_already_done(const DurableStore& store) {
+    pb::CoordinatorJobEnd end;
+    std::string why;
+    const auto status = store.load(&end, &why);
+    if (status == DurableStore::LoadStatus::kCorruptMovedAside) {
+      // Unreadable: moved aside by load(); without an end, a successor resumes or starts the job.
+      PF_LOG(Warn) << "the job's end in " << store.path() << " is unreadable: " << why;
+      context.diagnostics.count("state/corrupt");
     }
+    if (status == DurableStore::LoadStatus::kLoaded && !context.predecessor.empty()) {
+      PF_LOG(Info) << "took over from " << context.predecessor << ", and the job was finished by "
+                   << (end.replica().empty() ? "an earlier replica" : end.replica()) << " ("
+                   << to_seconds(wall_now_ns() - end.finished_ns()) << " s ago, exit code " << end.exit_code()
+                   << ", reports in " << end.report_dir() << "): nothing to run";
+      context.exit_code = end.exit_code();
+      if (end.exit_code() != 0) context.diagnostics.set_health(Health::kError, end.failure());
+      lab.progress(
+          {"job", "finished", "finished by " + end.replica() + ", reports in " + end.report_dir(), 0, 0, 0, 0, true});
+      return true;
+    }
+    if (status == DurableStore::LoadStatus::kLoaded) {
+      PF_LOG(Info) << "starting a new job (an earlier job's end, in " << store.path() << ", is not this one's)";
+      try {
+        store.remove();
+      } catch (const std::exception& error) {
+        PF_LOG(Error) << error.what();
+      }
+    }
+    return false;
   }
 };
 
