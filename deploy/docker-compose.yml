@@ -34,9 +34,9 @@
 # Images: proxfusion/<service>:${PROXFUSION_IMAGE_TAG:-latest} (tools/docker-images.sh tags them so);
 # a distinct tag keeps two checkouts on one engine from running each other's binaries.
 #
-# Scaling (README, "Scaling"): calibration and exploration scale as active/standby (one replica
-# acts, the others wait; see their entries). robot_sim and the coordinator are one instance each
-# (the simulated robot is a device; a standby coordinator would run the finished job again).
+# Scaling (README, "Scaling"): calibration, exploration and the coordinator scale as
+# active/standby (one replica acts, the others wait; see their entries). robot_sim and
+# finger_sensing are one instance each (the simulated robot and its finger board are devices).
 # camera_capture,
 # artag_extrinsics and perception form one chain per camera, configured by name (instance and
 # topic names). Within a chain, `--scale perception=2` shares the frames between two perception
@@ -147,7 +147,9 @@ services:
     image: "proxfusion/coordinator:${PROXFUSION_IMAGE_TAG:-latest}"
     # The experiment ends (exit 0, also with failed seeds: coordinator.compose.textproto) and is
     # not run again; a crash restarts it, and it resumes with the seed it was on from its
-    # persisted progress.
+    # persisted progress. ACTIVE_STANDBY: `--scale coordinator=2` gives a cold standby that
+    # resumes the job from that progress when the active one is killed, and, when the active one
+    # exits because the job is done, finds the job's end in the state and exits 0 too.
     restart: on-failure
     command: ["--override", "/opt/proxfusion/deploy/config/coordinator.compose.textproto"]
     # The experiments' knobs (tools/compose-demo.sh sets them; empty: the config's values):
@@ -155,6 +157,7 @@ services:
     # Table II on/off, the occluded search on/off, its seeds ("1-20") and scenes.
     environment:
       <<: *environment
+      PROXFUSION_REPLICATION: "${PROXFUSION_COORDINATOR_REPLICATION:-active_standby}"
       PROXFUSION_HANDLE_TRIALS: "${PROXFUSION_HANDLE_TRIALS:-}"
       PROXFUSION_HANDLE_SEEDS: "${PROXFUSION_HANDLE_SEEDS:-}"
       PROXFUSION_HANDLE_SCENE: "${PROXFUSION_HANDLE_SCENE:-}"

@@ -10,7 +10,8 @@
 #   handover <service> <profile> handover_s=<s> rejoined_as_standby=<yes|no>
 #
 #   tools/compose-standby-test.sh [PROFILE] [SERVICE...]
-# PROFILE: lan (default), loopback, local. SERVICES: default calibration exploration.
+# PROFILE: lan (default), loopback, local. SERVICES: default calibration exploration; coordinator
+# too (its killed active replica's job is resumed by the standby, which then exits 0).
 # Environment: PROXFUSION_STANDBY_SEEDS (default "1, 2"), PROXFUSION_STANDBY_FIRST_S (first kill
 # this long after the coordinator is healthy, 15), PROXFUSION_STANDBY_GAP_S (after a handover,
 # 10), PROXFUSION_STANDBY_OUT (where the reports go, reports-standby-PROFILE).
@@ -53,8 +54,9 @@ elapsed() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.2f", b - a }'; }
 # The line a replica logs when it takes over (common/src/leadership.cpp).
 ACTIVE_LINE="is now the active replica"
 
-coordinator=$("${COMPOSE[@]}" ps -q coordinator)
-until [ "$(docker inspect -f '{{.State.Health.Status}}' "$coordinator" 2>/dev/null)" = healthy ]; do sleep 1; done
+# The coordinator's containers: one, or two when it is among SERVICES (ACTIVE_STANDBY).
+mapfile -t coordinators < <("${COMPOSE[@]}" ps -q coordinator)
+until [ "$(docker inspect -f '{{.State.Health.Status}}' "${coordinators[0]}" 2>/dev/null)" = healthy ]; do sleep 1; done
 started=$(now)
 echo "compose-standby-test: profile $PROFILE, seeds [$SEEDS], two replicas of: ${SERVICES[*]}; first kill in $FIRST_S s"
 sleep "$FIRST_S"
@@ -102,14 +104,29 @@ for service in "${SERVICES[@]}"; do
   sleep "$GAP_S"
 done
 
+# Done when every coordinator container exited 0: the one that finished the job, and a standby
+# that took over from it, found the job's end and ran nothing.
+all_exited_0() {
+  for c in "${coordinators[@]}"; do
+    [ "$(docker inspect -f '{{.State.Status}} {{.State.ExitCode}}' "$c")" = "exited 0" ] || return 1
+  done
+}
 deadline=$(( $(date +%s) + 1200 ))
-until [ "$(docker inspect -f '{{.State.Status}} {{.State.ExitCode}}' "$coordinator")" = "exited 0" ]; do
+until all_exited_0; do
   if [ "$(date +%s)" -gt "$deadline" ]; then
-    echo "compose-standby-test: the coordinator did not finish within 1200 s"; docker logs --tail 30 "$coordinator"; exit 1
+    echo "compose-standby-test: the coordinator did not finish within 1200 s"
+    for c in "${coordinators[@]}"; do docker logs --tail 30 "$c"; done
+    exit 1
   fi
   sleep 2
 done
 echo "compose-standby-test: finished $(elapsed "$started" "$(now)") s after the coordinator became healthy"
+coordinator="${coordinators[0]}"
+for c in "${coordinators[@]}"; do
+  log=$(docker logs "$c" 2>&1 || true)
+  if grep -q "^Table I" <<<"$log"; then coordinator=$c; fi
+  if grep -q "nothing to run" <<<"$log"; then echo "compose-standby-test: a standby coordinator found the job done"; fi
+done
 docker logs "$coordinator" 2>/dev/null | sed -n '/^Table I/,/objects disturbed/p'
 rm -rf "$OUT"
 docker cp "$coordinator:/var/lib/proxfusion/reports" "$OUT"
