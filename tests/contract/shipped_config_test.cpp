@@ -19,7 +19,7 @@ namespace gp = google::protobuf;
 
 std::vector<std::string> shipped_files() {
   std::vector<std::string> files;
-  for (const char* folder : {"deploy/config", "deploy/launch", "deploy/scenes"}) {
+  for (const char* folder : {"deploy/config", "deploy/config/cam1", "deploy/launch", "deploy/scenes"}) {
     const std::string dir = std::string(PROXFUSION_SOURCE_DIR) + "/" + folder;
     DIR* handle = opendir(dir.c_str());
     if (!handle) continue;
@@ -54,9 +54,19 @@ TEST(ShippedConfig, EveryFileNamesItsSchemaAndLoads) {
     const gp::Descriptor* descriptor = gp::DescriptorPool::generated_pool()->FindMessageTypeByName(type);
     ASSERT_NE(descriptor, nullptr) << "unknown message " << type;
     std::unique_ptr<gp::Message> message(gp::MessageFactory::generated_factory()->GetPrototype(descriptor)->New());
+    // A camera chain's folder (deploy/config/cam1) holds overrides: each loads merged over the
+    // shipped config of the same name, as its compose service loads it.
+    const std::string folder = path.substr(0, path.rfind('/'));
+    const bool is_override =
+        folder.substr(folder.rfind('/') + 1) != "config" &&
+        folder.substr(0, folder.rfind('/')) == std::string(PROXFUSION_SOURCE_DIR) + "/deploy/config";
+    const std::string base = folder.substr(0, folder.rfind('/')) + path.substr(path.rfind('/'));
     EXPECT_NO_THROW({
       try {
-        ConfigFile::load(path, message.get());
+        if (is_override)
+          ConfigFile::load(base, message.get(), {path});
+        else
+          ConfigFile::load(path, message.get());
       } catch (const ConfigError& error) {
         ADD_FAILURE() << error.what();
         throw;
