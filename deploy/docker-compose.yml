@@ -19,9 +19,10 @@
 #
 # DDS profile: PROXFUSION_DDS_PROFILE (default lan: shared memory + UDP multicast; loopback: UDP
 # on 127.0.0.1 only; local: shared memory only), domain PROXFUSION_DOMAIN_ID (default 0).
-# Restarts: every service is `restart: unless-stopped` and its state survives in the
-# `proxfusion-state` volume. A service killed hard (kill -9 of its process, or `docker kill`
-# followed by `docker start`; see the note on docker kill in the README) comes back and is heard
+# Restarts: every service but the coordinator (`on-failure`, below) is `restart: unless-stopped`,
+# and the state survives in the `proxfusion-state` volume. A service killed hard (kill -9 of its
+# process, or `docker kill` followed by `docker start`; see the note on docker kill in the
+# README) comes back and is heard
 # again with every profile: a participant using shared memory takes a participant id whose
 # shared-memory ports no participant used before (common/src/dds_node.cpp), which avoids the Fast
 # DDS 2.9 restart hazard. Measured: README, "Containers".
@@ -149,7 +150,8 @@ services:
     # not run again; a crash restarts it, and it resumes with the seed it was on from its
     # persisted progress. ACTIVE_STANDBY: `--scale coordinator=2` gives a cold standby that
     # resumes the job from that progress when the active one is killed, and, when the active one
-    # exits because the job is done, finds the job's end in the state and exits 0 too.
+    # exits because the job is done, finds the job's end in the state and exits 0 too (as does a
+    # replica started later on the same volume: a new job needs `down -v`).
     restart: on-failure
     command: ["--override", "/opt/proxfusion/deploy/config/coordinator.compose.textproto"]
     # The experiments' knobs (tools/compose-demo.sh sets them; empty: the config's values):

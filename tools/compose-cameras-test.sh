@@ -15,9 +15,10 @@ export PROXFUSION_DDS_PROFILE="$PROFILE"
 export PROXFUSION_DOMAIN_ID="${PROXFUSION_DOMAIN_ID:-9}"
 tag="${PROXFUSION_IMAGE_TAG:-latest}"
 COMPOSE=(docker-compose -f deploy/docker-compose.yml -f deploy/docker-compose.second-camera.yml)
-down() { "${COMPOSE[@]}" down -v --remove-orphans >/dev/null 2>&1 || true; }
+out="$(mktemp -d)"
+down() { "${COMPOSE[@]}" down -v --remove-orphans >/dev/null 2>&1 || true; rm -rf "$out"; }
 trap down EXIT
-down
+"${COMPOSE[@]}" down -v --remove-orphans >/dev/null 2>&1 || true
 failed=0
 fail() { echo "compose-cameras-test: FAILED: $*"; failed=1; }
 
@@ -40,7 +41,6 @@ cli() {
   docker run --rm --network "container:$dds" --ipc "container:$dds" --entrypoint timeout "proxfusion/cli:$tag" 90 \
     proxfusion "$@" --profile "$PROFILE" --domain "$PROXFUSION_DOMAIN_ID"
 }
-out="$(mktemp -d)"
 # Both chains' extrinsics need the wrist tag in view: the coordinator's tag pose.
 cli arm 0.55,0,0.25,0 --timeout 40 > "$out/arm" 2>&1 || echo "compose-cameras-test: note: arm: $(tail -n 1 "$out/arm")"
 read_topic() {  # topic file
@@ -77,9 +77,9 @@ print("extrinsics (base -> camera, m): camera " + " ".join(f"{v:.4f}" for v in a
       ", cam1 " + " ".join(f"{v:.4f}" for v in b) + f"; {gap_mm:.1f} mm apart")
 first, second = labels("camera_objects"), labels("cam1_objects")
 print(f"objects: camera {len(first)} ({', '.join(sorted(first))}), cam1 {len(second)} ({', '.join(sorted(second))})")
-ok = frame == "cam1_color_optical_frame" and gap_mm < 5.0 and len(second) > 0 and len(first) == len(second)
+# Object counts: each chain segments a frame of its own, so one object more or less is allowed.
+ok = frame == "cam1_color_optical_frame" and gap_mm < 5.0 and len(second) > 0 and abs(len(first) - len(second)) <= 1
 sys.exit(0 if ok else 1)
 PY
-rm -rf "$out"
 echo "compose-cameras-test: $(( $(date +%s) - started )) s"
 exit $failed

@@ -15,7 +15,8 @@
 # Environment: PROXFUSION_STANDBY_SEEDS (default "1, 2"), PROXFUSION_STANDBY_FIRST_S (first kill
 # this long after the coordinator is healthy, 15), PROXFUSION_STANDBY_GAP_S (after a handover,
 # 10), PROXFUSION_STANDBY_OUT (where the reports go, reports-standby-PROFILE).
-# Uses docker-compose project "proxfusion-standby" and takes it down at the end.
+# Uses docker-compose project "proxfusion-standby" and takes it down at the end. Exit 1 when a
+# replica did not hand over or rejoin as a standby, or when two coordinators both ran the job.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PROFILE="${1:-lan}"
@@ -51,12 +52,18 @@ for service in "${SERVICES[@]}"; do scale+=(--scale "$service=2"); done
 "${COMPOSE[@]}" up -d "${scale[@]}" 2>&1 | grep -v -E '^(Creating|Starting)' || true
 now() { date +%s.%N; }
 elapsed() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.2f", b - a }'; }
+status=0  # the exit code: 1 when a check below failed
 # The line a replica logs when it takes over (common/src/leadership.cpp).
 ACTIVE_LINE="is now the active replica"
 
 # The coordinator's containers: one, or two when it is among SERVICES (ACTIVE_STANDBY).
 mapfile -t coordinators < <("${COMPOSE[@]}" ps -q coordinator)
-until [ "$(docker inspect -f '{{.State.Health.Status}}' "${coordinators[0]}" 2>/dev/null)" = healthy ]; do sleep 1; done
+if [ ${#coordinators[@]} -eq 0 ]; then echo "compose-standby-test: no coordinator container"; exit 1; fi
+deadline=$(( $(date +%s) + 300 ))
+until [ "$(docker inspect -f '{{.State.Health.Status}}' "${coordinators[0]}" 2>/dev/null)" = healthy ]; do
+  if [ "$(date +%s)" -gt "$deadline" ]; then echo "compose-standby-test: the coordinator not healthy within 300 s"; exit 1; fi
+  sleep 1
+done
 started=$(now)
 echo "compose-standby-test: profile $PROFILE, seeds [$SEEDS], two replicas of: ${SERVICES[*]}; first kill in $FIRST_S s"
 sleep "$FIRST_S"
@@ -98,8 +105,10 @@ for service in "${SERVICES[@]}"; do
   if [ $handed = 1 ]; then
     echo "handover $service $PROFILE handover_s=$(elapsed "$t0" "$t1") at t=$(elapsed "$started" "$t0") s" \
          "rejoined_as_standby=$rejoined"
+    [ "$rejoined" = yes ] || status=1
   else
     echo "handover $service $PROFILE NOT HANDED OVER within 60 s"
+    status=1
   fi
   sleep "$GAP_S"
 done
@@ -121,12 +130,22 @@ until all_exited_0; do
   sleep 2
 done
 echo "compose-standby-test: finished $(elapsed "$started" "$(now)") s after the coordinator became healthy"
-coordinator="${coordinators[0]}"
+# With two coordinators, exactly one must have printed the table and the other found the job
+# done: a standby that ran the job again would print a second table.
+coordinator="${coordinators[0]}" printed=0 found_done=0
 for c in "${coordinators[@]}"; do
   log=$(docker logs "$c" 2>&1 || true)
-  if grep -q "^Table I" <<<"$log"; then coordinator=$c; fi
-  if grep -q "nothing to run" <<<"$log"; then echo "compose-standby-test: a standby coordinator found the job done"; fi
+  if grep -q "^Table I" <<<"$log"; then coordinator=$c; printed=$((printed + 1)); fi
+  if grep -q "nothing to run" <<<"$log"; then found_done=$((found_done + 1)); fi
 done
+if [ ${#coordinators[@]} -eq 2 ]; then
+  if [ $printed -ne 1 ] || [ $found_done -ne 1 ]; then
+    echo "compose-standby-test: FAILED: $printed coordinator(s) printed Table I, $found_done found the job done (want 1 and 1)"
+    status=1
+  else
+    echo "compose-standby-test: one coordinator finished the job, the other found it done"
+  fi
+fi
 docker logs "$coordinator" 2>/dev/null | sed -n '/^Table I/,/objects disturbed/p'
 rm -rf "$OUT"
 docker cp "$coordinator:/var/lib/proxfusion/reports" "$OUT"
@@ -134,3 +153,4 @@ docker cp "$coordinator:/var/lib/proxfusion/reports" "$OUT"
 if [ -n "${PROXFUSION_STANDBY_REFERENCE:-}" ]; then
   python3 tools/compare-table1.py "$PROXFUSION_STANDBY_REFERENCE" "$OUT/table1.json"
 fi
+exit $status

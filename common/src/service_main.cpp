@@ -251,6 +251,7 @@ int run_service(int argc, char** argv, const std::string& service, gp::Message* 
       executor.cancel(standby_timer);
       heartbeat.reset();
       diagnostics.set_health(Health::kStarting, "taking over as the active replica");
+      context.elected = true;
       context.predecessor = leadership->election().predecessor();
       heartbeat = std::make_unique<Heartbeat>(*node, service, settings.instance(), settings.heartbeat_period_s());
       if (!start_service()) {

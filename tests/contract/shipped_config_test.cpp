@@ -4,6 +4,7 @@
 #include <dirent.h>
 #include <google/protobuf/descriptor.h>
 #include <google/protobuf/message.h>
+#include <google/protobuf/text_format.h>
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -72,6 +73,18 @@ TEST(ShippedConfig, EveryFileNamesItsSchemaAndLoads) {
         throw;
       }
     });
+    if (!is_override) continue;
+    // Every topic of a chain is its own (rt/<chain>/...): one left at the first chain's name
+    // would wire the two chains together. The inputs both chains share are listed.
+    const std::string chain = folder.substr(folder.rfind('/') + 1);
+    std::string text;
+    gp::TextFormat::PrintToString(*message, &text);
+    const std::regex topic("\"(rt/[^\"]*)\"");
+    for (auto it = std::sregex_iterator(text.begin(), text.end(), topic); it != std::sregex_iterator(); ++it) {
+      const std::string name = (*it)[1];
+      const bool shared = name == "rt/robot/arm/state" || name == "rt/sim/camera/rgbd";
+      EXPECT_TRUE(shared || name.rfind("rt/" + chain + "/", 0) == 0) << name << " is not under rt/" << chain << "/";
+    }
   }
 }
 

@@ -65,10 +65,11 @@ state_dir: ")" + dir + R"(/state"
   EXPECT_LT(report.calibrations(0).offset_after_cm(), 0.8);
   ASSERT_GE(report.rows_size(), 3);
   EXPECT_EQ(report.rows(1).sensor_data(), "Proximity");
-  // The proximity row measures 91-94 % per trial in the main job (README, Table II: 30/32, 93/102;
-  // the misses come when vision's axis of the cup is more than about 1.2 cm off), so both of two
-  // trials found fails about one run in eight: the bound is one of two, and every handle the
-  // fingers reported is grasped and turned. A find_handle that stops working finds neither.
+  // The proximity row measures 94 % per trial in the main job (README, Table II: 30 of 32; 93 of
+  // 102 before two fixes; the misses come when vision's axis of the cup is more than about 1.2 cm
+  // off), so both of two trials found fails about one run in eight: the bound is one of two, and
+  // every handle the fingers reported is grasped and turned. A find_handle that stops working
+  // finds neither.
   EXPECT_GE(report.rows(1).found(), 1u) << report.DebugString();
   EXPECT_GE(report.grasps_attempted(), report.rows(1).found()) << report.DebugString();
   EXPECT_EQ(report.grasps_succeeded(), report.grasps_attempted()) << report.DebugString();

@@ -82,8 +82,10 @@ state_dir: ")" + dir + R"(/state"
   void start_coordinator() { system.start("coordinator", "coordinator", {"--config", coordinator_config}); }
   /// A coordinator replica in ACTIVE_STANDBY mode: of those started, the first claims the job.
   launch::Process& start_coordinator_replica(const std::string& name) {
-    const std::string replication =
-        system.write_file("coordinator_replication.textproto", "service { replication { mode: ACTIVE_STANDBY } }\n");
+    // Claims after 8 s, not 4: discovery took up to 4.4 s here under load (restart_rediscovery_test),
+    // and replicas started together that claim before they hear each other split the brain.
+    const std::string replication = system.write_file(
+        "coordinator_replication.textproto", "service { replication { mode: ACTIVE_STANDBY claim_after_s: 8 } }\n");
     return system.start(name, "coordinator", {"--config", coordinator_config, "--override", replication});
   }
 
@@ -255,7 +257,8 @@ TEST(SceneCalibration, KillingTheCoordinatorMidSeedStillReportsEverySeed) {
 TEST(SceneCalibration, AStandbyCoordinatorFinishesTheJobOfAKilledActiveAndTheNextFindsItDone) {
   // Three ACTIVE_STANDBY coordinators. The active one is killed in seed 8 (after its first cube):
   // a standby takes over, skips seed 7 (persisted), runs seed 8 again and exits 0 when the job is
-  // done; the last one then takes over from it, finds the job's end and exits 0 without running it.
+  // done; the last one then takes over from it, finds the job's end and exits 0 without running
+  // it; so does a fourth started after all of them have exited.
   Experiment experiment("scene_calibration_coordinator_standby", "seeds: [7, 8]", 3);
   const std::vector<std::string> replicas = {"coordinator_0", "coordinator_1", "coordinator_2"};
   ASSERT_TRUE(experiment.system.wait_for([&] { return experiment.saw("measured", 1, 1); }, 300s))
@@ -298,6 +301,15 @@ TEST(SceneCalibration, AStandbyCoordinatorFinishesTheJobOfAKilledActiveAndTheNex
   // The job's end stays for a successor; the progress stores are gone.
   EXPECT_TRUE(std::ifstream(experiment.system.log_dir() + "/state/job_done.textproto").good());
   EXPECT_FALSE(std::ifstream(experiment.system.log_dir() + "/state/experiment.state.textproto").good());
+
+  // A replica that comes back after the whole group has gone (a restart policy, a later `up`)
+  // hears no active one, claims, and must not run the job again either.
+  auto& late = experiment.start_coordinator_replica("coordinator_late");
+  ASSERT_TRUE(experiment.system.wait_for([&] { return !late.running(); }, 60s, true)) << experiment.system.logs();
+  EXPECT_EQ(late.exit_code(), 0);
+  const std::string late_log = experiment.log_of("coordinator_late");
+  EXPECT_NE(late_log.find("nothing to run"), std::string::npos) << late_log;
+  EXPECT_EQ(late_log.find("Table I"), std::string::npos) << late_log;
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include "proxfusion/common/filesystem.h"
 #include "proxfusion/common/shm_cleanup.h"
+#include "proxfusion/transport/goal_protocol.h"
 
 #include <fcntl.h>
 #include <signal.h>
@@ -130,7 +131,10 @@ DdsNode& TestSystem::node() {
 }
 
 bool TestSystem::wait_for(const std::function<bool()>& done, std::chrono::milliseconds timeout, bool allow_exits) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  // A test's wait is a wall-time budget for the services, as a goal's is: scaled the same way
+  // (PROXFUSION_TIME_BUDGET_SCALE; 1 in the release build).
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::duration_cast<std::chrono::milliseconds>(timeout * time_budget_scale());
   while (!done()) {
     if (std::chrono::steady_clock::now() >= deadline) return false;
     if (!allow_exits) {

@@ -72,8 +72,8 @@ class LeaderElection {
   const std::string& leader() const { return leader_; }
   /// The last peer this replica heard as active while it was a standby ("" when it never heard
   /// one). Once this replica is active, a non-empty predecessor means it took over that peer's
-  /// work (the coordinator finishes that peer's job, or knows it is done); an empty one means it
-  /// is the group's first active replica.
+  /// work; an empty one means no active replica was heard before it claimed (the group's first,
+  /// or one that came back after the others had gone).
   const std::string& predecessor() const { return predecessor_; }
   /// Alive peers at the last refresh() (not this replica).
   size_t alive_peers() const { return alive_peers_; }

@@ -50,9 +50,12 @@ struct ServiceContext {
   /// SHARED_STREAM replication: the group of replicas sharing the input (members(), slot() of
   /// its election(), on the executor thread); null otherwise.
   const Leadership* replicas = nullptr;
+  /// ACTIVE_STANDBY replication: true once this replica was elected active (the service is
+  /// built only then); false with SINGLE and SHARED_STREAM.
+  bool elected = false;
   /// ACTIVE_STANDBY replication: the replica this one took over from when it became active
-  /// (LeaderElection::predecessor()); "" for the group's first active replica and without
-  /// replication. A service whose job can end (the coordinator) reads its predecessor's end.
+  /// (LeaderElection::predecessor()); "" when it heard no active replica before it claimed, and
+  /// without replication.
   std::string predecessor{};
   /// This process's replica name (replica_name(), "<host>/<pid>-<random>"), in every mode.
   std::string replica{};

@@ -736,9 +736,11 @@ struct CoordinatorService::Impl {
     try {
       job_end_store.save(end);
     } catch (const std::exception& error) {
-      // Without it a standby would run the job again; the reports are written all the same.
-      PF_LOG(Error) << error.what();
+      // The reports are written all the same. The stores stay: a successor then carries every
+      // seed over and only writes the reports again, where without them it would run the job.
+      PF_LOG(Error) << error.what() << "; the experiments' progress stays in " << state_dir;
       context.diagnostics.count("state/write_failed");
+      return;
     }
     for (const DurableStore* store : {&table1_store, &table2_store, &occluded_store}) {
       try {
@@ -749,37 +751,43 @@ struct CoordinatorService::Impl {
     }
   }
 
-  // True when this replica took over from one that had finished the job (its end is in
-  // `store`): this one ends the same way, with the same exit code, and runs nothing. Otherwise an
-  // end in the store is an earlier job's (this replica is the first of a new job: started alone,
-  // restarted after a crash, or the group's first active replica) and is removed.
+  // True when the job in this state folder is already done (its end is in `store`): this
+  // replica ends the same way, with the same exit code, and runs nothing. Which end counts:
+  //  - ACTIVE_STANDBY (context.elected): every end. A replica becomes active after the job ended
+  //    when it takes over from the one that finished it, but also when it comes back (restart
+  //    policy, a later `up` on the same volume) after the whole group had gone; neither may run
+  //    the job again. A new job needs a new state folder (compose: `down -v`) or the end removed.
+  //  - SINGLE: none. A lone coordinator that starts is a new run (the demo run again); its end
+  //    is an earlier run's and is removed.
   bool job_already_done(const DurableStore& store) {
     pb::CoordinatorJobEnd end;
     std::string why;
     const auto status = store.load(&end, &why);
     if (status == DurableStore::LoadStatus::kCorruptMovedAside) {
-      // Unreadable: moved aside by load(); without an end, a successor resumes or starts the job.
+      // Unreadable: moved aside by load(); the job resumes from its stores, or starts.
       PF_LOG(Warn) << "the job's end in " << store.path() << " is unreadable: " << why;
       context.diagnostics.count("state/corrupt");
     }
-    if (status == DurableStore::LoadStatus::kLoaded && !context.predecessor.empty()) {
-      PF_LOG(Info) << "took over from " << context.predecessor << ", and the job was finished by "
-                   << (end.replica().empty() ? "an earlier replica" : end.replica()) << " ("
-                   << to_seconds(wall_now_ns() - end.finished_ns()) << " s ago, exit code " << end.exit_code()
-                   << ", reports in " << end.report_dir() << "): nothing to run";
+    if (status != DurableStore::LoadStatus::kLoaded) return false;
+    if (context.elected) {
+      PF_LOG(Info) << (context.predecessor.empty() ? std::string("active")
+                                                   : "took over from " + context.predecessor + ",")
+                   << " and the job was finished by " << (end.replica().empty() ? "another replica" : end.replica())
+                   << " (" << to_seconds(wall_now_ns() - end.finished_ns()) << " s ago, exit code " << end.exit_code()
+                   << ", reports in " << end.report_dir()
+                   << "): nothing to run (a new job needs a new state folder, or " << store.path() << " removed)";
       context.exit_code = end.exit_code();
       if (end.exit_code() != 0) context.diagnostics.set_health(Health::kError, end.failure());
       lab.progress(
           {"job", "finished", "finished by " + end.replica() + ", reports in " + end.report_dir(), 0, 0, 0, 0, true});
       return true;
     }
-    if (status == DurableStore::LoadStatus::kLoaded) {
-      PF_LOG(Info) << "starting a new job (an earlier job's end, in " << store.path() << ", is not this one's)";
-      try {
-        store.remove();
-      } catch (const std::exception& error) {
-        PF_LOG(Error) << error.what();
-      }
+    PF_LOG(Info) << "starting a new job (" << store.path() << " holds an earlier run's end)";
+    try {
+      store.remove();
+    } catch (const std::exception& error) {
+      // Harmless here: a lone coordinator never honours an end; the next save replaces it.
+      PF_LOG(Error) << error.what();
     }
     return false;
   }

@@ -219,7 +219,8 @@ class DdsHand : public Hand {
   template <class Ready>
   void wait(std::unique_lock<std::mutex>& lock, double timeout_s, const char* what, Ready ready,
             std::chrono::milliseconds poll = std::chrono::milliseconds(0)) {
-    switch (board_.wait(lock, timeout_s, ready, poll)) {
+    // The waits are wall time, sized for the release build: scaled like the goals' budgets.
+    switch (board_.wait(lock, timeout_s * time_budget_scale(), ready, poll)) {
       case Condition::Wait::kReady:
         if (!stop_) return;
         [[fallthrough]];

@@ -53,8 +53,9 @@ class TestSystem {
   Executor& executor() { return executor_; }
   Diagnostics& diagnostics() { return diagnostics_; }
 
-  /// Spins the test node's executor until `done()` or the timeout. Fails fast (returns false)
-  /// if a started process has exited, unless `allow_exits`.
+  /// Spins the test node's executor until `done()` or the timeout (times
+  /// PROXFUSION_TIME_BUDGET_SCALE). Fails fast (returns false) if a started process has exited,
+  /// unless `allow_exits`.
   bool wait_for(const std::function<bool()>& done, std::chrono::milliseconds timeout, bool allow_exits = false);
 
   /// Writes a file into the log folder and returns its path.
