@@ -65,8 +65,10 @@ export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 export PROXFUSION_SANITIZED=1
 # The goals' wall-time budgets (goal_protocol.h) are sized for the release build; under ASan a
 # find_object_centroid ran out of its budget in scene_calibration_test, handle_experiment_test and
-# occluded_search_test (2026-12-22), with the machine idle too. Four times the budget here.
-export PROXFUSION_TIME_BUDGET_SCALE="${PROXFUSION_TIME_BUDGET_SCALE:-4}"
+# occluded_search_test (2026-12-22), with the machine idle too. With four times the budget,
+# two sanitized test systems side by side still ran out in two of their find_object_centroid
+# goals; eight here (exploration's motion waits and the tests' waits scale with it too).
+export PROXFUSION_TIME_BUDGET_SCALE="${PROXFUSION_TIME_BUDGET_SCALE:-8}"
 export LSAN_OPTIONS="suppressions=$root/tools/sanitize/lsan.supp:print_suppressions=0"
 # exploration_core_test drives the simulated hand through whole searches (ray casting every
 # finger sensor at every step): 2 min in the release build, and under ASan its first case alone
