@@ -8,7 +8,8 @@
 # Third-party libraries (Fast DDS, PCL, OpenCV, protobuf) are Debian's, not instrumented: ASan
 # still sees their reads and writes of memory the project allocated, but not their own bugs.
 # Suppressions, each with its reason: tools/sanitize/lsan.supp (leaks at exit inside third-party
-# singletons). Timeouts: ctest's are scaled by PROXFUSION_TEST_TIMEOUT_SCALE (3).
+# singletons). Timeouts: ctest's are scaled by PROXFUSION_TEST_TIMEOUT_SCALE (6: scene_calibration_test,
+# beside another sanitized test, ran past 900 s x 3 in its fifth of six cases, 2026-12-22).
 #   tools/sanitize.sh [CTEST ARGS...]   build and run (e.g. -R coordinator to run a few; with -R
 #                                       the exploration_core_test cases below are left out)
 #   tools/sanitize.sh --build-only
@@ -40,7 +41,7 @@ if [ ! -f "$SANITIZE_DIR/CMakeCache.txt" ]; then
     "-DCMAKE_C_FLAGS=$flags" "-DCMAKE_CXX_FLAGS=$flags" \
     "-DCMAKE_EXE_LINKER_FLAGS=-fsanitize=address,undefined" \
     "-DCMAKE_SHARED_LINKER_FLAGS=-fsanitize=address,undefined" \
-    -DPROXFUSION_BUILD_BENCHMARKS=OFF -DPROXFUSION_TEST_TIMEOUT_SCALE=3 >"$SANITIZE_DIR.configure.log" 2>&1 ||
+    -DPROXFUSION_BUILD_BENCHMARKS=OFF -DPROXFUSION_TEST_TIMEOUT_SCALE=6 >"$SANITIZE_DIR.configure.log" 2>&1 ||
     { cat "$SANITIZE_DIR.configure.log"; exit 1; }
 fi
 cmake --build "$SANITIZE_DIR" --parallel "$(nproc)"
