@@ -11,6 +11,8 @@
 #   --touch-centroid C   MEASURED (default) or PAPER_COM (Algorithm 1's COM of P0-P3)
 #   --vision-centroid V  COM (default; the paper's) or MODEL_CENTER (the recognised model's centre)
 #   --cubes N    cubes verified per seed (default: the shipped config's 5)
+#   --camera-scale N the calibration fits the camera scale from N pairs on (0: never, the paper's
+#                rigid correction; default: the shipped calibration config's)
 #   --finger-base N  readings per base-value measurement before each touch (default: the
 #                shipped config's 10; 0: the base values are never measured again in a seed)
 #   --only SRC   the ablation: cubes_real with one source only (camera, arm, fingers or objects:
@@ -24,7 +26,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root="$(pwd)"
-scene=cubes_real order=SPREAD seeds=1-10 out="" domain=77 only="" touch=MEASURED vision=COM cubes=5 finger_base=""
+scene=cubes_real order=SPREAD seeds=1-10 out="" domain=77 only="" touch=MEASURED vision=COM cubes=5 finger_base="" camera_scale=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --scene) scene="$2"; shift 2 ;;
@@ -37,6 +39,7 @@ while [ $# -gt 0 ]; do
     --vision-centroid) vision="$2"; shift 2 ;;
     --cubes) cubes="$2"; shift 2 ;;
     --finger-base) finger_base="$2"; shift 2 ;;
+    --camera-scale) camera_scale="$2"; shift 2 ;;
     *) echo "reality_gap_table1: unknown argument '$1'" >&2; exit 2 ;;
   esac
 done
@@ -45,6 +48,7 @@ if [[ "$seeds" =~ ^([0-9]+)-([0-9]+)$ ]]; then
   seeds="$(seq -s, "${BASH_REMATCH[1]}" "${BASH_REMATCH[2]}")"
 fi
 [[ -z "$finger_base" || "$finger_base" =~ ^[0-9]+$ ]] || { echo "reality_gap_table1: --finger-base must be a number" >&2; exit 2; }
+[[ -z "$camera_scale" || "$camera_scale" =~ ^[0-9]+$ ]] || { echo "reality_gap_table1: --camera-scale must be a number" >&2; exit 2; }
 [[ "$seeds" =~ ^[0-9]+(,[0-9]+)*$ ]] || { echo "reality_gap_table1: --seeds must be like 1-10 or 1,2,3" >&2; exit 2; }
 case "$touch" in MEASURED|PAPER_COM) ;; *) echo "reality_gap_table1: --touch-centroid must be MEASURED or PAPER_COM" >&2; exit 2 ;; esac
 out="${out:-/tmp/reality_gap/${scene}${only:+_only_$only}_${order}_${touch}_${vision}}"
@@ -103,12 +107,28 @@ text = text.replace('dds { participant_profile:', 'dds { profiles_file: "%s/../d
 open(dst, "w").write(text)
 EOF
 
+# The calibration: the shipped config, or with the camera scale from --camera-scale.
+calibration_config="$root/deploy/config/calibration.textproto"
+if [ -n "$camera_scale" ]; then
+  calibration_config="$out/calibration.textproto"
+  python3 - "$root/deploy/config/calibration.textproto" "$calibration_config" "$camera_scale" <<'EOF'
+import re, sys
+src, dst, pairs = sys.argv[1:]
+text = open(src).read()
+text = re.sub(r"\n  camera_scale_min_pairs: \d+", "", text)
+text = text.replace("correction {", "correction {\n  camera_scale_min_pairs: %s" % pairs, 1)
+text = text.replace('dds { participant_profile:', 'dds { profiles_file: "%s/../dds/profiles.xml" participant_profile:' % src.rsplit("/", 1)[0], 1)
+open(dst, "w").write(text)
+EOF
+fi
+
 # The demo's system, its configs by absolute path, this run's coordinator, state and reports.
-python3 - "$root/deploy/launch/demo.textproto" "$out/system.textproto" "$root/deploy/config" "$out" <<'EOF'
+python3 - "$root/deploy/launch/demo.textproto" "$out/system.textproto" "$root/deploy/config" "$out" "$calibration_config" <<'EOF'
 import sys
-src, dst, config_dir, out = sys.argv[1:]
+src, dst, config_dir, out, calibration = sys.argv[1:]
 text = open(src).read()
 text = text.replace('config: "../config/coordinator.textproto"', 'config: "%s/coordinator.textproto"' % out)
+text = text.replace('config: "../config/calibration.textproto"', 'config: "%s"' % calibration)
 text = text.replace('config: "../config/', 'config: "%s/' % config_dir)
 text = text.replace('log_dir: "logs"', 'log_dir: "%s/logs"' % out)
 text = text.replace('"PROXFUSION_STATE_DIR=state"', '"PROXFUSION_STATE_DIR=%s/state"' % out)

@@ -35,7 +35,10 @@ struct Experiment {
 
   /// `coordinator_replicas`: 0 starts one coordinator, "coordinator", without replication; N > 0
   /// starts N ACTIVE_STANDBY replicas, "coordinator_0" and on (the election picks the active one).
-  explicit Experiment(const std::string& name, const std::string& seeds = "seeds: 7", int coordinator_replicas = 0)
+  /// `cubes_to_verify`: the touches a seed makes (the shipped calibration fits the camera scale
+  /// from the fourth on).
+  explicit Experiment(const std::string& name, const std::string& seeds = "seeds: 7", int coordinator_replicas = 0,
+                      int cubes_to_verify = 3)
       : system(name) {
     const std::string dir = system.log_dir();
     system.start_service("robot_sim", "robot_sim", "robot_sim.textproto");
@@ -64,7 +67,7 @@ struct Experiment {
 service { instance: "test" }
 scene_calibration {
   )" + seeds + R"(
-  cubes_to_verify: 3
+  cubes_to_verify: )" + std::to_string(cubes_to_verify) + R"(
   cube_size: 0.025
   tag_pose_position { x: 0.55 y: 0.0 z: 0.25 }
   home_position { x: 0.30 y: 0.42 z: 0.32 }
@@ -160,15 +163,17 @@ TEST(SceneCalibration, UnderTheRealityGapTheRigidRowIsPaperLikeNotIdeal) {
   // measured again before each touch. Ten seeds, 5 cubes: after three cubes 0.53 +- 0.20 cm
   // against the world truth and 0.36 +- 0.11 cm in the arm's frame; touch 0.6 mm from the
   // arm-frame centres; none pushed. This test alone (3 cubes): 0.48 and 0.32 cm, touch 0.20 mm;
-  // with three busy loops beside it 0.38 and 0.41 cm, 0.47 mm. The paper's protocol: 0.60 cm in
+  // with three busy loops beside it 0.38 and 0.41 cm, 0.47 mm. Four cubes (the fourth fits the
+  // camera scale; a sanitizer build beside it): row 3 0.55 and 0.39 cm, row 4 0.36 cm in the
+  // arm's frame, scale 0.991. The paper's protocol: 0.60 cm in
   // the arm's frame. The bounds: the sources must reach the pipeline (world above 0.15 cm); the
   // arm frame must stay below the paper's protocol (0.55 cm), touch within a millimetre (the
   // balance-centred touch was 0.7-3.2 mm per seed). Before the base values were measured again,
   // CI's slower run of this test pushed two cubes (the drift runs with the wall clock).
   Experiment experiment("scene_calibration_reality_gap",
-                        "seeds: 1\n  scene: \"cubes_real\"\n  vision_centroid: MODEL_CENTER");
+                        "seeds: 1\n  scene: \"cubes_real\"\n  vision_centroid: MODEL_CENTER", 0, 4);
   const pb::SceneCalibrationReport report = experiment.finish();
-  ASSERT_GE(report.rows_size(), 4) << report.DebugString();
+  ASSERT_GE(report.rows_size(), 5) << report.DebugString();
   ASSERT_EQ(report.runs_size(), 1);
   EXPECT_EQ(report.failed_seeds_size(), 0) << report.DebugString();
   const double before = report.rows(0).mean_offset_cm(), after = report.rows(3).mean_offset_cm();
@@ -183,6 +188,15 @@ TEST(SceneCalibration, UnderTheRealityGapTheRigidRowIsPaperLikeNotIdeal) {
   EXPECT_GT(report.runs(0).arm_error_mm(), 1.0) << "the arm's kinematic error must be on";
   EXPECT_LT(touch_arm_mm, 1.0);
   EXPECT_EQ(report.rows(3).update(), "rigid transformation");
+  // The fourth touch fits the camera scale too (shipped calibration config): seed 1's camera
+  // has a focal error, so the scale is not 1; and it is a focal correction, not a runaway.
+  EXPECT_EQ(report.rows(4).update(), "rigid + camera scale");
+  const double scale = report.runs(0).camera_xy_scale();
+  std::cout << "camera scale " << scale << ", row 4 " << report.rows(4).mean_offset_arm_cm()
+            << " cm in the arm's frame\n";
+  EXPECT_NE(scale, 1.0);
+  EXPECT_NEAR(scale, 1.0, 0.05);
+  EXPECT_LT(report.rows(4).mean_offset_arm_cm(), 0.55);
   EXPECT_EQ(report.runs(0).finger_base_failures(), 0u) << "every touch starts from measured base values";
   EXPECT_EQ(report.objects_disturbed(), 0u);
   EXPECT_EQ(report.collisions(), 0u);

@@ -45,6 +45,10 @@ class FakeLab : public Lab {
   void set_arm_error(const Vector3& error) {
     for (auto& o : truth_.objects) o.centroid_arm = o.centroid + error;
   }
+  // A camera whose published focal length is `published_over_true` times its true one: it sees the
+  // scene's camera-frame x and y shrunk by that factor. `correction` is the calibration's.
+  double published_over_true = 1.0;
+  calibration::CorrectionOptions correction;
 
   BehaviourReply touch(const BehaviourCall& call) const {
     const GroundTruth::Object* nearest = nullptr;
@@ -76,7 +80,8 @@ class FakeLab : public Lab {
     for (auto& f : out) {
       uint32_t track = 10;
       for (const auto& o : truth_.objects) {
-        const Vector3 p_Camera = X_true_.inverse() * o.centroid;
+        const Vector3 p_Camera =
+            calibration::scale_camera_xy(X_true_.inverse() * o.centroid, 1.0 / published_over_true);
         f.objects.push_back({track++, "cube", X_raw() * p_Camera, p_Camera});
       }
       f.objects.push_back({99, "mug", X_raw() * Vector3(0.1, 0.1, 1.0), Vector3(0.1, 0.1, 1.0)});  // not a cube
@@ -109,11 +114,12 @@ class FakeLab : public Lab {
  private:
   Isometry3 X_raw() const { return E_ * X_true_; }
   CalibrationState state() const {
-    const auto c = calibration::compute_correction(pairs_, X_raw());
+    const auto c = calibration::compute_correction(pairs_, X_raw(), correction);
     CalibrationState s;
     s.update = static_cast<int>(c.type);
     s.pair_count = static_cast<uint32_t>(pairs_.size());
     s.X_BaseCamera_corrected = c.T * X_raw();
+    s.camera_xy_scale = c.camera_xy_scale;
     return s;
   }
 
@@ -151,6 +157,29 @@ TEST(SceneCalibration, TheOffsetFallsAsCubesAreVerified) {
   }
   EXPECT_EQ(lab.behaviour_calls, 5);
   EXPECT_LT(run.touch_error_mm_mean(), 0.5);
+}
+
+TEST(SceneCalibration, TheCameraScaleUndoesAFocalErrorThatTheRigidRowsCannot) {
+  FakeLab rigid, scaled;
+  rigid.published_over_true = scaled.published_over_true = 1.02;
+  scaled.correction.camera_scale_min_pairs = 4;
+  const pb::SeedRun r = run_scene_calibration_seed(rigid, settings({1}), 1, 0, 1);
+  const pb::SeedRun s = run_scene_calibration_seed(scaled, settings({1}), 1, 0, 1);
+  ASSERT_EQ(r.rows_size(), 6);
+  ASSERT_EQ(s.rows_size(), 6);
+  EXPECT_EQ(s.rows(3).update(), "rigid transformation");
+  EXPECT_NEAR(s.rows(3).mean_offset_cm(), r.rows(3).mean_offset_cm(), 1e-9) << "the same until the fourth pair";
+  for (int k = 4; k <= 5; ++k) {
+    EXPECT_EQ(s.rows(k).update(), "rigid + camera scale");
+    // The rigid rows keep 3.2-3.4 mm of the focal error; the scale takes most of it out (what
+    // remains, 0.5-0.6 mm, is the prior's pull of the scale towards 1).
+    EXPECT_GT(r.rows(k).mean_offset_cm(), 0.25) << "row " << k;
+    EXPECT_LT(s.rows(k).mean_offset_cm(), 0.08) << "row " << k;
+  }
+  EXPECT_NEAR(s.camera_xy_scale(), 1.02, 0.003);
+  EXPECT_EQ(r.camera_xy_scale(), 1.0);
+  // Touch estimates went through the scale too: every search started near its cube.
+  EXPECT_EQ(scaled.behaviour_calls, 5);
 }
 
 TEST(SceneCalibration, AnArmErrorStaysInTheWorldOffsetsAndLeavesTheArmFramesOnesSmall) {

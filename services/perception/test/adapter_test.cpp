@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <set>
 
 #include "perception.pb.h"
@@ -54,6 +55,7 @@ class AdapterTest : public ::testing::Test {
     raw_pub_ = test_node_.advertise<geometry_msgs::msg::TransformStamped>("rt/artag/extrinsics", qos::kLatched);
     corrected_pub_ =
         test_node_.advertise<geometry_msgs::msg::TransformStamped>("rt/calibration/extrinsics", qos::kLatched);
+    status_pub_ = test_node_.advertise<proxfusion_msgs::msg::CalibrationStatus>("rt/calibration/status", qos::kLatched);
     objects_sub_ = test_node_.subscribe<DetectedObjectArray>(
         "rt/perception/objects", qos::kState, [this](const DetectedObjectArray& m) { objects_.push_back(m); });
   }
@@ -91,6 +93,7 @@ class AdapterTest : public ::testing::Test {
   std::unique_ptr<PerceptionAdapter> adapter_;
   Publisher<sensor_msgs::msg::PointCloud2> cloud_pub_;
   Publisher<geometry_msgs::msg::TransformStamped> raw_pub_, corrected_pub_;
+  Publisher<proxfusion_msgs::msg::CalibrationStatus> status_pub_;
   Subscription objects_sub_;
   std::vector<DetectedObjectArray> objects_;
 };
@@ -146,6 +149,70 @@ TEST_F(AdapterTest, CorrectedExtrinsicsWinOverRawOnes) {
   EXPECT_EQ(objects_.back().extrinsics_source(), Constants::EXTRINSICS_CORRECTED);
   EXPECT_EQ(objects_.back().header().frame_id(), "base");
   expect_cubes_in_base(objects_.back(), f.centres, Vector3(0.03, 0, 0));
+}
+
+TEST_F(AdapterTest, TheCalibrationsCameraScaleIsAppliedOnlyWithTheExtrinsicsItWasFittedWith) {
+  const CubeFrame& f = cube_frame();
+  send_extrinsics(f.scene.X_WorldCamera, false);
+  Isometry3 corrected = f.scene.X_WorldCamera;
+  corrected.translation() += Vector3(0.01, 0, 0);
+  send_extrinsics(corrected, true);
+  const auto send_status = [&](const Isometry3& X, double scale) {
+    proxfusion_msgs::msg::CalibrationStatus status;
+    status.corrected_extrinsics(msgs::to_transform_stamped(X, 5 * kNsPerSecond, "base", "camera_color_optical_frame"));
+    status.camera_xy_scale(scale);
+    status_pub_.publish(status);
+    executor_.spin_until([] { return false; }, 50ms);
+  };
+  const auto centroids = [&](StampNs stamp) {
+    send(testing::to_point_cloud2(f.cloud, stamp));
+    std::map<uint32_t, Vector3> by_track;
+    for (const auto& o : objects_.back().objects()) by_track[o.track_id()] = msgs::to_eigen(o.centroid_camera());
+    return by_track;
+  };
+  const auto plain = centroids(10 * kNsPerSecond);
+  ASSERT_EQ(plain.size(), f.centres.size());
+
+  // The scale fitted with the extrinsics in use: the camera-frame x and y grow by it, z stays.
+  send_status(corrected, 1.03);
+  const auto scaled = centroids(11 * kNsPerSecond);
+  EXPECT_EQ(service_diagnostics_.value("frames/camera_scaled"), 1u);
+  ASSERT_EQ(scaled.size(), plain.size());
+  for (const auto& [track, p] : plain) {
+    ASSERT_TRUE(scaled.count(track)) << track;
+    const Vector3& q = scaled.at(track);
+    EXPECT_NEAR(q.x(), 1.03 * p.x(), 0.001) << track;
+    EXPECT_NEAR(q.y(), 1.03 * p.y(), 0.001) << track;
+    EXPECT_NEAR(q.z(), p.z(), 0.001) << track;
+  }
+
+  // A scale that came with other extrinsics (the status of another revision) is not applied.
+  Isometry3 other = corrected;
+  other.translation() += Vector3(0.0, 0.02, 0.0);
+  send_status(other, 1.03);
+  const auto mismatched = centroids(12 * kNsPerSecond);
+  EXPECT_EQ(service_diagnostics_.value("frames/camera_scaled"), 1u);
+  for (const auto& [track, p] : plain) EXPECT_NEAR(mismatched.at(track).x(), p.x(), 1e-6) << track;
+
+  // Nor with the raw extrinsics, when the corrected ones are not for this camera.
+  send_status(corrected, 1.03);
+  send_extrinsics(corrected, true, "some_other_camera");
+  centroids(13 * kNsPerSecond);
+  EXPECT_EQ(objects_.back().extrinsics_source(), Constants::EXTRINSICS_RAW);
+  EXPECT_EQ(service_diagnostics_.value("frames/camera_scaled"), 1u);
+
+  // A scale that is no focal correction, or a broken transform: dropped and counted, the held one stays.
+  send_extrinsics(corrected, true);
+  send_status(corrected, 3.0);
+  send_status(corrected, std::nan(""));
+  EXPECT_EQ(service_diagnostics_.value("malformed/rt/calibration/status"), 2u);
+  centroids(14 * kNsPerSecond);
+  EXPECT_EQ(service_diagnostics_.value("frames/camera_scaled"), 2u);
+  // 0 is a publisher that does not fill the field: no scale.
+  send_status(corrected, 0.0);
+  centroids(15 * kNsPerSecond);
+  EXPECT_EQ(service_diagnostics_.value("frames/camera_scaled"), 2u);
+  EXPECT_EQ(service_diagnostics_.value("malformed/rt/calibration/status"), 2u);
 }
 
 TEST_F(AdapterTest, WithoutExtrinsicsObjectsStayInTheCameraFrame) {

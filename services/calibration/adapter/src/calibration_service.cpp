@@ -56,6 +56,10 @@ struct CalibrationService::Impl {
     CorrectionOptions o;
     o.min_spread = config.correction().min_spread();
     o.collinear_tolerance = config.correction().collinear_tolerance();
+    o.camera_scale_min_pairs = config.correction().camera_scale_min_pairs();
+    o.camera_scale_sigma = config.correction().camera_scale_sigma();
+    o.pair_sigma = config.correction().pair_sigma();
+    o.max_camera_scale_change = config.correction().max_camera_scale_change();
     return o;
   }
 
@@ -110,8 +114,9 @@ struct CalibrationService::Impl {
   void recompute_and_publish() {
     correction = have_raw ? compute_correction(pairs, X_BaseCamera_raw, options()) : Correction{};
     if (correction.degenerate) context.diagnostics.count("degenerate_sets");
-    if (correction.type == UpdateType::kRigidTransformation &&
-        correction.rms_residual > config.correction().max_rms_residual()) {
+    const bool rigid =
+        correction.type == UpdateType::kRigidTransformation || correction.type == UpdateType::kRigidAndCameraScale;
+    if (rigid && correction.rms_residual > config.correction().max_rms_residual()) {
       context.diagnostics.set_health(Health::kWarn,
                                      "rigid fit residual " + std::to_string(correction.rms_residual) + " m");
     } else if (have_raw) {
@@ -134,6 +139,7 @@ struct CalibrationService::Impl {
     status.raw_extrinsics(msgs::to_transform_stamped(X_BaseCamera_raw, raw_stamp, "base", camera_frame));
     status.corrected_extrinsics(msgs::to_transform_stamped(corrected, raw_stamp, "base", camera_frame));
     status.revision(revision);
+    status.camera_xy_scale(correction.camera_xy_scale);
     status_pub.publish(status);
   }
 
@@ -201,6 +207,11 @@ struct CalibrationService::Impl {
     result.degenerate(correction.degenerate);
     result.rms_residual(correction.rms_residual);
     result.correction(msgs::to_transform(correction.T));
+    result.camera_xy_scale(correction.camera_xy_scale);
+    if (correction.type == UpdateType::kRigidAndCameraScale) {
+      PF_LOG(Info) << pairs.size() << " pairs: camera scale " << correction.camera_xy_scale << ", RMS residual "
+                   << 1000.0 * correction.rms_residual << " mm";
+    }
     result.message(!have_raw ? "pairs held; no raw extrinsics yet, so no correction is published"
                              : (correction.degenerate ? correction.message : std::string(to_string(correction.type))));
     return result;

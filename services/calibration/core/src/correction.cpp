@@ -2,6 +2,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
+#include <algorithm>
 #include <cmath>
 
 namespace proxfusion::calibration {
@@ -16,6 +17,8 @@ const char* to_string(UpdateType type) {
       return "averaged translation";
     case UpdateType::kRigidTransformation:
       return "rigid transformation";
+    case UpdateType::kRigidAndCameraScale:
+      return "rigid + camera scale";
   }
   return "unknown";
 }
@@ -40,6 +43,61 @@ Isometry3 fit_rigid_transform(const std::vector<Vector3>& a, const std::vector<V
   T.linear() = svd.matrixV() * D * svd.matrixU().transpose();
   T.translation() = mean_b - T.linear() * mean_a;
   return T;
+}
+
+ScaledFit fit_rigid_and_camera_scale(const std::vector<Vector3>& p_Camera, const std::vector<Vector3>& p_Base,
+                                     const Isometry3& X_BaseCamera_raw, const CorrectionOptions& options) {
+  std::vector<Vector3> scaled(p_Camera.size());
+  // The MAP objective at scale m, with T the best rigid transform for that m.
+  const auto evaluate = [&](double m, Isometry3* T) {
+    for (size_t i = 0; i < p_Camera.size(); ++i) scaled[i] = X_BaseCamera_raw * scale_camera_xy(p_Camera[i], m);
+    *T = fit_rigid_transform(scaled, p_Base);
+    double sum_sq = 0.0;
+    for (size_t i = 0; i < p_Camera.size(); ++i) sum_sq += (*T * scaled[i] - p_Base[i]).squaredNorm();
+    const double prior = (m - 1.0) / options.camera_scale_sigma;
+    return sum_sq / (options.pair_sigma * options.pair_sigma) + prior * prior;
+  };
+  // A grid first (the objective need not be convex far from the answer), then golden section
+  // in the grid cells either side of its best point.
+  const double half = options.max_camera_scale_change;
+  constexpr int kSteps = 40;
+  Isometry3 T;
+  double best_m = 1.0, best_cost = evaluate(1.0, &T);
+  for (int i = 0; i <= kSteps; ++i) {
+    const double m = 1.0 - half + 2.0 * half * i / kSteps;
+    const double cost = evaluate(m, &T);
+    if (cost < best_cost) {
+      best_cost = cost;
+      best_m = m;
+    }
+  }
+  const double cell = 2.0 * half / kSteps;
+  double lo = std::max(best_m - cell, 1.0 - half), hi = std::min(best_m + cell, 1.0 + half);
+  const double golden = 0.5 * (std::sqrt(5.0) - 1.0);
+  double x1 = hi - golden * (hi - lo), x2 = lo + golden * (hi - lo);
+  double f1 = evaluate(x1, &T), f2 = evaluate(x2, &T);
+  while (hi - lo > 1e-7) {  // scale resolution; 1e-7 of a 1 m lever is 0.1 um
+    if (f1 < f2) {
+      hi = x2;
+      x2 = x1;
+      f2 = f1;
+      x1 = hi - golden * (hi - lo);
+      f1 = evaluate(x1, &T);
+    } else {
+      lo = x1;
+      x1 = x2;
+      f1 = f2;
+      x2 = lo + golden * (hi - lo);
+      f2 = evaluate(x2, &T);
+    }
+  }
+  ScaledFit fit;
+  fit.camera_xy_scale = 0.5 * (lo + hi);
+  if (evaluate(fit.camera_xy_scale, &fit.T) > best_cost) {  // never worse than the grid's best
+    fit.camera_xy_scale = best_m;
+    evaluate(best_m, &fit.T);
+  }
+  return fit;
 }
 
 SpreadMeasures measure_spread(const std::vector<Vector3>& points) {
@@ -75,6 +133,10 @@ Correction compute_correction(const std::vector<CentroidPair>& pairs, const Isom
     c.T = Isometry3::Identity();
     c.T.translation() = t / static_cast<double>(pairs.size());
   };
+  // The vision centroids through the raw extrinsics and the fitted camera scale (1 unless fitted).
+  const auto through_correction = [&](size_t i) {
+    return c.T * (X_BaseCamera_raw * scale_camera_xy(pairs[i].p_CameraObject, c.camera_xy_scale));
+  };
   if (pairs.size() == 1) {
     c.type = UpdateType::kTranslation;
     average_translation();
@@ -94,6 +156,13 @@ Correction compute_correction(const std::vector<CentroidPair>& pairs, const Isom
     if (c.degenerate) {
       c.type = UpdateType::kAveragedTranslation;
       average_translation();
+    } else if (options.camera_scale_min_pairs > 0 && pairs.size() >= options.camera_scale_min_pairs) {
+      std::vector<Vector3> camera;
+      for (const auto& pair : pairs) camera.push_back(pair.p_CameraObject);
+      const ScaledFit fit = fit_rigid_and_camera_scale(camera, touch, X_BaseCamera_raw, options);
+      c.type = UpdateType::kRigidAndCameraScale;
+      c.T = fit.T;
+      c.camera_xy_scale = fit.camera_xy_scale;
     } else {
       c.type = UpdateType::kRigidTransformation;
       c.T = fit_rigid_transform(vision, touch);
@@ -101,7 +170,7 @@ Correction compute_correction(const std::vector<CentroidPair>& pairs, const Isom
   }
   double sum_sq = 0.0;
   for (size_t i = 0; i < pairs.size(); ++i) {
-    const double r = (c.T * vision[i] - touch[i]).norm();
+    const double r = (through_correction(i) - touch[i]).norm();
     c.residuals.push_back(r);
     sum_sq += r * r;
   }

@@ -469,6 +469,9 @@ class DdsLab : public Lab {
     });
     state.update = calibration_status_->update();
     state.X_BaseCamera_corrected = msgs::to_eigen(calibration_status_->corrected_extrinsics().transform());
+    // 0 from a publisher that does not fill the field: no scale.
+    const double scale = calibration_status_->camera_xy_scale();
+    state.camera_xy_scale = std::isfinite(scale) && scale > 0.0 ? scale : 1.0;
     state.revision = calibration_status_->revision();
     return state;
   }

@@ -35,8 +35,9 @@ std::string format_mm(const Vector3& p) {
 }  // namespace
 
 const char* update_name(int update) {
-  static const char* names[] = {"none", "translation", "averaged translation", "rigid transformation"};
-  return names[std::clamp(update, 0, 3)];
+  static const char* names[] = {"none", "translation", "averaged translation", "rigid transformation",
+                                "rigid + camera scale"};
+  return names[std::clamp(update, 0, 4)];
 }
 
 std::vector<VisionCube> select_cubes(const std::vector<VisionFrame>& frames, const std::optional<TablePlane>& table,
@@ -121,7 +122,7 @@ pb::SeedRun run_scene_calibration_seed(Lab& lab, const pb::SceneCalibrationExper
   }
   run.set_cubes_in_scene(static_cast<uint32_t>(truth.size()));
   run.set_cubes_seen_by_vision(static_cast<uint32_t>(vision.size()));
-  const auto add_row = [&](uint32_t k, const std::string& update, const Isometry3& X) {
+  const auto add_row = [&](uint32_t k, const std::string& update, const CameraToBase& X) {
     const Offsets o = offsets(vision, truth, X);
     const Offsets in_arm = offsets(vision, truth, X, TruthFrame::kArm);
     auto* row = run.add_rows();
@@ -148,7 +149,7 @@ pb::SeedRun run_scene_calibration_seed(Lab& lab, const pb::SceneCalibrationExper
   for (const auto& v : vision) estimates_raw.push_back(X_raw * v.p_camera);
   std::vector<bool> touched(vision.size(), false), search_failed(vision.size(), false);
   std::vector<Vector3> touched_centroids(vision.size(), Vector3::Zero());
-  Isometry3 X_current = X_raw;
+  CameraToBase X_current = X_raw;
   uint32_t verified = 0;
   double touch_error_sum = 0, touch_error_arm_sum = 0;
   int touch_errors = 0;
@@ -232,7 +233,7 @@ pb::SeedRun run_scene_calibration_seed(Lab& lab, const pb::SceneCalibrationExper
     touched[*next] = true;
     touched_centroids[*next] = touched_centroid;
     // The corrected extrinsics as the calibration service published them.
-    X_current = state.X_BaseCamera_corrected;
+    X_current = CameraToBase(state.X_BaseCamera_corrected, state.camera_xy_scale);
     add_row(verified, update_name(state.update), X_current);
   }
   // The arm back out of the way, ready for the next seed; then the truth of that moment.
@@ -240,6 +241,7 @@ pb::SeedRun run_scene_calibration_seed(Lab& lab, const pb::SceneCalibrationExper
   const GroundTruth after = lab.ground_truth(back_home);
   uint32_t disturbed = 0;
   for (const auto& o : after.objects) disturbed += o.disturbed ? 1 : 0;
+  run.set_camera_xy_scale(X_current.xy_scale);
   run.set_objects_disturbed(disturbed);
   run.set_collisions(after.collisions);
   for (size_t i = 0; i < vision.size(); ++i) {

@@ -40,7 +40,7 @@ void match_to_truth(std::vector<VisionCube>& vision, const std::vector<TruthCube
 }
 
 Offsets offsets(const std::vector<VisionCube>& vision, const std::vector<TruthCube>& truth,
-                const Isometry3& X_BaseCamera, TruthFrame frame) {
+                const CameraToBase& X_BaseCamera, TruthFrame frame) {
   Offsets o;
   double sum = 0.0;
   for (const auto& v : vision) {

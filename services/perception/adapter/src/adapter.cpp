@@ -134,6 +134,12 @@ PerceptionAdapter::PerceptionAdapter(Node& node, const pb::PerceptionConfig& con
   corrected_sub_ = node.subscribe<geometry_msgs::msg::TransformStamped>(
       topics.corrected_extrinsics(), qos::kLatched,
       [this](const geometry_msgs::msg::TransformStamped& m) { on_extrinsics(m, true); });
+  if (!topics.calibration_status().empty()) {
+    status_sub_ = node.subscribe<proxfusion_msgs::msg::CalibrationStatus>(
+        topics.calibration_status(), qos::kLatched,
+        [this](const proxfusion_msgs::msg::CalibrationStatus& m) { on_calibration_status(m); });
+    diagnostics_.counter("frames/camera_scaled");
+  }
   // A mailbox of one: the latest frame waits, older ones are dropped (and counted) while we work.
   // Sharing, four: every replica hears every frame (the share is decided in the callback), and the
   // frames are spread by a hash, so a replica's own may come several in a row among the others'.
@@ -184,6 +190,23 @@ void PerceptionAdapter::on_extrinsics(const geometry_msgs::msg::TransformStamped
   e.parent = msg.header().frame_id();
   e.child = msg.child_frame_id();
   e.stamp = msgs::to_stamp(msg.header().stamp());
+}
+
+void PerceptionAdapter::on_calibration_status(const proxfusion_msgs::msg::CalibrationStatus& msg) {
+  const double scale = msg.camera_xy_scale();
+  // 0: a publisher that does not fill the field, so no scale. A scale off by more than 50 % is no
+  // focal-length correction (the calibration searches within 10 % by default): the status is
+  // dropped and counted, and the scale held before stays.
+  if (!msgs::is_valid(msg.corrected_extrinsics().transform()) || !std::isfinite(scale) ||
+      (scale != 0.0 && (scale < 0.5 || scale > 1.5))) {
+    diagnostics_.count("malformed/" + config_.topics().calibration_status());
+    PF_LOG_THROTTLED(Warn, 5.0) << "dropped a calibration status with camera scale " << scale
+                                << " or an unusable corrected transform";
+    return;
+  }
+  camera_scale_.received = true;
+  camera_scale_.X_BaseCamera_corrected = msgs::to_eigen(msg.corrected_extrinsics().transform());
+  camera_scale_.xy_scale = scale == 0.0 ? 1.0 : scale;
 }
 
 bool PerceptionAdapter::is_mine(StampNs stamp) {
@@ -265,6 +288,17 @@ void PerceptionAdapter::process_cloud(std::string problem, StampNs stamp, const 
   }
   const Isometry3 X_OutCamera = used ? used->X_ParentCamera : Isometry3::Identity();
   const std::string out_frame = used ? used->parent : cloud_frame;
+  // The camera scale, with the corrected extrinsics it was fitted with only (the status and the
+  // transform arrive on two topics, so for a moment after a change they may disagree).
+  if (problem.empty() && used == &corrected_ && camera_scale_.received && camera_scale_.xy_scale != 1.0 &&
+      camera_scale_.X_BaseCamera_corrected.isApprox(corrected_.X_ParentCamera, 1e-9)) {
+    const auto m = static_cast<float>(camera_scale_.xy_scale);
+    for (CloudPoint& p : cloud_.points) {  // NaN stays NaN
+      p.x *= m;
+      p.y *= m;
+    }
+    diagnostics_.count("frames/camera_scaled");
+  }
 
   FrameResult frame;
   if (problem.empty()) {

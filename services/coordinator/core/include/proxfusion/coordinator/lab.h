@@ -77,11 +77,14 @@ using TablePlane = Eigen::Vector4d;
 
 /// The calibration service's state after a change, as it published it.
 struct CalibrationState {
-  int update = 0;  ///< 0 none, 1 translation, 2 averaged translation, 3 rigid transformation
+  /// 0 none, 1 translation, 2 averaged translation, 3 rigid transformation, 4 rigid transformation
+  /// and camera scale
+  int update = 0;
   uint32_t pair_count = 0;
   bool degenerate = false;
   std::string message;
   Isometry3 X_BaseCamera_corrected = Isometry3::Identity();
+  double camera_xy_scale = 1.0;  ///< applied before X_BaseCamera_corrected (see CameraToBase)
   uint32_t revision = 0;
 };
 

@@ -12,6 +12,20 @@
 
 namespace proxfusion::coordinator {
 
+/// Where a camera-frame point (camera optical frame, through the published intrinsics) lands in
+/// the base frame under a calibration: X * diag(xy_scale, xy_scale, 1) * p. An isometry alone is
+/// the paper's correction (scale 1).
+struct CameraToBase {
+  Isometry3 X = Isometry3::Identity();
+  double xy_scale = 1.0;
+  CameraToBase() = default;
+  CameraToBase(const Isometry3& X_BaseCamera, double camera_xy_scale = 1.0)  // NOLINT: an isometry is one
+      : X(X_BaseCamera), xy_scale(camera_xy_scale) {}
+  Vector3 operator*(const Vector3& p_Camera) const {
+    return X * Vector3(xy_scale * p_Camera.x(), xy_scale * p_Camera.y(), p_Camera.z());
+  }
+};
+
 struct TruthCube {
   std::string id;
   Vector3 centroid = Vector3::Zero();      ///< base frame
@@ -38,14 +52,14 @@ void match_to_truth(std::vector<VisionCube>& vision, const std::vector<TruthCube
 /// only by the arm's kinematic error, which no camera calibration can remove.
 enum class TruthFrame { kWorld, kArm };
 
-/// Mean and largest distance (m) from X_BaseCamera * p_camera to the matched true centroids.
+/// Mean and largest distance (m) from X_BaseCamera * p_camera (with its camera scale) to the matched true centroids.
 struct Offsets {
   double mean = 0.0;
   double max = 0.0;
   size_t count = 0;
 };
 Offsets offsets(const std::vector<VisionCube>& vision, const std::vector<TruthCube>& truth,
-                const Isometry3& X_BaseCamera, TruthFrame frame = TruthFrame::kWorld);
+                const CameraToBase& X_BaseCamera, TruthFrame frame = TruthFrame::kWorld);
 
 /// Rows over seeds: for each k, mean and sd of the seeds' mean offsets (cm). The paper's figures
 /// are attached for comparison.

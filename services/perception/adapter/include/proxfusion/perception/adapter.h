@@ -9,6 +9,11 @@
 // (AR tag) otherwise, none (results in the camera frame) when neither has; the choice is in every
 // DetectedObjectArray (extrinsics_source, extrinsics_stamp, header.frame_id). Extrinsics whose
 // child frame is not the cloud's frame are not used (counted as extrinsics/frame_mismatch).
+// With the corrected extrinsics comes the calibration's camera scale (CalibrationStatus
+// camera_xy_scale, a focal-length correction): the cloud's x and y are multiplied by it before
+// the pipeline, but only while the status's corrected extrinsics are the ones in use (counted as
+// frames/camera_scaled), so a scale is never applied with extrinsics it was not fitted with.
+// Everything perception publishes in the camera frame (centroid_camera) is then the scaled one.
 //
 // Bad input never throws: a malformed cloud (sizes that disagree, a header claiming more than
 // msgs::kMaxPayloadBytes, missing or non-FLOAT32 x/y/z, empty, (nearly) no finite point) and a
@@ -58,6 +63,7 @@ class PerceptionAdapter {
   void on_cloud(const sensor_msgs::msg::PointCloud2& msg);
   void on_frame(const proxfusion_msgs::msg::PlainRgbdFrame& msg);
   void on_extrinsics(const geometry_msgs::msg::TransformStamped& msg, bool corrected);
+  void on_calibration_status(const proxfusion_msgs::msg::CalibrationStatus& msg);
   /// Another replica's (or this one's own) published objects, when sharing.
   void on_shared_objects(const proxfusion_msgs::msg::DetectedObjectArray& msg);
 
@@ -81,12 +87,18 @@ class PerceptionAdapter {
   pb::PerceptionConfig config_;
   Pipeline pipeline_;
   Extrinsics raw_, corrected_;
+  struct CameraScale {
+    bool received = false;
+    Isometry3 X_BaseCamera_corrected = Isometry3::Identity();  ///< the extrinsics it was fitted with
+    double xy_scale = 1.0;
+  };
+  CameraScale camera_scale_;
   Cloud cloud_;  // reused between frames
   ShareProvider share_;
   Publisher<proxfusion_msgs::msg::DetectedObjectArray> objects_pub_;
   Publisher<proxfusion_msgs::msg::TablePlane> table_pub_;
   Publisher<sensor_msgs::msg::PointCloud2> clusters_pub_;
-  Subscription input_sub_, raw_sub_, corrected_sub_, shared_sub_;
+  Subscription input_sub_, raw_sub_, corrected_sub_, status_sub_, shared_sub_;
 };
 
 }  // namespace proxfusion::perception
