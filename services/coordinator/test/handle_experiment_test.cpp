@@ -129,7 +129,7 @@ class MugLab : public Lab {
     points.push_back(X_true_.inverse() * Vector3(0.2, 0.3, 0.0));  // the table far away: cropped
     return points;
   }
-  std::pair<Isometry3, Isometry3> latest_extrinsics() override { return {X_raw(), X_true_}; }
+  std::pair<Isometry3, CameraToBase> latest_extrinsics() override { return {X_raw(), X_true_}; }
   void progress(const Progress&) override {}
 
   BehaviourReply fingers(const BehaviourCall& call) const {

@@ -159,7 +159,7 @@ class BasketLab : public Lab {
   }
   FingerBaseResult measure_finger_base(uint32_t, double) override { return {true, "measured"}; }
   std::vector<Vector3> camera_points(StampNs) override { return {}; }
-  std::pair<Isometry3, Isometry3> latest_extrinsics() override { return {X_raw(), X_true_}; }
+  std::pair<Isometry3, CameraToBase> latest_extrinsics() override { return {X_raw(), X_true_}; }
   void progress(const Progress& p) override { phases.push_back(p.phase); }
   std::vector<std::string> phases;
 

@@ -108,7 +108,9 @@ class FakeLab : public Lab {
     return {base_answers_ok, base_answers_ok ? "measured" : "refused: sensor 3 saturated"};
   }
   std::vector<Vector3> camera_points(StampNs) override { return {}; }
-  std::pair<Isometry3, Isometry3> latest_extrinsics() override { return {X_raw(), state().X_BaseCamera_corrected}; }
+  std::pair<Isometry3, CameraToBase> latest_extrinsics() override {
+    return {X_raw(), CameraToBase(state().X_BaseCamera_corrected, state().camera_xy_scale)};
+  }
   void progress(const Progress& p) override { phases.push_back(p.phase); }
 
  private:

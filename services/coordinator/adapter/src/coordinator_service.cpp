@@ -380,10 +380,19 @@ class DdsLab : public Lab {
     return points;
   }
 
-  std::pair<Isometry3, Isometry3> latest_extrinsics() override {
+  std::pair<Isometry3, CameraToBase> latest_extrinsics() override {
     std::unique_lock<std::mutex> lock(board_.mutex());
     wait(lock, 20.0, "the raw and the corrected extrinsics", [&] { return raw_ && corrected_; });
-    return {msgs::to_eigen(raw_->transform()), msgs::to_eigen(corrected_->transform())};
+    const Isometry3 X_corrected = msgs::to_eigen(corrected_->transform());
+    // The status's camera scale, when it came with these corrected extrinsics (as perception
+    // applies it); 0 from a publisher that does not fill the field, or another revision: none.
+    double scale = 1.0;
+    if (calibration_status_ &&
+        msgs::to_eigen(calibration_status_->corrected_extrinsics().transform()).isApprox(X_corrected, 1e-9)) {
+      const double m = calibration_status_->camera_xy_scale();
+      if (std::isfinite(m) && m > 0.0) scale = m;
+    }
+    return {msgs::to_eigen(raw_->transform()), CameraToBase(X_corrected, scale)};
   }
 
   void progress(const Progress& p) override {

@@ -275,7 +275,8 @@ pb::MergedCloudFigures run_merged_cloud(Lab& lab, const pb::HandleSearchExperime
     cup.body_radius = e.cup_body_radius();
     cup.height = e.cup_height();
     // The camera's points of the cup: near the axis vision sees, above the table (through the
-    // corrected extrinsics, the system's best; the same points are measured through both).
+    // corrected extrinsics and their camera scale, the system's best; the same points are
+    // measured through both).
     const Vector3 axis(vision.centroid.x(), vision.centroid.y(), 0.0);
     const double table_z = table ? -(*table)[3] / std::max(1e-9, (*table)[2]) : 0.0;
     std::vector<Vector3> cup_points_camera;

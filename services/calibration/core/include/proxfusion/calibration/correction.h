@@ -40,8 +40,8 @@ struct CorrectionOptions {
   /// The scale's prior: m ~ N(1, sigma). A Kinect-class camera's published focal length is
   /// within about 2 % of its calibrated one (see the README's reality gap).
   double camera_scale_sigma = 0.02;
-  /// m; how far apart a pair's two centroids are expected to be after the right correction
-  /// (vision and touch noise together). It weighs the pairs against the prior.
+  /// m; the standard deviation, per axis, of a pair's vision-to-touch difference after the right
+  /// correction (vision and touch noise together). It weighs the pairs against the prior.
   double pair_sigma = 0.002;
   /// The scale is searched within 1 +- this.
   double max_camera_scale_change = 0.1;

@@ -16,6 +16,7 @@
 
 #include "proxfusion/common/geometry.h"
 #include "proxfusion/common/time.h"
+#include "proxfusion/coordinator/camera_to_base.h"
 
 namespace proxfusion::coordinator {
 
@@ -173,8 +174,9 @@ class Lab {
   virtual FingerBaseResult measure_finger_base(uint32_t samples, double timeout_s) = 0;
   /// The camera's points (optical frame, m; finite only) of one frame taken at or after `not_before`.
   virtual std::vector<Vector3> camera_points(StampNs not_before) = 0;
-  /// The latest extrinsics: the raw (AR-tag) and the corrected ones the calibration published.
-  virtual std::pair<Isometry3, Isometry3> latest_extrinsics() = 0;
+  /// The latest extrinsics: the raw (AR-tag) and the corrected ones the calibration published,
+  /// with the camera scale that goes with them (1 when none was fitted).
+  virtual std::pair<Isometry3, CameraToBase> latest_extrinsics() = 0;
   virtual void progress(const Progress& progress) = 0;
 };
 
