@@ -45,6 +45,16 @@ if [ ! -f "$SANITIZE_DIR/CMakeCache.txt" ]; then
     { cat "$SANITIZE_DIR.configure.log"; exit 1; }
 fi
 cmake --build "$SANITIZE_DIR" --parallel "$(nproc)"
+# The shipped perception and exploration configs read the model library from the release tree
+# (build/share/proxfusion, deploy/config/perception.textproto). A checkout with only this build
+# gets this build's copy there (the same file: the recipe and the meshes make it); without it
+# perception does not start and every integration test fails its seeds (2026-12-22).
+models="share/proxfusion/perception_models.pb"
+if [ ! -f "build/$models" ] && [ -f "$SANITIZE_DIR/$models" ]; then
+  mkdir -p "build/share/proxfusion"
+  cp "$SANITIZE_DIR/$models" "build/$models"
+  echo "sanitize: copied the model library to build/$models, where the shipped configs read it"
+fi
 [ "$build_only" = 1 ] && exit 0
 
 # detect_leaks: LeakSanitizer at each process's exit. abort_on_error: a core-like exit the
