@@ -92,6 +92,13 @@ BehaviourReply::Status to_reply_status(uint8_t status) {
   }
 }
 
+// The camera scale a calibration status carries; 1 for 0 (a publisher that does not fill the
+// field) and for anything not finite and positive.
+double camera_scale_of(const ids::CalibrationStatus& status) {
+  const double m = status.camera_xy_scale();
+  return std::isfinite(m) && m > 0.0 ? m : 1.0;
+}
+
 }  // namespace
 
 // The Lab over DDS. Subscriptions (executor thread) keep the latest state on the board; the
@@ -385,13 +392,11 @@ class DdsLab : public Lab {
     wait(lock, 20.0, "the raw and the corrected extrinsics", [&] { return raw_ && corrected_; });
     const Isometry3 X_corrected = msgs::to_eigen(corrected_->transform());
     // The status's camera scale, when it came with these corrected extrinsics (as perception
-    // applies it); 0 from a publisher that does not fill the field, or another revision: none.
-    double scale = 1.0;
-    if (calibration_status_ &&
-        msgs::to_eigen(calibration_status_->corrected_extrinsics().transform()).isApprox(X_corrected, 1e-9)) {
-      const double m = calibration_status_->camera_xy_scale();
-      if (std::isfinite(m) && m > 0.0) scale = m;
-    }
+    // applies it); a status of another revision: none.
+    const bool same_revision =
+        calibration_status_ &&
+        msgs::to_eigen(calibration_status_->corrected_extrinsics().transform()).isApprox(X_corrected, 1e-9);
+    const double scale = same_revision ? camera_scale_of(*calibration_status_) : 1.0;
     return {msgs::to_eigen(raw_->transform()), CameraToBase(X_corrected, scale)};
   }
 
@@ -478,9 +483,7 @@ class DdsLab : public Lab {
     });
     state.update = calibration_status_->update();
     state.X_BaseCamera_corrected = msgs::to_eigen(calibration_status_->corrected_extrinsics().transform());
-    // 0 from a publisher that does not fill the field: no scale.
-    const double scale = calibration_status_->camera_xy_scale();
-    state.camera_xy_scale = std::isfinite(scale) && scale > 0.0 ? scale : 1.0;
+    state.camera_xy_scale = camera_scale_of(*calibration_status_);
     state.revision = calibration_status_->revision();
     return state;
   }
