@@ -410,30 +410,121 @@ class SamplePool {
   std::vector<void*> free_;
 };
 
+// A collection Fast DDS fills with loans only (take() with an empty one lends its own samples):
+// it holds pointers to samples of any type, so it cannot own (allocate) any. Fast DDS's own
+// collections derive the same way; LoanableCollection's destructor is public and not virtual, so
+// never delete one through a base pointer (nothing here does).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wnon-virtual-dtor"
+class LentSamples final : public dds::LoanableCollection {
+ protected:
+  // Only called for a collection that owns its buffer and must grow; a LentSamples is always empty
+  // when taken into, so take() lends and never calls this.
+  void resize(size_type) override {}
+};
+#pragma GCC diagnostic pop
+
+// A reader's lent samples and the reader itself. Fast DDS will not delete a reader while loans are
+// out, and a lent sample may still wait in a mailbox, or in a service's hands, after the
+// subscription is gone; so the reader is deleted by whichever comes last, its owner's close() or
+// the last loan given back. Shared by the reader's owner and every lent sample.
+class LoanKeeper {
+ public:
+  explicit LoanKeeper(std::shared_ptr<DdsNode::Impl> node) : node_(std::move(node)) {}
+  void attach(dds::DataReader* reader) { reader_ = reader; }
+  dds::DataReader* reader() const { return reader_; }
+
+  struct Loan {
+    LentSamples data;
+    dds::SampleInfoSeq infos;
+    bool given_back = false;  // under the keeper's mutex
+  };
+  void lent() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++outstanding_;
+  }
+  void give_back(Loan& loan) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    reader_->return_loan(loan.data, loan.infos);
+    loan.given_back = true;
+    --outstanding_;
+    if (closed_ && outstanding_ == 0) delete_reader();
+  }
+  void close() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    closed_ = true;
+    if (outstanding_ == 0) delete_reader();
+  }
+  bool intact(const Loan& loan) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    // After its loan, a sample may be anyone's: asking then is a caller's bug, answered "torn".
+    if (loan.given_back || !reader_) return false;
+    return reader_->is_sample_valid(loan.data.buffer()[0], &loan.infos[0]);
+  }
+
+ private:
+  void delete_reader() {
+    if (!reader_) return;
+    std::lock_guard<std::mutex> lock(node_->mutex);
+    node_->subscriber->delete_datareader(reader_);
+    reader_ = nullptr;
+  }
+  std::shared_ptr<DdsNode::Impl> node_;  // the participant outlives its last reader
+  dds::DataReader* reader_ = nullptr;
+  std::mutex mutex_;
+  size_t outstanding_ = 0;
+  bool closed_ = false;
+};
+
+// The check of a lent sample: Fast DDS compares the sample's sequence number in the writer's pool
+// with the one it was taken with (data-sharing), so it tells whether the writer has reused it.
+class LoanCheck : public SampleCheck {
+ public:
+  LoanCheck(std::shared_ptr<LoanKeeper> keeper, std::shared_ptr<LoanKeeper::Loan> loan)
+      : keeper_(std::move(keeper)), loan_(std::move(loan)) {}
+  bool intact() const override { return keeper_->intact(*loan_); }
+
+ private:
+  std::shared_ptr<LoanKeeper> keeper_;
+  std::shared_ptr<LoanKeeper::Loan> loan_;
+};
+
 class DdsReader : public detail::ReaderImpl, public dds::DataReaderListener {
  public:
-  DdsReader(std::shared_ptr<DdsNode::Impl> node, dds::TypeSupport type, detail::ErasedHandler handler,
-            std::string topic, Diagnostics& diagnostics)
-      : node_(std::move(node)),
+  DdsReader(std::shared_ptr<DdsNode::Impl> node, dds::TypeSupport type, detail::ReaderOptions options,
+            detail::ErasedHandler handler, std::string topic, Diagnostics& diagnostics)
+      : keeper_(std::make_shared<LoanKeeper>(node)),
         pool_(std::make_shared<SamplePool>(type)),
         type_(std::move(type)),
+        // Lent samples of a type that is not plain would be decoded into the reader's own
+        // samples anyway: those are copied as usual.
+        in_place_(options.in_place && type_->is_plain()),
         handler_(std::move(handler)),
         topic_(std::move(topic)),
         malformed_(diagnostics.counter("malformed/" + topic_)) {}
   ~DdsReader() override {
-    if (!reader_) return;
-    reader_->set_listener(nullptr);
-    std::lock_guard<std::mutex> lock(node_->mutex);
-    node_->subscriber->delete_datareader(reader_);
+    if (!keeper_->reader()) return;
+    keeper_->reader()->set_listener(nullptr);
+    keeper_->close();  // now, or when the last lent sample comes back
   }
-  void attach(dds::DataReader* reader) { reader_ = reader; }
+  void attach(dds::DataReader* reader) { keeper_->attach(reader); }
   size_t matched() const override {
     dds::SubscriptionMatchedStatus status;
-    reader_->get_subscription_matched_status(status);
+    keeper_->reader()->get_subscription_matched_status(status);
     return static_cast<size_t>(std::max(0, status.current_count));
   }
 
   void on_data_available(dds::DataReader* reader) override {
+    if (in_place_) {
+      take_lent(reader);
+    } else {
+      take_copies(reader);
+    }
+  }
+
+ private:
+  // Each sample copied (decoded) out of the reader's history into a pooled sample.
+  void take_copies(dds::DataReader* reader) {
     dds::SampleInfo info;
     std::shared_ptr<SamplePool> pool = pool_;
     void* data = pool->acquire();
@@ -443,25 +534,54 @@ class DdsReader : public detail::ReaderImpl, public dds::DataReaderListener {
       if (!info.valid_data) continue;  // instance state changes carry no sample
       if (t_sample_did_not_decode) {
         // Out of the history now; `data` holds a part of it at most (the next decode overwrites it).
-        malformed_.increment();
-        PF_LOG_THROTTLED(Warn, 5.0) << "dropped a sample on " << topic_ << " that does not decode as "
-                                    << type_->getName();
+        count_malformed();
         continue;
       }
-      handler_(std::shared_ptr<const void>(data, [pool](const void* p) { pool->release(const_cast<void*>(p)); }));
+      handler_(
+          {std::shared_ptr<const void>(data, [pool](const void* p) { pool->release(const_cast<void*>(p)); }), nullptr});
       data = pool->acquire();
     }
     pool->release(data);
   }
 
- private:
-  std::shared_ptr<DdsNode::Impl> node_;
+  // Each sample lent: from a writer on this host with data-sharing, the writer's own sample in
+  // its pool (no copy at all); otherwise (a writer elsewhere, or one that does not share) the
+  // reader's sample that Fast DDS decoded it into. The loan goes back when the handler's last
+  // reference to the sample goes.
+  void take_lent(dds::DataReader* reader) {
+    for (;;) {
+      auto loan = std::make_shared<LoanKeeper::Loan>();
+      t_sample_did_not_decode = false;
+      if (reader->take(loan->data, loan->infos, 1) != ReturnCode_t::RETCODE_OK) break;
+      if (loan->infos.length() == 0) {
+        reader->return_loan(loan->data, loan->infos);
+        break;
+      }
+      if (!loan->infos[0].valid_data || t_sample_did_not_decode) {
+        if (t_sample_did_not_decode) count_malformed();
+        reader->return_loan(loan->data, loan->infos);
+        continue;
+      }
+      keeper_->lent();
+      std::shared_ptr<LoanKeeper> keeper = keeper_;
+      std::shared_ptr<const void> sample(loan->data.buffer()[0],
+                                         [keeper, loan](const void*) { keeper->give_back(*loan); });
+      handler_({sample, std::make_shared<LoanCheck>(keeper_, loan)});
+    }
+  }
+
+  void count_malformed() {
+    malformed_.increment();
+    PF_LOG_THROTTLED(Warn, 5.0) << "dropped a sample on " << topic_ << " that does not decode as " << type_->getName();
+  }
+
+  std::shared_ptr<LoanKeeper> keeper_;
   std::shared_ptr<SamplePool> pool_;
   dds::TypeSupport type_;
+  bool in_place_;
   detail::ErasedHandler handler_;
   std::string topic_;
   Counter& malformed_;
-  dds::DataReader* reader_ = nullptr;
 };
 
 }  // namespace
@@ -532,12 +652,14 @@ std::shared_ptr<detail::WriterImpl> DdsNode::create_writer(const std::string& to
 
 std::shared_ptr<detail::ReaderImpl> DdsNode::create_reader(const std::string& topic, const idl::TypeInfo& type,
                                                            const std::string& qos_profile,
+                                                           detail::ReaderOptions options,
                                                            detail::ErasedHandler on_sample) {
   std::shared_ptr<DdsReader> reader;
   {
     std::lock_guard<std::mutex> lock(impl_->mutex);
     dds::Topic* dds_topic = impl_->topic_for(topic, type);
-    reader = std::make_shared<DdsReader>(impl_, impl_->register_type(type), std::move(on_sample), topic, diagnostics());
+    reader = std::make_shared<DdsReader>(impl_, impl_->register_type(type), options, std::move(on_sample), topic,
+                                         diagnostics());
     dds::DataReader* dds_reader = impl_->subscriber->create_datareader_with_profile(
         dds_topic, qos_profile, reader.get(), dds::StatusMask::data_available());
     if (!dds_reader)

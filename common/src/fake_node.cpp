@@ -10,11 +10,22 @@ struct FakeBus::Reader : detail::ReaderImpl {
   FakeBus* bus = nullptr;
   std::string topic;
   detail::ErasedHandler handler;
+  std::shared_ptr<const SampleCheck> check;  // null unless the reader reads in place
   size_t matched() const override;
 };
 
 namespace {
 bool is_latched(const std::string& profile) { return profile == qos::kLatched || profile == qos::kLatchedLarge; }
+
+// The check of a sample "in place" on the fake bus: what the test set, when it is asked.
+class SettableCheck : public SampleCheck {
+ public:
+  explicit SettableCheck(std::shared_ptr<std::atomic<bool>> intact) : intact_(std::move(intact)) {}
+  bool intact() const override { return intact_->load(); }
+
+ private:
+  std::shared_ptr<std::atomic<bool>> intact_;
+};
 }  // namespace
 
 class FakeWriter : public detail::WriterImpl {
@@ -66,11 +77,13 @@ std::shared_ptr<detail::WriterImpl> FakeBus::add_writer(const std::string& topic
 }
 
 std::shared_ptr<detail::ReaderImpl> FakeBus::add_reader(const std::string& topic, const idl::TypeInfo& type,
-                                                        const std::string& qos_profile, detail::ErasedHandler handler) {
+                                                        const std::string& qos_profile, detail::ReaderOptions options,
+                                                        detail::ErasedHandler handler) {
   auto reader = std::make_shared<Reader>();
   reader->bus = this;
   reader->topic = topic;
   reader->handler = std::move(handler);
+  if (options.in_place) reader->check = std::make_shared<SettableCheck>(in_place_intact_);
   std::shared_ptr<const void> latched;
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -78,7 +91,7 @@ std::shared_ptr<detail::ReaderImpl> FakeBus::add_reader(const std::string& topic
     state.readers.push_back(reader);
     if (is_latched(qos_profile)) latched = state.latched;
   }
-  if (latched) reader->handler(latched);
+  if (latched) reader->handler({latched, reader->check});
   return reader;
 }
 
@@ -98,7 +111,7 @@ void FakeBus::deliver(const std::string& topic, std::shared_ptr<const void> samp
       }
     }
   }
-  for (const auto& reader : readers) reader->handler(sample);
+  for (const auto& reader : readers) reader->handler({sample, reader->check});
 }
 
 size_t FakeBus::published_count(const std::string& topic) const {

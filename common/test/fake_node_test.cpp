@@ -132,5 +132,43 @@ TEST(FakeNode, ALoanedSampleIsAHeapSampleThatPublishesOnceOrNotAtAll) {
   EXPECT_FALSE(Publisher<builtin_interfaces::msg::Time>().loan());  // an empty publisher lends nothing
 }
 
+TEST(FakeNode, InPlaceSamplesComeWithACheckThatATestCanTurn) {
+  TwoNodes t;
+  std::vector<std::pair<int32_t, bool>> received;
+  auto sub = t.b.subscribe_in_place<builtin_interfaces::msg::Time>(
+      "rt/t", qos::kSensor, [&](const builtin_interfaces::msg::Time& time, const SampleCheck& check) {
+        received.emplace_back(time.sec(), check.intact());
+      });
+  auto pub = t.a.advertise<builtin_interfaces::msg::Time>("rt/t", qos::kSensor);
+  builtin_interfaces::msg::Time time;
+  time.sec(1);
+  pub.publish(time);
+  ASSERT_TRUE(t.executor.spin_until([&] { return received.size() == 1; }, 1s));
+  t.bus.set_in_place_samples_intact(false);
+  time.sec(2);
+  pub.publish(time);
+  ASSERT_TRUE(t.executor.spin_until([&] { return received.size() == 2; }, 1s));
+  EXPECT_EQ(received, (std::vector<std::pair<int32_t, bool>>{{1, true}, {2, false}}));
+}
+
+TEST(FakeNode, OnTheMiddlewareThreadTheCallbackRunsAtPublishWithoutTheExecutor) {
+  TwoNodes t;
+  std::vector<int32_t> received;
+  SubscribeOptions options;
+  options.on_middleware_thread = true;
+  options.queue_depth = 1;  // no mailbox: nothing is dropped however many come
+  auto sub = t.b.subscribe<builtin_interfaces::msg::Time>(
+      "rt/t", qos::kSensor, [&](const builtin_interfaces::msg::Time& time) { received.push_back(time.sec()); },
+      options);
+  auto pub = t.a.advertise<builtin_interfaces::msg::Time>("rt/t", qos::kSensor);
+  builtin_interfaces::msg::Time time;
+  for (int i = 1; i <= 3; ++i) {
+    time.sec(i);
+    pub.publish(time);
+  }
+  EXPECT_EQ(received, (std::vector<int32_t>{1, 2, 3}));  // the executor never spun
+  EXPECT_EQ(t.diagnostics_b.value("dropped/rt/t"), 0u);
+}
+
 }  // namespace
 }  // namespace proxfusion

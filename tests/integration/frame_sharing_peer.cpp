@@ -1,11 +1,14 @@
 // frame_sharing_peer: one end of the plain-frame path, for frame_sharing_restart_test.
 //   frame_sharing_peer --role write --name w1 --status FILE --domain N --profile P [--rate 30]
-//   frame_sharing_peer --role read  --status FILE --domain N --profile P
+//   frame_sharing_peer --role read  --status FILE --domain N --profile P [--hold-ms 0]
 // The writer publishes 640x480 PlainRgbdFrames on rt/test/frame (qos frames) at --rate, each
 // filled in a sample lent by the writer, frame_id = its name, sequence numbers from 1. The
-// reader checks each frame it gets (sequence and name in the frame, the depth pattern that
-// follows from the sequence). Both rewrite their status file (key value lines) every 100 ms
-// until SIGTERM or SIGKILL.
+// reader reads each frame in place (subscribe_in_place: in the writer's pool, with data-sharing)
+// and checks it (sequence and name in the frame, the depth pattern that follows from the
+// sequence); then it holds the frame --hold-ms, as a slow service would, and asks the sample's
+// check whether the writer has reused it meanwhile ("torn"; otherwise a bad pattern is
+// "corrupt"). Both rewrite their status file (key value lines) every 100 ms until SIGTERM or
+// SIGKILL.
 #include <unistd.h>
 
 #include <algorithm>
@@ -109,20 +112,28 @@ int main(int argc, char** argv) {
     return 0;
   }
 
-  std::map<std::string, double> s{{"received", 0}, {"corrupt", 0}};
+  const auto hold = std::chrono::milliseconds(std::stoi(arg("--hold-ms", "0")));
+  std::map<std::string, double> s{{"received", 0}, {"corrupt", 0}, {"torn", 0}};
   std::map<std::string, double> from;  // frames per writer name
-  auto sub = node.subscribe<proxfusion_msgs::msg::PlainRgbdFrame>(
+  auto sub = node.subscribe_in_place<proxfusion_msgs::msg::PlainRgbdFrame>(
       topic, pf::qos::kFrames,
-      [&](const proxfusion_msgs::msg::PlainRgbdFrame& frame) {
+      [&](const proxfusion_msgs::msg::PlainRgbdFrame& frame, const pf::SampleCheck& check) {
         const std::string problem = pf::msgs::validate_plain_frame(frame);
         bool good = problem.empty();
         for (size_t i = 0; good && i < frame.depth().size(); i += 997) {
           good = frame.depth()[i] == depth_at(frame.sequence_number(), i);
         }
+        const std::string writer = pf::msgs::text_of(frame.frame_id());
+        const uint32_t sequence = frame.sequence_number();
+        if (hold.count() > 0) std::this_thread::sleep_for(hold);
+        if (!check.intact()) {
+          s["torn"] += 1;
+          return;
+        }
         s[good ? "received" : "corrupt"] += 1;
         if (good) {
-          from["from_" + pf::msgs::text_of(frame.frame_id())] += 1;
-          s["last_sequence"] = frame.sequence_number();
+          from["from_" + writer] += 1;
+          s["last_sequence"] = sequence;
         }
       },
       pf::SubscribeOptions{4});

@@ -1,9 +1,10 @@
 // The plain-frame path (PlainRgbdFrame on qos `frames`: data-sharing between processes on one
-// host, writer loans) survives kill -9 of either end: a reader killed hard must not wedge the
-// writer (data-sharing does not reuse a sample a reader has not taken), its successor must get
-// frames, and a reader must get the frames of a writer that was killed and started again. Run
-// with the profiles that carry it here: `loopback` (UDP only: data-sharing does not need the
-// transports) and `local` (shared memory only).
+// host, writer loans, the reader reading in place in the writer's pool) survives kill -9 of
+// either end: a reader killed hard (holding loans) must not wedge the writer (the writer does not
+// wait for readers), its successor must get frames, and a reader must get the frames of a writer
+// that was killed and started again. A reader that holds a frame longer than the writer's pool
+// lasts is told so by the frame's check. Run with the profiles that carry it here: `loopback`
+// (UDP only: data-sharing does not need the transports) and `local` (shared memory only).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -14,6 +15,7 @@
 #include <map>
 #include <sstream>
 #include <thread>
+#include <vector>
 
 #include "proxfusion/launch/process.h"
 
@@ -60,14 +62,15 @@ class FrameSharingRestart : public ::testing::TestWithParam<std::string> {
     std::filesystem::create_directories(dir_);
     domain_ = std::to_string(150 + (getpid() + (GetParam() == "local" ? 1 : 0)) % 80);
   }
-  std::unique_ptr<launch::Process> start(const std::string& role, const std::string& name) {
+  std::unique_ptr<launch::Process> start(const std::string& role, const std::string& name,
+                                         std::vector<std::string> extra = {}) {
+    std::vector<std::string> args{
+        "--role",    role,         "--name",     name,
+        "--status",  status(name), "--domain",   domain_,
+        "--profile", GetParam(),   "--profiles", std::string(PROXFUSION_SOURCE_DIR) + "/deploy/dds/profiles.xml"};
+    args.insert(args.end(), extra.begin(), extra.end());
     launch::ProcessSpec spec{
-        name,
-        std::string(PROXFUSION_BIN_DIR) + "/frame_sharing_peer",
-        {"--role", role, "--name", name, "--status", status(name), "--domain", domain_, "--profile", GetParam(),
-         "--profiles", std::string(PROXFUSION_SOURCE_DIR) + "/deploy/dds/profiles.xml"},
-        {},
-        (dir_ / (name + ".log")).string(),
+        name, std::string(PROXFUSION_BIN_DIR) + "/frame_sharing_peer", args, {}, (dir_ / (name + ".log")).string(),
         false};
     return launch::Process::spawn(spec);
   }
@@ -109,6 +112,7 @@ TEST_P(FrameSharingRestart, EitherEndKilledHardAndRestartedCarriesFramesAgain) {
   ASSERT_GE(writer_back_s, 0) << "the reader got no frames from a writer started after one was killed";
   const auto r2_status = read_status(status("r2"));
   EXPECT_EQ(r2_status.at("corrupt"), 0);
+  EXPECT_EQ(r2_status.at("torn"), 0) << "a reader that keeps up read a frame the writer had reused";
   auto w2_status = read_status(status("w2"));
   std::cout << "[" << GetParam() << "] reader restarted: 15 frames after " << reader_back_s
             << " s; writer restarted: 15 frames from it after " << writer_back_s
@@ -119,6 +123,24 @@ TEST_P(FrameSharingRestart, EitherEndKilledHardAndRestartedCarriesFramesAgain) {
   w2->terminate(2s);
   r2->terminate(2s);
   std::filesystem::remove_all(dir_);
+}
+
+// The reader reads the writer's own memory: holding each frame 400 ms while the writer goes on at
+// 60 Hz (its pool holds 8 frames: 133 ms), the frames come out torn, and the check says so; none
+// that it calls intact is corrupt. A copy would never be torn, so this also shows the frames are
+// read in place.
+TEST_P(FrameSharingRestart, AReaderHoldingAFrameLongerThanThePoolLastsIsToldItWasOverwritten) {
+  auto w = start("write", "w", {"--rate", "60"});
+  auto r = start("read", "r", {"--hold-ms", "400"});
+  const double seconds = wait_for(
+      status("r"), [](const auto& s) { return s.count("torn") && s.at("torn") >= 3; }, 30s);
+  ASSERT_GE(seconds, 0) << "no held frame was reported overwritten";
+  const auto r_status = read_status(status("r"));
+  EXPECT_EQ(r_status.at("corrupt"), 0);
+  std::cout << "[" << GetParam() << "] held 400 ms at 60 Hz: " << r_status.at("torn") << " torn, "
+            << r_status.at("received") << " intact, " << r_status.at("corrupt") << " corrupt\n";
+  r->terminate(2s);
+  w->terminate(2s);
 }
 
 INSTANTIATE_TEST_SUITE_P(Profiles, FrameSharingRestart, ::testing::Values("loopback", "local"),

@@ -5,10 +5,17 @@
 //             unbounded ROS type: serialised, carried by the participant's transports, decoded;
 //   new path: the plain PlainRgbdFrame (depth 16UC1 + rgb8 + intrinsics, 1.5 MB) on the `frames`
 //             QoS: the sender fills a sample lent by the writer (with data-sharing: in shared
-//             memory) and publishes it without a copy; the receiver's take copies it out once.
+//             memory) and publishes it without a copy. The receiver reads it three ways, each on
+//             its own topic, one after the other:
+//               frame          subscribe(): copied out of the writer's pool, then handed to the
+//                              executor (what services did before subscribe_in_place);
+//               in_place       subscribe_in_place(): read where the writer put it, handed to the
+//                              executor (what perception and artag_extrinsics do);
+//               in_place_mw    subscribe_in_place() on the middleware's thread: the transport
+//                              alone, without the service's own hand-over.
 //
 //   dds_pointcloud_bench [--profile loopback] [--profiles FILE] [--samples 200] [--json FILE]
-//                        [--paths cloud,frame]
+//                        [--paths cloud,frame,in_place,in_place_mw]
 //
 // Latency is one-way: the sender stamps each cloud with CLOCK_MONOTONIC (shared by all processes
 // on the host) just before publish(); the receiver subtracts it on arrival in its callback.
@@ -21,7 +28,9 @@
 #include <cstring>
 #include <fstream>
 #include <iostream>
+#include <mutex>
 #include <numeric>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -40,9 +49,17 @@ namespace {
 
 constexpr uint32_t kWidth = 640, kHeight = 480, kPointStep = 16;
 const char* kCloudTopic = "rt/bench/points";
-const char* kFrameTopic = "rt/bench/frame";
-// Phases: 0 latency at 10 Hz, 1..6 the rate bursts, 99 warm-up; frames use the same numbers + 100.
-constexpr int kFramePhase = 100;
+// The frame's three readings (see above): topic, and the phase numbers' base.
+struct FrameReading {
+  const char* name;
+  const char* topic;
+  int phase_base;
+};
+const FrameReading kFrameReadings[] = {{"frame", "rt/bench/frame", 100},
+                                       {"in_place", "rt/bench/frame_in_place", 200},
+                                       {"in_place_mw", "rt/bench/frame_in_place_mw", 300}};
+// Phases: 0 latency at 10 Hz, 1..6 the rate bursts, 99 warm-up; the frame readings use the same
+// numbers + their base.
 const char* kControlTopic = "rt/bench/control";  // Time: sec = phase, nanosec = count sent; sec < 0: done
 
 double percentile(std::vector<double> values, double p) {
@@ -85,24 +102,43 @@ int run_receiver(const pf::DdsOptions& options, const std::string& out_path, con
   pf::Executor executor;
   pf::Diagnostics diagnostics;
   pf::DdsNode node(options, executor, diagnostics);
+  // Written from the executor and from the middleware's thread (in_place_mw).
+  std::mutex record_mutex;
   std::map<int, std::vector<double>> latency_ms;  // by phase
   std::map<int, int> received;
-  auto frame_sub = node.subscribe<proxfusion_msgs::msg::PlainRgbdFrame>(
-      kFrameTopic, frame_qos,
+  std::map<int, int> torn;  // in place: samples the writer had reused by the end of the callback
+  auto record = [&](int phase, pf::StampNs stamp, bool intact) {
+    const double ms = pf::to_seconds(pf::steady_now_ns() - stamp) * 1e3;
+    std::lock_guard<std::mutex> lock(record_mutex);
+    latency_ms[phase].push_back(ms);
+    ++received[phase];
+    if (!intact) ++torn[phase];
+  };
+  // What a reader of the frame does with its bytes is not in the latency: the stamp is read
+  // first, then (in place) the check that the bytes were still the writer's.
+  std::vector<pf::Subscription> frame_subs;
+  frame_subs.push_back(node.subscribe<proxfusion_msgs::msg::PlainRgbdFrame>(
+      kFrameReadings[0].topic, frame_qos,
       [&](const proxfusion_msgs::msg::PlainRgbdFrame& frame) {
-        const double ms = pf::to_seconds(pf::steady_now_ns() - pf::msgs::stamp_of(frame)) * 1e3;
-        const int phase = std::atoi(frame.frame_id().data());
-        latency_ms[phase].push_back(ms);
-        ++received[phase];
+        record(std::atoi(frame.frame_id().data()), pf::msgs::stamp_of(frame), true);
       },
-      pf::SubscribeOptions{64});
+      pf::SubscribeOptions{64}));
+  for (const bool on_middleware_thread : {false, true}) {
+    pf::SubscribeOptions options{64};
+    options.on_middleware_thread = on_middleware_thread;
+    frame_subs.push_back(node.subscribe_in_place<proxfusion_msgs::msg::PlainRgbdFrame>(
+        kFrameReadings[on_middleware_thread ? 2 : 1].topic, frame_qos,
+        [&](const proxfusion_msgs::msg::PlainRgbdFrame& frame, const pf::SampleCheck& check) {
+          const pf::StampNs stamp = pf::msgs::stamp_of(frame);
+          const int phase = std::atoi(frame.frame_id().data());
+          record(phase, stamp, check.intact());
+        },
+        options));
+  }
   auto cloud_sub = node.subscribe<sensor_msgs::msg::PointCloud2>(
       kCloudTopic, pf::qos::kSensorLarge,
       [&](const sensor_msgs::msg::PointCloud2& cloud) {
-        const double ms = pf::to_seconds(pf::steady_now_ns() - pf::msgs::to_stamp(cloud.header().stamp())) * 1e3;
-        const int phase = std::atoi(cloud.header().frame_id().c_str());
-        latency_ms[phase].push_back(ms);
-        ++received[phase];
+        record(std::atoi(cloud.header().frame_id().c_str()), pf::msgs::to_stamp(cloud.header().stamp()), true);
       },
       pf::SubscribeOptions{64});
   std::map<int, int> sent;
@@ -117,8 +153,9 @@ int run_receiver(const pf::DdsOptions& options, const std::string& out_path, con
   // Ready when both readers are matched: tell the sender through a file it polls.
   executor.spin_until(
       [&] {
-        return cloud_sub.matched_publishers() > 0 && frame_sub.matched_publishers() > 0 &&
-               control_sub.matched_publishers() > 0;
+        return cloud_sub.matched_publishers() > 0 && control_sub.matched_publishers() > 0 &&
+               std::all_of(frame_subs.begin(), frame_subs.end(),
+                           [](const pf::Subscription& sub) { return sub.matched_publishers() > 0; });
       },
       30s);
   std::ofstream(out_path + ".ready") << "ready\n";
@@ -126,8 +163,9 @@ int run_receiver(const pf::DdsOptions& options, const std::string& out_path, con
   // Late clouds of the last burst still in flight.
   executor.spin_until([] { return false; }, 500ms);
   std::ofstream out(out_path);
+  std::lock_guard<std::mutex> lock(record_mutex);
   for (const auto& [phase, values] : latency_ms) {
-    out << phase << " " << sent[phase] << " " << received[phase];
+    out << phase << " " << sent[phase] << " " << received[phase] << " " << torn[phase];
     for (double v : values) out << " " << v;
     out << "\n";
   }
@@ -153,12 +191,20 @@ int main(int argc, char** argv) {
   options.domain_id = static_cast<uint32_t>(std::stoul(take("--domain", std::to_string(100 + getpid() % 100))));
   const int samples = std::stoi(take("--samples", "200"));
   const std::string json_path = take("--json", "");
-  const std::string paths = take("--paths", "cloud,frame");
+  std::set<std::string> paths;
+  {
+    std::istringstream list(take("--paths", "cloud,frame,in_place,in_place_mw"));
+    for (std::string name; std::getline(list, name, ',');) paths.insert(name);
+  }
   // QoS profile of the frame path: `frames` (data-sharing on this host) or `frames_network` (the
   // transports, as a reader on another host gets them).
   const std::string frame_qos = take("--frame-qos", pf::qos::kFrames);
-  const bool run_clouds = paths.find("cloud") != std::string::npos;
-  const bool run_frames = paths.find("frame") != std::string::npos;
+  const bool run_clouds = paths.count("cloud") > 0;
+  std::vector<const FrameReading*> readings;  // the frame's readings to run, in kFrameReadings' order
+  for (const FrameReading& reading : kFrameReadings) {
+    if (paths.count(reading.name)) readings.push_back(&reading);
+  }
+  const bool run_frames = !readings.empty();
   const std::string out_path = take("--out", "/tmp/proxfusion-dds-bench-" + std::to_string(getpid()) + ".txt");
   if (role == "receive") {
     options.participant_name = "bench/receiver";
@@ -181,7 +227,10 @@ int main(int argc, char** argv) {
   options.participant_name = "bench/sender";
   pf::DdsNode node(options, executor, diagnostics);
   auto cloud_pub = node.advertise<sensor_msgs::msg::PointCloud2>(kCloudTopic, pf::qos::kSensorLarge);
-  auto frame_pub = node.advertise<proxfusion_msgs::msg::PlainRgbdFrame>(kFrameTopic, frame_qos);
+  std::vector<pf::Publisher<proxfusion_msgs::msg::PlainRgbdFrame>> frame_pubs;
+  for (const FrameReading& reading : kFrameReadings) {
+    frame_pubs.push_back(node.advertise<proxfusion_msgs::msg::PlainRgbdFrame>(reading.topic, frame_qos));
+  }
   auto control_pub = node.advertise<builtin_interfaces::msg::Time>(kControlTopic, pf::qos::kCommand);
   const bool ready = executor.spin_until([&] { return std::ifstream(out_path + ".ready").good(); }, 30s);
   if (!ready) {
@@ -245,7 +294,7 @@ int main(int argc, char** argv) {
     cloud.header().stamp(pf::msgs::to_time(pf::steady_now_ns()));
     cloud_pub.publish(cloud);
   };
-  auto send_frame = [&](int phase) {
+  auto send_frame = [&](const pf::Publisher<proxfusion_msgs::msg::PlainRgbdFrame>& frame_pub, int phase) {
     const pf::StampNs fill_start = pf::steady_now_ns();
     auto frame = frame_pub.loan();
     (frame.lent() ? frames_lent : frames_heap) += 1;
@@ -266,14 +315,15 @@ int main(int argc, char** argv) {
     pf::msgs::set_stamp(*frame, now);
     frame_pub.publish(std::move(frame));
   };
-  auto send_burst = [&](bool frames, int phase, int count, double rate_hz) {
+  // `reading` null: the cloud.
+  auto send_burst = [&](const FrameReading* reading, int phase, int count, double rate_hz) {
     const auto period = std::chrono::nanoseconds(static_cast<int64_t>(1e9 / rate_hz));
     auto next = std::chrono::steady_clock::now();
     for (int i = 0; i < count; ++i) {
       std::this_thread::sleep_until(next);
       next += period;
-      if (frames)
-        send_frame(phase);
+      if (reading)
+        send_frame(frame_pubs[static_cast<size_t>(reading - kFrameReadings)], phase);
       else
         send_cloud(phase);
     }
@@ -283,16 +333,18 @@ int main(int argc, char** argv) {
     control_pub.publish(marker);
   };
   const std::vector<double> rates = {30, 45, 60, 90, 120, 180};
-  for (const bool frames : {false, true}) {
-    if (frames ? !run_frames : !run_clouds) continue;
-    const int base = frames ? kFramePhase : 0;
+  std::vector<const FrameReading*> runs;  // null: the cloud
+  if (run_clouds) runs.push_back(nullptr);
+  runs.insert(runs.end(), readings.begin(), readings.end());
+  for (const FrameReading* reading : runs) {
+    const int base = reading ? reading->phase_base : 0;
     // Warm-up (pools, page faults, discovery of the data path), not measured: phase 99.
-    send_burst(frames, base + 99, 20, 10.0);
-    if (frames) fill_ms.clear();
+    send_burst(reading, base + 99, 20, 10.0);
+    if (reading && reading == readings.front()) fill_ms.clear();
     // Phase 0: latency at 10 Hz (no queueing). Phases 1..: bursts at increasing rates.
-    send_burst(frames, base, samples, 10.0);
+    send_burst(reading, base, samples, 10.0);
     for (size_t k = 0; k < rates.size(); ++k) {
-      send_burst(frames, base + static_cast<int>(k + 1), 150, rates[k]);
+      send_burst(reading, base + static_cast<int>(k + 1), 150, rates[k]);
       executor.spin_until([] { return false; }, 300ms);  // let the burst drain before the next
     }
   }
@@ -304,19 +356,21 @@ int main(int argc, char** argv) {
   std::ifstream in(out_path);
   std::map<int, std::vector<double>> latency;
   std::map<int, std::pair<int, int>> counts;
+  std::map<int, int> torn;
   std::string line;
   while (std::getline(in, line)) {
     std::istringstream fields(line);
-    int phase, sent, received;
-    fields >> phase >> sent >> received;
+    int phase, sent, received, torn_count;
+    fields >> phase >> sent >> received >> torn_count;
     counts[phase] = {sent, received};
+    torn[phase] = torn_count;
     double v;
     while (fields >> v) latency[phase].push_back(v);
   }
 
   struct PathResult {
     double median = 0, p99 = 0, sustained = 0;
-    int received = 0, sent = 0;
+    int received = 0, sent = 0, torn = 0;
     std::string rate_rows;
   };
   auto summarise = [&](int base) {
@@ -327,9 +381,11 @@ int main(int argc, char** argv) {
     r.sent = counts[base].first;
     std::ostringstream rows;
     bool lossless_so_far = true;
+    r.torn = torn[base];
     for (size_t k = 0; k < rates.size(); ++k) {
       const int phase = base + static_cast<int>(k + 1);
       const auto [sent, received] = counts[phase];
+      r.torn += torn[phase];
       rows << "    " << rates[k] << " Hz: " << received << "/" << sent << " received, median latency "
            << percentile(latency[phase], 0.5) << " ms\n";
       // The highest rate with no loss, when every lower rate was loss-free too.
@@ -339,7 +395,7 @@ int main(int argc, char** argv) {
     r.rate_rows = rows.str();
     return r;
   };
-  const PathResult old_path = summarise(0), new_path = summarise(kFramePhase);
+  const PathResult old_path = summarise(0);
 
   std::cout << "profile '" << options.participant_profile << "', 640x480, frame QoS '" << frame_qos << "'\n";
   if (run_clouds) {
@@ -355,22 +411,30 @@ int main(int argc, char** argv) {
               << percentile(deserialize_ms, 0.5) << " ms\n"
               << old_path.rate_rows;
   }
+  std::ostringstream json_readings;
   if (run_frames) {
     std::cout << "new path: PlainRgbdFrame (depth 16UC1 + rgb8), " << frame_bytes << " bytes of images, "
               << sizeof(proxfusion_msgs::msg::PlainRgbdFrame) << " bytes a sample; lent by the writer: " << frames_lent
               << ", heap fallback: " << frames_heap << "\n"
               << "  memcpy of the image bytes, median: " << frame_copy.cached_ms << " ms (cache-resident), "
               << frame_copy.uncached_ms << " ms (not in cache)\n"
-              << "  filling the lent sample (not in the latency), median: " << percentile(fill_ms, 0.5) << " ms\n"
-              << "  one-way latency (10 Hz, " << new_path.received << "/" << new_path.sent << " received): median "
-              << new_path.median << " ms, p99 " << new_path.p99
-              << " ms; median / memcpy: " << new_path.median / frame_copy.cached_ms << " (cached), "
-              << new_path.median / frame_copy.uncached_ms << " (not cached)\n"
-              << "  sustained without loss: " << new_path.sustained << " Hz\n"
-              << new_path.rate_rows;
-  }
-  if (run_clouds && run_frames) {
-    std::cout << "new / old median latency: " << new_path.median / old_path.median << "\n";
+              << "  filling the lent sample (not in the latency), median: " << percentile(fill_ms, 0.5) << " ms\n";
+    for (const FrameReading* reading : readings) {
+      const PathResult path = summarise(reading->phase_base);
+      std::cout << "  read '" << reading->name << "': one-way latency (10 Hz, " << path.received << "/" << path.sent
+                << " received): median " << path.median << " ms, p99 " << path.p99
+                << " ms; median / memcpy: " << path.median / frame_copy.cached_ms << " (cached), "
+                << path.median / frame_copy.uncached_ms << " (not cached)";
+      if (run_clouds) std::cout << "; / old path: " << path.median / old_path.median;
+      std::cout << "\n    sustained without loss: " << path.sustained << " Hz; samples reused by the writer before "
+                << "the reader was done: " << path.torn << "\n"
+                << path.rate_rows;
+      json_readings << ", \"" << reading->name << "_latency_median_ms\": " << path.median << ", \"" << reading->name
+                    << "_latency_p99_ms\": " << path.p99 << ", \"" << reading->name
+                    << "_over_memcpy\": " << path.median / frame_copy.cached_ms << ", \"" << reading->name
+                    << "_sustained_hz_without_loss\": " << path.sustained << ", \"" << reading->name
+                    << "_torn\": " << path.torn;
+    }
   }
   if (!json_path.empty()) {
     std::ofstream json(json_path);
@@ -380,11 +444,8 @@ int main(int argc, char** argv) {
          << ", \"cloud_latency_median_ms\": " << old_path.median << ", \"cloud_latency_p99_ms\": " << old_path.p99
          << ", \"cloud_sustained_hz_without_loss\": " << old_path.sustained << ", \"frame_bytes\": " << frame_bytes
          << ", \"frame_memcpy_median_ms\": " << frame_copy.cached_ms
-         << ", \"frame_memcpy_uncached_median_ms\": " << frame_copy.uncached_ms
-         << ", \"frame_latency_median_ms\": " << new_path.median << ", \"frame_latency_p99_ms\": " << new_path.p99
-         << ", \"frame_latency_over_memcpy\": " << new_path.median / frame_copy.cached_ms
-         << ", \"frame_sustained_hz_without_loss\": " << new_path.sustained << ", \"frames_lent\": " << frames_lent
-         << ", \"frames_heap\": " << frames_heap << "}\n";
+         << ", \"frame_memcpy_uncached_median_ms\": " << frame_copy.uncached_ms << json_readings.str()
+         << ", \"frames_lent\": " << frames_lent << ", \"frames_heap\": " << frames_heap << "}\n";
   }
   std::remove(out_path.c_str());
   std::remove((out_path + ".ready").c_str());

@@ -178,6 +178,19 @@ TEST(ArtagExtrinsicsAdapter, ThePlainFrameGivesTheExtrinsicsTheImageGives) {
   from_frames.frame_pub.publish(*bad);
   ASSERT_TRUE(from_frames.spin_until(
       [&] { return from_frames.service_diagnostics.value(std::string("malformed/") + topics::kCameraFrame) == 1; }));
+
+  // A frame the writer overwrote before the adapter was done reading it in place: dropped and
+  // counted, no detections from it, the estimate stays; the next intact frame is used.
+  const size_t detections_before = from_frames.detections.size();
+  const Isometry3 estimate_before = from_frames.adapter->estimate()->X_BaseCamera;
+  from_frames.bus.set_in_place_samples_intact(false);
+  from_frames.frame_pub.publish(*plain_frame_msg(c.frames[1].color, c.frames.back().stamp + 1, c.camera));
+  ASSERT_TRUE(from_frames.spin_until([&] { return from_frames.service_diagnostics.value("images/torn") == 1; }));
+  EXPECT_EQ(from_frames.detections.size(), detections_before);
+  EXPECT_TRUE(from_frames.adapter->estimate()->X_BaseCamera.isApprox(estimate_before));
+  from_frames.bus.set_in_place_samples_intact(true);
+  from_frames.play(c.frames[1]);
+  EXPECT_EQ(from_frames.service_diagnostics.value("images/torn"), 1u);
 }
 
 TEST(ArtagExtrinsicsAdapter, BadInputIsCountedAndTheLastExtrinsicsStay) {

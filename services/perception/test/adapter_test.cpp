@@ -327,6 +327,17 @@ TEST_F(AdapterTest, TrackIdsPersistAcrossFrames) {
   EXPECT_EQ(first, second);
 }
 
+// What subscribe_in_place's check says of a frame handed to on_frame() directly.
+class FixedCheck : public SampleCheck {
+ public:
+  explicit FixedCheck(bool intact) : intact_(intact) {}
+  bool intact() const override { return intact_; }
+
+ private:
+  bool intact_;
+};
+const FixedCheck kIntact(true);
+
 // The plain frame of a rendered scene: its depth in whole millimetres, its colour, its camera.
 std::unique_ptr<proxfusion_msgs::msg::PlainRgbdFrame> plain_frame_of(const testing::SyntheticScene& scene,
                                                                      const Cloud& cloud, StampNs stamp) {
@@ -362,7 +373,7 @@ TEST_F(AdapterTest, APlainFrameGivesTheObjectsItsCloudGives) {
   ASSERT_EQ(from_plain_frame(*frame, &back), "");
   ASSERT_EQ(back.points.size(), f.cloud.points.size());
   EXPECT_TRUE(back.organized());
-  adapter_->on_frame(*frame);
+  adapter_->on_frame(*frame, kIntact);
   ASSERT_TRUE(executor_.spin_until([&] { return objects_.size() == 2; }, 5s));
   const DetectedObjectArray& from_frame = objects_.back();
   EXPECT_EQ(msgs::to_stamp(from_frame.header().stamp()), 8 * kNsPerSecond);
@@ -404,9 +415,26 @@ TEST_F(AdapterTest, MalformedPlainFramesAreRejectedWithAReason) {
   auto bad = plain_frame_of(f.scene, f.cloud, 1);
   bad->height(0);
   const size_t before = objects_.size();
-  adapter_->on_frame(*bad);
+  adapter_->on_frame(*bad, kIntact);
   EXPECT_EQ(service_diagnostics_.value("malformed/rt/camera/frame"), 1u);
   EXPECT_EQ(objects_.size(), before);
+}
+
+// A frame that camera_capture overwrote while it waited (read in place, the writer's pool went
+// round): dropped and counted as torn, not as malformed; the next intact frame goes through.
+TEST_F(AdapterTest, AFrameOverwrittenBeforeItWasReadIsDroppedAndCounted) {
+  const CubeFrame& f = cube_frame();
+  send_extrinsics(f.scene.X_WorldCamera, false);
+  const size_t before = objects_.size();
+  adapter_->on_frame(*plain_frame_of(f.scene, f.cloud, 3 * kNsPerSecond), FixedCheck(false));
+  EXPECT_EQ(service_diagnostics_.value("frames/torn"), 1u);
+  EXPECT_EQ(service_diagnostics_.value("frames/processed"), 0u);
+  EXPECT_EQ(service_diagnostics_.value("malformed/rt/camera/frame"), 0u);
+  executor_.spin_until([] { return false; }, 50ms);
+  EXPECT_EQ(objects_.size(), before);
+  adapter_->on_frame(*plain_frame_of(f.scene, f.cloud, 4 * kNsPerSecond), kIntact);
+  ASSERT_TRUE(executor_.spin_until([&] { return objects_.size() == before + 1; }, 5s));
+  EXPECT_EQ(service_diagnostics_.value("frames/torn"), 1u);
 }
 
 // Two replicas sharing the frames (SHARED_STREAM): each frame's objects come once, from the

@@ -51,7 +51,7 @@ class DdsNode : public Node {
   std::shared_ptr<detail::WriterImpl> create_writer(const std::string& topic, const idl::TypeInfo& type,
                                                     const std::string& qos_profile, detail::ErasedCopy copy) override;
   std::shared_ptr<detail::ReaderImpl> create_reader(const std::string& topic, const idl::TypeInfo& type,
-                                                    const std::string& qos_profile,
+                                                    const std::string& qos_profile, detail::ReaderOptions options,
                                                     detail::ErasedHandler on_sample) override;
 
  private:

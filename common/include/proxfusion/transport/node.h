@@ -12,6 +12,10 @@
 // Samples cross from middleware threads to the executor through a bounded mailbox per
 // subscription; when a mailbox is full the oldest sample is dropped and counted on the node's
 // diagnostics as "dropped/<topic>", so a slow consumer sees the latest data and says so.
+//
+// subscribe_in_place() reads a plain type where the middleware holds it (over Fast DDS with
+// data-sharing: in the writer's pool in shared memory), without a copy; the callback gets a
+// SampleCheck to ask, after reading, whether the writer has since reused that memory.
 #include <functional>
 #include <memory>
 #include <string>
@@ -22,6 +26,16 @@
 #include "proxfusion_idl_types.h"
 
 namespace proxfusion {
+
+/// Whether a sample read in place is still the one that was delivered.
+class SampleCheck {
+ public:
+  virtual ~SampleCheck() = default;
+  /// False once the writer has reused the sample's memory for a newer sample (the reader held it
+  /// longer than the writer's pool lasts): what was read from it may be torn, and the reader drops
+  /// it. Ask after reading what you need, not before. Always true for a copy.
+  virtual bool intact() const = 0;
+};
 
 namespace detail {
 
@@ -45,8 +59,21 @@ class ReaderImpl {
   virtual size_t matched() const = 0;
 };
 
+/// A sample on its way from a reader to its subscription. `check` is null for a copy (always
+/// intact); for a sample lent by the middleware, `data`'s deleter gives the loan back.
+struct ErasedSample {
+  std::shared_ptr<const void> data;
+  std::shared_ptr<const SampleCheck> check;
+};
 /// Called from middleware threads with a sample that the handler may keep.
-using ErasedHandler = std::function<void(std::shared_ptr<const void>)>;
+using ErasedHandler = std::function<void(ErasedSample)>;
+struct ReaderOptions {
+  /// Lend samples where the middleware holds them instead of copying them out (plain types only;
+  /// other types, and transports that cannot lend, copy as usual and give no check).
+  bool in_place = false;
+};
+/// A subscription's callback, with the check of the sample it is given.
+using CheckedCallback = std::function<void(const void*, const SampleCheck&)>;
 /// Deep copy of a sample of the topic's type (the fake transport copies on publish).
 using ErasedCopy = std::shared_ptr<const void> (*)(const void*);
 
@@ -166,6 +193,11 @@ class Subscription {
 struct SubscribeOptions {
   /// Samples held for the executor; beyond it the oldest is dropped and counted.
   size_t queue_depth = 16;
+  /// Run the callback on the middleware's thread as the sample arrives, with no mailbox and no
+  /// hand-over to the executor (so no queue_depth, and no drop counts). Only for a callback that
+  /// shares no state with the executor's (a recorder, a bridge, a benchmark): services keep the
+  /// default, so that all their callbacks run on one thread.
+  bool on_middleware_thread = false;
 };
 
 class Node {
@@ -186,8 +218,28 @@ class Node {
   template <class T>
   Subscription subscribe(const std::string& topic, const std::string& qos_profile,
                          std::function<void(const T&)> callback, SubscribeOptions options = {}) {
-    auto typed = [callback = std::move(callback)](const void* sample) { callback(*static_cast<const T*>(sample)); };
-    return Subscription(subscribe_erased(topic, idl::type_info<T>(), qos_profile, std::move(typed), options));
+    auto typed = [callback = std::move(callback)](const void* sample, const SampleCheck&) {
+      callback(*static_cast<const T*>(sample));
+    };
+    return Subscription(subscribe_checked(topic, idl::type_info<T>(), qos_profile, std::move(typed), options, {}));
+  }
+
+  /// As subscribe(), but the sample is the middleware's own memory when it can lend it (a plain
+  /// type over Fast DDS: with data-sharing, the writer's pool in shared memory, so no copy at
+  /// all), given back when the callback returns. The writer does not wait for readers: call
+  /// `check.intact()` after reading what you need from the sample, and drop what you read when it
+  /// is false. Where the transport cannot lend (another host, a non-plain type, the fake
+  /// transport) the sample is a copy, as with subscribe(), and always intact.
+  template <class T>
+  Subscription subscribe_in_place(const std::string& topic, const std::string& qos_profile,
+                                  std::function<void(const T&, const SampleCheck&)> callback,
+                                  SubscribeOptions options = {}) {
+    auto typed = [callback = std::move(callback)](const void* sample, const SampleCheck& check) {
+      callback(*static_cast<const T*>(sample), check);
+    };
+    detail::ReaderOptions reader;
+    reader.in_place = true;
+    return Subscription(subscribe_checked(topic, idl::type_info<T>(), qos_profile, std::move(typed), options, reader));
   }
 
   /// Untyped forms, for tools that handle every type (proxfusion echo, the contract tests).
@@ -199,6 +251,10 @@ class Node {
                                                        const std::string& qos_profile,
                                                        std::function<void(const void*)> callback,
                                                        SubscribeOptions options = {});
+  std::shared_ptr<detail::ReaderImpl> subscribe_checked(const std::string& topic, const idl::TypeInfo& type,
+                                                        const std::string& qos_profile,
+                                                        detail::CheckedCallback callback, SubscribeOptions options,
+                                                        detail::ReaderOptions reader_options);
 
   Executor& executor() { return executor_; }
   Diagnostics& diagnostics() { return diagnostics_; }
@@ -210,6 +266,7 @@ class Node {
                                                             detail::ErasedCopy copy) = 0;
   virtual std::shared_ptr<detail::ReaderImpl> create_reader(const std::string& topic, const idl::TypeInfo& type,
                                                             const std::string& qos_profile,
+                                                            detail::ReaderOptions options,
                                                             detail::ErasedHandler on_sample) = 0;
 
  private:

@@ -137,8 +137,11 @@ ArtagExtrinsicsAdapter::ArtagExtrinsicsAdapter(Node& node, const EstimatorSettin
       topics_.camera_info, qos::kLatched, [this](const sensor_msgs::msg::CameraInfo& m) { on_camera_info(m); });
   // Two images at most wait for the detector: a slow frame makes the service skip to the newest.
   if (topics_.use_frames) {
-    image_sub_ = node_.subscribe<proxfusion_msgs::msg::PlainRgbdFrame>(
-        topics_.frame, qos::kFrames, [this](const proxfusion_msgs::msg::PlainRgbdFrame& m) { on_frame(m); },
+    // Read in place (data-sharing on this host): the grey image is made straight from the
+    // writer's pool.
+    image_sub_ = node_.subscribe_in_place<proxfusion_msgs::msg::PlainRgbdFrame>(
+        topics_.frame, qos::kFrames,
+        [this](const proxfusion_msgs::msg::PlainRgbdFrame& m, const SampleCheck& check) { on_frame(m, check); },
         SubscribeOptions{2});
   } else {
     image_sub_ = node_.subscribe<sensor_msgs::msg::Image>(
@@ -179,15 +182,26 @@ void ArtagExtrinsicsAdapter::on_image(const sensor_msgs::msg::Image& image) {
           [&] { return to_gray(image); });
 }
 
-void ArtagExtrinsicsAdapter::on_frame(const proxfusion_msgs::msg::PlainRgbdFrame& frame) {
+void ArtagExtrinsicsAdapter::on_frame(const proxfusion_msgs::msg::PlainRgbdFrame& frame, const SampleCheck& check) {
   const std::string problem = msgs::validate_plain_frame(frame);
+  // Read out of the sample first (it may be the writer's memory), then checked: a frame that
+  // camera_capture overwrote meanwhile is dropped and counted, and the next one is used.
+  const StampNs stamp = msgs::stamp_of(frame);
+  const std::string frame_id = msgs::text_of(frame.frame_id());
+  const uint32_t width = frame.width(), height = frame.height();
+  cv::Mat gray;
+  if (problem.empty()) gray = to_gray(frame);
+  if (!check.intact()) {
+    node_.diagnostics().count("images/torn");
+    PF_LOG_THROTTLED(Warn, 5.0) << "dropped a frame that camera_capture overwrote while it waited here";
+    return;
+  }
   if (!problem.empty()) {
     node_.diagnostics().count("malformed/" + topics_.frame);
     PF_LOG_THROTTLED(Warn, 5.0) << "dropped a frame: " << problem;
     return;
   }
-  process(msgs::stamp_of(frame), msgs::text_of(frame.frame_id()), frame.width(), frame.height(),
-          [&] { return to_gray(frame); });
+  process(stamp, frame_id, width, height, [&] { return gray; });
 }
 
 void ArtagExtrinsicsAdapter::process(StampNs stamp, const std::string& frame_id, uint32_t width, uint32_t height,

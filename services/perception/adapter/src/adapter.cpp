@@ -147,8 +147,13 @@ PerceptionAdapter::PerceptionAdapter(Node& node, const pb::PerceptionConfig& con
   const bool frames = config_.camera_input() == pb::PerceptionConfig::FRAMES;
   const std::string& input = frames ? topics.frames() : topics.points();
   if (frames) {
-    input_sub_ = node.subscribe<proxfusion_msgs::msg::PlainRgbdFrame>(
-        input, qos::kFrames, [this](const proxfusion_msgs::msg::PlainRgbdFrame& m) { on_frame(m); }, mailbox);
+    // Read where camera_capture wrote it (data-sharing on this host): back-projected straight out
+    // of the writer's pool, with no copy of the 1.5 MB in between.
+    input_sub_ = node.subscribe_in_place<proxfusion_msgs::msg::PlainRgbdFrame>(
+        input, qos::kFrames,
+        [this](const proxfusion_msgs::msg::PlainRgbdFrame& m, const SampleCheck& check) { on_frame(m, check); },
+        mailbox);
+    diagnostics_.counter("frames/torn");
   } else {
     input_sub_ = node.subscribe<sensor_msgs::msg::PointCloud2>(
         input, qos::kSensorLarge, [this](const sensor_msgs::msg::PointCloud2& m) { on_cloud(m); }, mailbox);
@@ -260,12 +265,21 @@ void PerceptionAdapter::on_cloud(const sensor_msgs::msg::PointCloud2& msg) {
   process_cloud(problem, msgs::to_stamp(msg.header().stamp()), cloud_frame, config_.topics().points());
 }
 
-void PerceptionAdapter::on_frame(const proxfusion_msgs::msg::PlainRgbdFrame& msg) {
-  if (!is_mine(msgs::stamp_of(msg))) return;
+void PerceptionAdapter::on_frame(const proxfusion_msgs::msg::PlainRgbdFrame& msg, const SampleCheck& check) {
+  const StampNs stamp = msgs::stamp_of(msg);
+  if (!is_mine(stamp)) return;
   const std::string problem = from_plain_frame(msg, &cloud_);
   std::string frame_id = msgs::text_of(msg.frame_id());
   if (frame_id.empty()) frame_id = config_.camera_frame();
-  process_cloud(problem, msgs::stamp_of(msg), frame_id, config_.topics().frames());
+  // Everything is read out of the sample now. When camera_capture has since written a newer frame
+  // over it (this frame waited longer than the writer's pool lasts), the cloud may mix the two:
+  // dropped and counted, and the next frame is processed as usual.
+  if (!check.intact()) {
+    diagnostics_.count("frames/torn");
+    PF_LOG_THROTTLED(Warn, 5.0) << "dropped a frame that camera_capture overwrote while it waited here";
+    return;
+  }
+  process_cloud(problem, stamp, frame_id, config_.topics().frames());
 }
 
 void PerceptionAdapter::process_cloud(std::string problem, StampNs stamp, const std::string& cloud_frame,

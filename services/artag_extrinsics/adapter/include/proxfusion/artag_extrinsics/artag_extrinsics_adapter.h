@@ -67,7 +67,7 @@ class ArtagExtrinsicsAdapter {
  private:
   void on_camera_info(const sensor_msgs::msg::CameraInfo& info);
   void on_image(const sensor_msgs::msg::Image& image);
-  void on_frame(const proxfusion_msgs::msg::PlainRgbdFrame& frame);
+  void on_frame(const proxfusion_msgs::msg::PlainRgbdFrame& frame, const SampleCheck& check);
   /// Both inputs end here: the size check against camera_info, detection, publication.
   void process(StampNs stamp, const std::string& frame_id, uint32_t width, uint32_t height,
                const std::function<cv::Mat()>& gray);

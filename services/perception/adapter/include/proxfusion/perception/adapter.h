@@ -61,7 +61,8 @@ class PerceptionAdapter {
 
   /// What the input subscription does with a cloud or a frame (public for tests and benchmarks).
   void on_cloud(const sensor_msgs::msg::PointCloud2& msg);
-  void on_frame(const proxfusion_msgs::msg::PlainRgbdFrame& msg);
+  /// `check`: whether the frame's memory was still the writer's once read (subscribe_in_place).
+  void on_frame(const proxfusion_msgs::msg::PlainRgbdFrame& msg, const SampleCheck& check);
   void on_extrinsics(const geometry_msgs::msg::TransformStamped& msg, bool corrected);
   void on_calibration_status(const proxfusion_msgs::msg::CalibrationStatus& msg);
   /// Another replica's (or this one's own) published objects, when sharing.
