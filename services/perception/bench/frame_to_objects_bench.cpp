@@ -6,7 +6,17 @@
 // came out as objects.
 //
 //   frame_to_objects_bench [--frames 300] [--rate 30] [--inputs points,frames] [--replicas 1]
+//                          [--recognition background,inline]
 //
+// --recognition: perception's recognition in the background (the shipped config) and/or inside
+// the frame (recognition.in_background false), each a run of its own; "labelled" is how many of
+// the four cubes the last objects message carried a label for.
+//
+// --callgrind 1: camera_capture and perception run under valgrind's callgrind (its counting
+// switched on after the warm-up, by callgrind_control), and what is printed is the instructions
+// each executed per frame (Ir, every thread: perception's background recognition included),
+// which stay the same from run to run where CPU times do not. Valgrind runs them ~50x slower:
+// give a low --rate (2) and few --frames (40). Needs valgrind (apt-get install valgrind).
 // --replicas N > 1: N perception processes in SHARED_STREAM mode sharing the frames (each frame's
 // objects from one of them); counters and CPU are summed over the replicas, and a frame whose
 // objects came more than once is counted as duplicated.
@@ -14,6 +24,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <iostream>
@@ -93,23 +104,60 @@ double cpu_seconds(pid_t pid) {
   return (utime + stime) / static_cast<double>(sysconf(_SC_CLK_TCK));
 }
 
+// The instructions (Ir) a callgrind output file counts, from its "summary:" or "totals:" line; -1
+// when there is none.
+double callgrind_instructions(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  double total = -1;
+  while (std::getline(in, line)) {
+    for (const char* key : {"summary: ", "totals: "}) {
+      if (line.rfind(key, 0) == 0) total = std::stod(line.substr(std::strlen(key)));
+    }
+  }
+  return total;
+}
+
 struct Result {
   std::vector<double> latency_ms;
   int sent = 0;
+  size_t labelled_in_last = 0, objects_in_last = 0;
   uint64_t perception_dropped = 0, processed = 0, duplicated = 0;
-  double camera_capture_cpu_ms = 0, perception_cpu_ms = 0;  // per frame
+  double camera_capture_cpu_ms = 0, perception_cpu_ms = 0;                // per frame
+  double camera_capture_instructions = -1, perception_instructions = -1;  // per frame, --callgrind
 };
 
-Result run(const std::string& input, int frames, double rate, int replicas) {
+Result run(const std::string& input, int frames, double rate, int replicas, bool in_background, bool callgrind) {
   pf::testing::TestSystem system("frame_to_objects_" + input);
-  system.start_service("camera_capture", "camera_capture", "camera_capture.textproto");
+  // Under callgrind: valgrind runs the service, counting nothing until switched on.
+  std::map<std::string, std::string> callgrind_out;  // by process name
+  const auto start_service = [&](const std::string& name, const std::string& service, const std::string& config,
+                                 const std::string& overrides) -> void {
+    if (!callgrind) {
+      system.start_service(name, service, config, overrides);
+      return;
+    }
+    callgrind_out[name] = system.log_dir() + "/" + name + ".callgrind";
+    std::vector<std::string> args = {"--tool=callgrind",
+                                     "--instr-atstart=no",
+                                     "--callgrind-out-file=" + callgrind_out[name],
+                                     std::string(PROXFUSION_BIN_DIR) + "/" + service,
+                                     "--config",
+                                     std::string(PROXFUSION_SOURCE_DIR) + "/deploy/config/" + config};
+    if (!overrides.empty()) {
+      args.push_back("--override");
+      args.push_back(system.write_file(name + ".override.textproto", overrides + "\n"));
+    }
+    system.start(name, "/usr/bin/valgrind", args);
+  };
+  start_service("camera_capture", "camera_capture", "camera_capture.textproto", "");
   std::vector<std::string> perceptions;
   for (int r = 0; r < replicas; ++r) {
     perceptions.push_back(r == 0 ? "perception" : "perception_" + std::to_string(r + 1));
-    system.start_service(
-        perceptions.back(), "perception", "perception.textproto",
-        std::string("model_library: \"") + PERCEPTION_MODELS_FILE + "\"\nservice { heartbeat_period_s: 0.5" +
-            (replicas > 1 ? " replication { mode: SHARED_STREAM }" : "") + " }\ncamera_input: " + input + "\n");
+    start_service(perceptions.back(), "perception", "perception.textproto",
+                  std::string("model_library: \"") + PERCEPTION_MODELS_FILE + "\"\nservice { heartbeat_period_s: 0.5" +
+                      (replicas > 1 ? " replication { mode: SHARED_STREAM }" : "") + " }\ncamera_input: " + input +
+                      "\nrecognition { in_background: " + (in_background ? "true" : "false") + " }\n");
   }
   auto& node = system.node();
   pf::Isometry3 X_WorldCamera;
@@ -135,6 +183,9 @@ Result run(const std::string& input, int frames, double rate, int replicas) {
       "rt/perception/objects", pf::qos::kState,
       [&](const proxfusion_msgs::msg::DetectedObjectArray& m) {
         if (!warm) return;
+        result.objects_in_last = m.objects().size();
+        result.labelled_in_last = static_cast<size_t>(std::count_if(
+            m.objects().begin(), m.objects().end(), [](const auto& o) { return o.label() != "unknown"; }));
         if (++objects_per_stamp[pf::msgs::to_stamp(m.header().stamp())] > 1) {
           ++result.duplicated;
           return;
@@ -147,7 +198,7 @@ Result run(const std::string& input, int frames, double rate, int replicas) {
   bool any = false;
   auto probe = node.subscribe<proxfusion_msgs::msg::DetectedObjectArray>("rt/perception/objects", pf::qos::kState,
                                                                          [&](const auto&) { any = true; });
-  for (int i = 0; i < 600 && !any; ++i) {
+  for (int i = 0; i < (callgrind ? 3000 : 600) && !any; ++i) {
     frame.header(pf::msgs::make_header(pf::steady_now_ns(), "camera_color_optical_frame"));
     sim.publish(frame);
     system.wait_for([] { return false; }, std::chrono::duration_cast<std::chrono::milliseconds>(period));
@@ -169,6 +220,14 @@ Result run(const std::string& input, int frames, double rate, int replicas) {
     return sum;
   };
   const double perception_cpu = perception_cpu_now();
+  const auto callgrind_control = [&](const std::string& option) {
+    for (const auto& [name, out] : callgrind_out) {
+      const std::string command =
+          "callgrind_control " + option + " " + std::to_string(system.process(name).pid()) + " > /dev/null";
+      if (std::system(command.c_str()) != 0) std::cerr << "callgrind_control " << option << " " << name << " failed\n";
+    }
+  };
+  if (callgrind) callgrind_control("--instr=on");
   // Between frames the executor runs (objects are stamped on arrival in its callback).
   auto next = std::chrono::steady_clock::now();
   for (int i = 0; i < frames; ++i) {
@@ -182,12 +241,20 @@ Result run(const std::string& input, int frames, double rate, int replicas) {
     sim.publish(frame);
     ++result.sent;
   }
-  system.wait_for([] { return false; }, 2s);  // heartbeats with the last counters
+  system.wait_for([] { return false; }, callgrind ? 5s : 2s);  // heartbeats with the last counters
   // (the 2 s idle add a little: heartbeats only)
   result.camera_capture_cpu_ms = (cpu_seconds(capture_pid) - capture_cpu) * 1e3 / result.sent;
   result.perception_cpu_ms = (perception_cpu_now() - perception_cpu) * 1e3 / result.sent;
   result.perception_dropped = counter(dropped_key) - dropped_before;
   result.processed = counter("frames/processed") - processed_before;
+  if (callgrind) {
+    callgrind_control("--instr=off");  // the counts so far are written when the process exits
+    for (const auto& [name, out] : callgrind_out) system.stop(name, 60s);
+    const double capture = callgrind_instructions(callgrind_out["camera_capture"]);
+    const double perception = callgrind_instructions(callgrind_out["perception"]);
+    if (capture >= 0) result.camera_capture_instructions = capture / result.sent;
+    if (perception >= 0 && result.processed > 0) result.perception_instructions = perception / result.processed;
+  }
   return result;
 }
 
@@ -198,12 +265,16 @@ int main(int argc, char** argv) {
   double rate = 30;
   std::string inputs = "points,frames";
   int replicas = 1;
+  std::string recognition = "background,inline";
+  bool callgrind = false;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string key = argv[i];
     if (key == "--frames") frames = std::stoi(argv[i + 1]);
     if (key == "--rate") rate = std::stod(argv[i + 1]);
     if (key == "--inputs") inputs = argv[i + 1];
     if (key == "--replicas") replicas = std::max(1, std::stoi(argv[i + 1]));
+    if (key == "--recognition") recognition = argv[i + 1];
+    if (key == "--callgrind") callgrind = std::string(argv[i + 1]) != "0";
   }
   std::cout << "frame -> objects through camera_capture and perception, " << frames << " frames at " << rate
             << " Hz, profile loopback, " << replicas << " perception replica(s)\n";
@@ -211,13 +282,22 @@ int main(int argc, char** argv) {
     std::string lower = input;
     std::transform(lower.begin(), lower.end(), lower.begin(), ::tolower);
     if (inputs.find(lower) == std::string::npos) continue;
-    const Result r = run(input, frames, rate, replicas);
-    std::cout << "  camera_input " << input << ": objects for " << r.latency_ms.size() << " of " << r.sent
-              << " frames (perception processed " << r.processed << ", dropped " << r.perception_dropped
-              << " in its mailbox, " << r.duplicated << " duplicated); latency p50 " << percentile(r.latency_ms, 0.5)
-              << " ms, p99 " << percentile(r.latency_ms, 0.99) << " ms, max " << percentile(r.latency_ms, 1.0)
-              << " ms; CPU per frame: camera_capture " << r.camera_capture_cpu_ms << " ms, perception "
-              << r.perception_cpu_ms << " ms\n";
+    for (const bool in_background : {true, false}) {
+      if (recognition.find(in_background ? "background" : "inline") == std::string::npos) continue;
+      const Result r = run(input, frames, rate, replicas, in_background, callgrind);
+      std::cout << "  camera_input " << input << ", recognition " << (in_background ? "in the background" : "inline")
+                << ": objects for " << r.latency_ms.size() << " of " << r.sent << " frames (perception processed "
+                << r.processed << ", dropped " << r.perception_dropped << " in its mailbox, " << r.duplicated
+                << " duplicated); latency p50 " << percentile(r.latency_ms, 0.5) << " ms, p99 "
+                << percentile(r.latency_ms, 0.99) << " ms, max " << percentile(r.latency_ms, 1.0)
+                << " ms; CPU per frame: camera_capture " << r.camera_capture_cpu_ms << " ms, perception "
+                << r.perception_cpu_ms << " ms; labelled " << r.labelled_in_last << " of " << r.objects_in_last << "\n";
+      if (callgrind) {
+        std::cout << "    instructions per frame (callgrind Ir, all threads): camera_capture "
+                  << r.camera_capture_instructions / 1e6 << " M (per frame sent), perception "
+                  << r.perception_instructions / 1e6 << " M (per frame processed)\n";
+      }
+    }
   }
   return 0;
 }

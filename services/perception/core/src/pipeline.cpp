@@ -1,7 +1,15 @@
 #include "proxfusion/perception/pipeline.h"
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
+#include <condition_variable>
+#include <exception>
+#include <mutex>
+#include <thread>
 
 namespace proxfusion::perception {
 
@@ -11,13 +19,106 @@ double ms_since(std::chrono::steady_clock::time_point start) {
 }
 }  // namespace
 
+// Recognition on a thread of its own, one batch at a time. process() hands over the due tracked
+// objects' points (copies: the frame's cloud is not kept) when the thread is idle, and gives the
+// results of a finished batch to the next frame it processes. The thread only calls the recognizer's
+// const recognize_object(); it runs at a higher nice value, so that on busy cores the frames go
+// first.
+class Pipeline::BackgroundRecognition {
+ public:
+  struct Job {
+    Vector3 centroid_camera;  ///< the object's, in the frame it was handed over with
+    Points points;
+  };
+  struct Done {
+    Vector3 centroid_camera;
+    std::vector<Instance> instances;  ///< best first; empty: not recognised
+    bool failed = false;              ///< recognize_object threw (counted by the caller)
+  };
+
+  BackgroundRecognition(const Recognizer& recognizer, int nice)
+      : recognizer_(recognizer), thread_([this, nice] { run(nice); }) {}
+  ~BackgroundRecognition() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    wake_.notify_all();
+    thread_.join();  // after the batch in hand, if any
+  }
+
+  bool busy() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return running_ || !jobs_.empty();
+  }
+  /// False while the last batch is still being recognised: the objects stay due, for a later frame.
+  bool submit(std::vector<Job> jobs) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (running_ || !jobs_.empty()) return false;
+      jobs_ = std::move(jobs);
+    }
+    wake_.notify_one();
+    return true;
+  }
+  std::vector<Done> take_results() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return std::exchange(done_, {});
+  }
+
+ private:
+  void run(int nice) {
+    // Linux: setpriority() on a thread id sets that thread's nice value only. When it is refused,
+    // the thread runs at the process's priority: slower frames on busy cores, nothing worse.
+    setpriority(PRIO_PROCESS, static_cast<id_t>(::syscall(SYS_gettid)), nice);
+    for (;;) {
+      std::vector<Job> jobs;
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        wake_.wait(lock, [this] { return stop_ || !jobs_.empty(); });
+        if (stop_) return;
+        jobs = std::move(jobs_);
+        jobs_.clear();
+        running_ = true;
+      }
+      std::vector<Done> done;
+      for (const Job& job : jobs) {
+        Done result{job.centroid_camera, {}, false};
+        try {
+          result.instances = recognizer_.recognize_object(job.points, Eigen::Vector3f::Zero());
+        } catch (const std::exception&) {
+          result.failed = true;  // this object stays unlabelled until its next try
+        }
+        done.push_back(std::move(result));
+      }
+      std::lock_guard<std::mutex> lock(mutex_);
+      done_.insert(done_.end(), std::make_move_iterator(done.begin()), std::make_move_iterator(done.end()));
+      running_ = false;
+    }
+  }
+
+  const Recognizer& recognizer_;
+  mutable std::mutex mutex_;
+  std::condition_variable wake_;
+  std::vector<Job> jobs_;
+  std::vector<Done> done_;
+  bool running_ = false;
+  bool stop_ = false;
+  std::thread thread_;  // last: it starts once the rest is built
+};
+
 Pipeline::Pipeline(const PipelineParams& params, std::shared_ptr<const ModelLibrary> library)
     : params_(params), library_(std::move(library)), tracker_(params.tracking) {
   if (params_.recognition_enabled && library_)
     recognizer_ = std::make_unique<Recognizer>(library_, params_.recognition);
+  if (recognizer_ && params_.recognize_in_background) {
+    background_ = std::make_unique<BackgroundRecognition>(*recognizer_, params_.background_nice);
+  }
 }
 
-Pipeline::~Pipeline() = default;
+Pipeline::~Pipeline() = default;  // background_ (declared last) stops before the recognizer goes
+
+bool Pipeline::background_busy() const { return background_ && background_->busy(); }
 
 FrameResult Pipeline::process(const Cloud& cloud, StampNs stamp, const Isometry3& X_OutCamera) {
   const auto start = std::chrono::steady_clock::now();
@@ -71,7 +172,39 @@ FrameResult Pipeline::process(const Cloud& cloud, StampNs stamp, const Isometry3
     object_points.push_back(gather(cloud, object.indices));
     object.centroid_camera = point_stats(object_points.back()).centroid;
     observations[i].centroid = object.centroid_camera;
-    if (!recognizer_) continue;
+  }
+  // Background results: each to this frame's object nearest the centroid it was recognised at,
+  // within the tracker's gate (an object that moved further, or went, loses it: it is tried again
+  // when next due). The pose moves with the centroid since.
+  if (background_) {
+    for (BackgroundRecognition::Done& done : background_->take_results()) {
+      if (done.failed) ++result.timings.background_errors;
+      if (done.instances.empty()) continue;
+      int nearest = -1;
+      double nearest_distance = params_.tracking.gate_m;
+      for (size_t i = 0; i < observations.size(); ++i) {
+        const double d = (observations[i].centroid - done.centroid_camera).norm();
+        if (!observations[i].recognized && d <= nearest_distance) {
+          nearest = static_cast<int>(i);
+          nearest_distance = d;
+        }
+      }
+      if (nearest < 0) continue;
+      Instance& instance = done.instances.front();
+      instance.X_SceneModel.translation() += observations[static_cast<size_t>(nearest)].centroid - done.centroid_camera;
+      ObjectResult& object = result.objects[static_cast<size_t>(nearest)];
+      Observation& observation = observations[static_cast<size_t>(nearest)];
+      object.instance = instance;
+      observation.recognized = true;
+      observation.label = instance.label;
+      observation.confidence = instance.confidence;
+      observation.pose = instance.X_SceneModel;
+      ++result.timings.background_results;
+    }
+  }
+  for (size_t i = 0; i < result.objects.size(); ++i) {
+    const ObjectResult& object = result.objects[i];
+    if (!recognizer_ || observations[i].recognized) continue;  // recognized: a background result just came
     TrackInfo track;
     if (params_.max_recognitions_per_frame <= 0 || !tracker_.lookup(stamp, object.centroid_camera, &track)) {
       due.push_back(Candidate{i, 0, 0});
@@ -85,6 +218,25 @@ FrameResult Pipeline::process(const Cloud& cloud, StampNs stamp, const Isometry3
   });
   if (params_.max_recognitions_per_frame > 0 && due.size() > static_cast<size_t>(params_.max_recognitions_per_frame)) {
     due.resize(static_cast<size_t>(params_.max_recognitions_per_frame));
+  }
+  // In the background: the tries of tracked objects (rechecks, and unlabelled tracks' retries).
+  // An object seen for the first time (no track) is still recognised here, in its first frame,
+  // so that a new object comes with its label as it does inline; only the upkeep moves off the
+  // frame's path.
+  if (background_) {
+    std::vector<BackgroundRecognition::Job> jobs;
+    std::vector<size_t> handed;
+    for (const Candidate& candidate : due) {
+      if (candidate.priority == 0) continue;
+      jobs.push_back({result.objects[candidate.index].centroid_camera, object_points[candidate.index]});
+      handed.push_back(candidate.index);
+    }
+    if (!jobs.empty() && background_->submit(std::move(jobs))) {
+      for (size_t index : handed) observations[index].attempted = true;
+      result.timings.recognitions += static_cast<int>(handed.size());
+    }
+    // Handed over, or due again next frame (the thread was busy): either way not recognised here.
+    due.erase(std::remove_if(due.begin(), due.end(), [](const Candidate& c) { return c.priority != 0; }), due.end());
   }
   for (const Candidate& candidate : due) {
     ObjectResult& object = result.objects[candidate.index];

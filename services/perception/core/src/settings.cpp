@@ -21,6 +21,8 @@ PipelineParams pipeline_params(const pb::PerceptionConfig& config) {
   p.recognition_enabled = r.enabled();
   p.max_recognitions_per_frame = static_cast<int>(r.max_per_frame());
   p.recheck_period_s = r.recheck_period_s();
+  p.recognize_in_background = r.in_background();
+  p.background_nice = r.background_nice();
   p.recognition.scene_keypoint_spacing_m = r.scene_keypoint_spacing_m();
   p.recognition.scene_keypoint_divisions = static_cast<int>(r.scene_keypoint_divisions());
   p.recognition.max_feature_points = static_cast<int>(r.max_feature_points());

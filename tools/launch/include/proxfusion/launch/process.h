@@ -31,6 +31,9 @@ class Process {
   /// Starts the process. Throws SpawnError when it cannot be started (e.g. no such executable).
   static std::unique_ptr<Process> spawn(const ProcessSpec& spec);
   ~Process();  ///< terminates it if still running (SIGTERM, then SIGKILL after 2 s)
+  // One object per child: a copy's destructor would terminate the child the original still runs.
+  Process(const Process&) = delete;
+  Process& operator=(const Process&) = delete;
 
   pid_t pid() const { return pid_; }
   const ProcessSpec& spec() const { return spec_; }

@@ -23,6 +23,13 @@ struct PipelineParams {
   /// the tracker carries labels, so a frame costs segmentation plus a few recognitions.
   int max_recognitions_per_frame = 2;
   double recheck_period_s = 1.0;
+  /// Recognise tracked objects (the rechecks of labelled ones, the retries of unlabelled ones) on a
+  /// thread of the pipeline's own (see BackgroundRecognition in pipeline.cpp): a frame's objects
+  /// do not wait for them; a result reaches the tracker with the first frame processed after it
+  /// is done. An object seen for the first time is still recognised inside its first frame.
+  /// False: every try inside process().
+  bool recognize_in_background = false;
+  int background_nice = 5;  ///< of that thread (Linux nice, 0-19)
   TrackingParams tracking;
   HandleParams handle;
   size_t min_finite_points = 100;
@@ -54,7 +61,9 @@ struct ObjectResult {
 
 struct FrameTimings {
   double segmentation_ms = 0, recognition_ms = 0, total_ms = 0;
-  int recognitions = 0;  ///< objects recognition was tried on
+  int recognitions = 0;        ///< objects recognition was tried on (in the background: handed over)
+  int background_results = 0;  ///< in the background: results given to this frame's objects
+  int background_errors = 0;   ///< in the background: recognitions that threw (objects left unlabelled)
 };
 
 struct FrameResult {
@@ -77,6 +86,8 @@ class Pipeline {
   /// `X_OutCamera` maps the cloud's frame to the output frame (identity: results in the cloud's
   /// frame). The table normal points to the camera's side ("up" for a camera above the table).
   FrameResult process(const Cloud& cloud, StampNs stamp, const Isometry3& X_OutCamera);
+  /// In the background: true while a recognition is running (for tests).
+  bool background_busy() const;
 
   const PipelineParams& params() const { return params_; }
   const Recognizer* recognizer() const { return recognizer_.get(); }
@@ -89,6 +100,8 @@ class Pipeline {
   std::shared_ptr<const ModelLibrary> library_;
   std::unique_ptr<Recognizer> recognizer_;
   Tracker tracker_;
+  class BackgroundRecognition;
+  std::unique_ptr<BackgroundRecognition> background_;  ///< null unless recognize_in_background
 };
 
 }  // namespace proxfusion::perception
