@@ -439,32 +439,45 @@ class LoanKeeper {
     dds::SampleInfoSeq infos;
     bool given_back = false;  // under the keeper's mutex
   };
+  // Fast DDS calls the listener (where samples are taken and lent()) holding the reader's own
+  // lock; so no call into Fast DDS is made here while this keeper's mutex is held: the other
+  // order, on another thread, would deadlock the two. reader_ itself stays while a loan is out.
   void lent() {
     std::lock_guard<std::mutex> lock(mutex_);
     ++outstanding_;
   }
   void give_back(Loan& loan) {
-    std::lock_guard<std::mutex> lock(mutex_);
     reader_->return_loan(loan.data, loan.infos);
-    loan.given_back = true;
-    --outstanding_;
-    if (closed_ && outstanding_ == 0) delete_reader();
+    bool last = false;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      loan.given_back = true;
+      --outstanding_;
+      last = closed_ && outstanding_ == 0;
+    }
+    if (last) delete_reader();
   }
   void close() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    closed_ = true;
-    if (outstanding_ == 0) delete_reader();
+    bool now = false;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      closed_ = true;
+      now = outstanding_ == 0;
+    }
+    if (now) delete_reader();
   }
   bool intact(const Loan& loan) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    // After its loan, a sample may be anyone's: asking then is a caller's bug, answered "torn".
-    if (loan.given_back || !reader_) return false;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      // After its loan, a sample may be anyone's: asking then is a caller's bug, answered "torn".
+      if (loan.given_back) return false;
+    }
     return reader_->is_sample_valid(loan.data.buffer()[0], &loan.infos[0]);
   }
 
  private:
+  // Once: by close() with no loan out, or by the last give_back() after close().
   void delete_reader() {
-    if (!reader_) return;
     std::lock_guard<std::mutex> lock(node_->mutex);
     node_->subscriber->delete_datareader(reader_);
     reader_ = nullptr;

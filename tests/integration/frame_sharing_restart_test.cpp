@@ -143,6 +143,37 @@ TEST_P(FrameSharingRestart, AReaderHoldingAFrameLongerThanThePoolLastsIsToldItWa
   w->terminate(2s);
 }
 
+// A reader reading in place keeps up with a fast writer and does not stop. What it guards: Fast
+// DDS takes its reader lock around the listener (where samples are taken and lent), and the
+// executor gives loans back through the same lock; while the loan keeper held its own mutex
+// across return_loan, the two threads could deadlock (a 400 Hz run of these peers stopped for good
+// after ~10 000 frames, 2026-12-22; frame_to_objects_bench's perception stopped in 3 of 34 runs
+// beside the demo). The race is rare: against that code this test passed in three runs (two of
+// 15 s, one of 30 s), so it is a soak check, not a proof. 12 s at 500 Hz, `loopback` only (the
+// reader's side does not depend on the transports); the count received must grow every 3 s.
+TEST_P(FrameSharingRestart, AReaderReadingInPlaceKeepsUpWithAFastWriter) {
+  if (GetParam() != "loopback") GTEST_SKIP() << "the reader's side does not depend on the transports";
+  auto w = start("write", "w", {"--rate", "500"});
+  auto r = start("read", "r");
+  ASSERT_GE(wait_for(
+                status("r"), [](const auto& s) { return s.count("received") && s.at("received") > 0; }, 20s),
+            0);
+  double last = read_status(status("r")).at("received");
+  for (int period = 0; period < 4; ++period) {
+    std::this_thread::sleep_for(3s);
+    const double now = read_status(status("r")).at("received");
+    ASSERT_GT(now, last) << "the reader stopped receiving after " << last << " frames";
+    last = now;
+  }
+  const auto r_status = read_status(status("r"));
+  const auto w_status = read_status(status("w"));
+  EXPECT_EQ(r_status.at("corrupt"), 0);
+  std::cout << "[" << GetParam() << "] 12 s at 500 Hz: " << r_status.at("received") << " received of "
+            << w_status.at("written") << " written, " << r_status.at("torn") << " torn\n";
+  r->terminate(2s);
+  w->terminate(2s);
+}
+
 INSTANTIATE_TEST_SUITE_P(Profiles, FrameSharingRestart, ::testing::Values("loopback", "local"),
                          [](const auto& info) { return info.param; });
 

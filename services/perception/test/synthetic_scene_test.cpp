@@ -211,12 +211,11 @@ TEST(SyntheticScenes, WithARecognitionBudgetEveryObjectIsLabelledWithinAFewFrame
   EXPECT_LE(frames, 12);
 }
 
-// In the background, the first frame recognises what it can of the new objects (the budget), and
-// every later try runs beside the frames: those frames do not wait, and every cube is labelled
-// all the same, as results reach the frames after them. Between frames the test waits for the
-// background thread (as a 30 Hz camera leaves it time); the labels, poses and track ids must be
-// those of the inline pipeline.
-TEST(SyntheticScenes, InTheBackgroundTheFramesDoNotWaitAndEveryObjectIsLabelledAsInline) {
+// In the background, objects without a label are tried inside the frame as inline, and the
+// rechecks of labelled ones (every second) run beside the frames: those frames do not wait.
+// Between frames the test waits for the background thread (as a 30 Hz camera leaves it time);
+// the labels, poses and track ids must be those of the inline pipeline.
+TEST(SyntheticScenes, InTheBackgroundRechecksDoNotHoldTheFramesAndTheResultsAreThoseInline) {
   SyntheticScene scene = testing::tabletop_scene(31);
   const std::vector<Vector3> cubes = testing::add_cubes(&scene, 5, 31);
   PipelineParams params;
@@ -225,65 +224,69 @@ TEST(SyntheticScenes, InTheBackgroundTheFramesDoNotWaitAndEveryObjectIsLabelledA
   params.recognize_in_background = true;
   Pipeline background(params, library());
   const Cloud cloud = testing::render(scene).cloud;
-  FrameResult last_inline, last_background;
-  int frames = 0, handed_over = 0, results = 0;
-  double slowest_background_ms = 0, slowest_inline_ms = 0;
-  for (StampNs t = 0; frames < 20; t += kNsPerSecond / 30, ++frames) {
-    last_inline = inline_pipeline.process(cloud, t, scene.X_WorldCamera);
-    last_background = background.process(cloud, t, scene.X_WorldCamera);
-    ASSERT_TRUE(last_background.ok);
-    EXPECT_EQ(last_background.timings.background_errors, 0);
-    handed_over += last_background.timings.recognitions;
-    results += last_background.timings.background_results;
-    if (frames == 0) {
-      EXPECT_EQ(last_background.timings.recognitions, 2);  // new objects, inline, in their first frame
-      EXPECT_EQ(last_background.timings.background_results, 0);
-    } else {
-      // After the first frame, the recognition time in the frame is the hand-over (copies) only.
-      slowest_background_ms = std::max(slowest_background_ms, last_background.timings.recognition_ms);
-      slowest_inline_ms = std::max(slowest_inline_ms, last_inline.timings.recognition_ms);
-    }
-    for (int wait = 0; wait < 2000 && background.background_busy(); ++wait) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(1));
-    }
-  }
   const auto labelled = [](const FrameResult& frame) {
     return std::count_if(frame.objects.begin(), frame.objects.end(),
                          [](const ObjectResult& o) { return o.label == "wooden_cube"; });
   };
+  FrameResult last_inline, last_background;
+  int handed_over = 0, results = 0, frames_with_inline_rechecks = 0;
+  double slowest_recheck_frame_ms = 0;
+  // 2.5 s at 30 Hz: labelled within the first frames, then rechecked at 1 s and 2 s.
+  for (int frame = 0; frame < 75; ++frame) {
+    const StampNs t = frame * kNsPerSecond / 30;
+    last_inline = inline_pipeline.process(cloud, t, scene.X_WorldCamera);
+    const bool all_labelled_before = frame > 0 && labelled(last_background) == static_cast<long>(cubes.size());
+    last_background = background.process(cloud, t, scene.X_WorldCamera);
+    ASSERT_TRUE(last_background.ok);
+    EXPECT_EQ(last_background.timings.background_errors, 0);
+    if (all_labelled_before) {
+      // Every try now is a recheck: handed over, never run in the frame.
+      handed_over += last_background.timings.recognitions;
+      slowest_recheck_frame_ms = std::max(slowest_recheck_frame_ms, last_background.timings.recognition_ms);
+      if (last_inline.timings.recognitions > 0) ++frames_with_inline_rechecks;
+    }
+    results += last_background.timings.background_results;
+    for (int wait = 0; wait < 2000 && background.background_busy(); ++wait) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+  }
   std::printf(
-      "background: %d tried, %d results given, %td of %zu labelled; recognition in frames 2-20 at most "
-      "%.2f ms (inline %.1f ms)\n",
-      handed_over, results, labelled(last_background), cubes.size(), slowest_background_ms, slowest_inline_ms);
+      "background: %d rechecks handed over, %d results given; frames that rechecked inline: %d; recognition "
+      "in a frame with every cube labelled at most %.2f ms\n",
+      handed_over, results, frames_with_inline_rechecks, slowest_recheck_frame_ms);
   EXPECT_EQ(static_cast<size_t>(labelled(last_background)), cubes.size());
   EXPECT_EQ(labelled(last_background), labelled(last_inline));
-  EXPECT_GE(results, static_cast<int>(cubes.size()) - 2);
-  EXPECT_LT(slowest_background_ms, 0.2 * slowest_inline_ms);
+  EXPECT_GE(handed_over, 2 * static_cast<int>(cubes.size()));  // every cube, at 1 s and 2 s
+  EXPECT_GE(results, 2 * static_cast<int>(cubes.size()));
+  EXPECT_GT(frames_with_inline_rechecks, 0);
+  EXPECT_LT(slowest_recheck_frame_ms, 1.0);  // a hand-over: copies of a few hundred points
   ASSERT_EQ(last_background.objects.size(), last_inline.objects.size());
   for (size_t i = 0; i < last_inline.objects.size(); ++i) {
     const ObjectResult& a = last_inline.objects[i];
     const ObjectResult& b = last_background.objects[i];
     EXPECT_EQ(a.track_id, b.track_id) << i;
     EXPECT_EQ(a.label, b.label) << i;
-    // The same points recognised, in the same order of tries: the same pose (to rounding).
+    // The same points recognised: the same pose (to rounding).
     EXPECT_LT((a.pose.translation() - b.pose.translation()).norm(), 1e-6) << i;
   }
 }
 
-// A pipeline destroyed while its background thread is recognising waits for that batch, and
+// A pipeline destroyed while its background thread is rechecking waits for that batch, and
 // nothing is left running.
-TEST(SyntheticScenes, APipelineDestroyedMidRecognitionStopsCleanly) {
+TEST(SyntheticScenes, APipelineDestroyedMidRecheckStopsCleanly) {
   SyntheticScene scene = testing::tabletop_scene(7);
-  testing::add_cubes(&scene, 4, 7);
+  testing::add_cubes(&scene, 2, 7);
   PipelineParams params;
   params.recognize_in_background = true;
   const Cloud cloud = testing::render(scene).cloud;
   for (int i = 0; i < 3; ++i) {
     auto pipeline = std::make_unique<Pipeline>(params, library());
-    pipeline->process(cloud, 0, scene.X_WorldCamera);  // two new cubes inline, two over the budget
-    // The other two, tracked since and due 0.2 s later (an unlabelled track's retry): handed over.
-    const FrameResult second = pipeline->process(cloud, kNsPerSecond / 4, scene.X_WorldCamera);
-    EXPECT_EQ(second.timings.recognitions, 2);
+    const FrameResult first = pipeline->process(cloud, 0, scene.X_WorldCamera);  // both new: inline
+    ASSERT_EQ(first.objects.size(), 2u);
+    ASSERT_EQ(first.objects[0].label, "wooden_cube");
+    ASSERT_EQ(first.objects[1].label, "wooden_cube");
+    const FrameResult later = pipeline->process(cloud, kNsPerSecond + 1, scene.X_WorldCamera);  // rechecks
+    EXPECT_EQ(later.timings.recognitions, 2);
     EXPECT_TRUE(pipeline->background_busy());
     pipeline.reset();
   }

@@ -333,7 +333,7 @@ void PerceptionAdapter::process_cloud(std::string problem, StampNs stamp, const 
   diagnostics_.count("timing/total_us", static_cast<uint64_t>(frame.timings.total_ms * 1000));
   diagnostics_.count("timing/segmentation_us", static_cast<uint64_t>(frame.timings.segmentation_ms * 1000));
   diagnostics_.count("timing/recognition_us", static_cast<uint64_t>(frame.timings.recognition_ms * 1000));
-  if (frame.timings.background_errors > 0) {  // those objects stay unlabelled until their next try
+  if (frame.timings.background_errors > 0) {  // those objects keep their tracks' labels until the next recheck
     diagnostics_.count("errors/recognition", static_cast<uint64_t>(frame.timings.background_errors));
     PF_LOG_THROTTLED(Error, 5.0) << "recognition in the background failed on " << frame.timings.background_errors
                                  << " object(s)";

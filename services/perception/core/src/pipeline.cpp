@@ -19,7 +19,7 @@ double ms_since(std::chrono::steady_clock::time_point start) {
 }
 }  // namespace
 
-// Recognition on a thread of its own, one batch at a time. process() hands over the due tracked
+// Recognition on a thread of its own, one batch at a time. process() hands over the due labelled
 // objects' points (copies: the frame's cloud is not kept) when the thread is idle, and gives the
 // results of a finished batch to the next frame it processes. The thread only calls the recognizer's
 // const recognize_object(); it runs at a higher nice value, so that on busy cores the frames go
@@ -87,7 +87,7 @@ class Pipeline::BackgroundRecognition {
         try {
           result.instances = recognizer_.recognize_object(job.points, Eigen::Vector3f::Zero());
         } catch (const std::exception&) {
-          result.failed = true;  // this object stays unlabelled until its next try
+          result.failed = true;  // the object keeps what its track holds until its next recheck
         }
         done.push_back(std::move(result));
       }
@@ -162,8 +162,9 @@ FrameResult Pipeline::process(const Cloud& cloud, StampNs stamp, const Isometry3
   // Which objects get recognition this frame (the budget, see PipelineParams).
   struct Candidate {
     size_t index;
-    int priority;   // 0: no track yet, 1: track
-    StampNs since;  // stamp of the last try
+    int priority;           // 0: no track yet, 1: track
+    StampNs since;          // stamp of the last try
+    bool labelled = false;  // a track that holds a label: this try is a recheck
   };
   std::vector<Candidate> due;
   for (size_t i = 0; i < result.segmentation.clusters.size(); ++i) {
@@ -211,7 +212,8 @@ FrameResult Pipeline::process(const Cloud& cloud, StampNs stamp, const Isometry3
       continue;
     }
     const double period = track.labelled ? params_.recheck_period_s : params_.recheck_period_s / 5;
-    if (stamp - track.last_attempt >= from_seconds(period)) due.push_back(Candidate{i, 1, track.last_attempt});
+    if (stamp - track.last_attempt >= from_seconds(period))
+      due.push_back(Candidate{i, 1, track.last_attempt, track.labelled});
   }
   std::stable_sort(due.begin(), due.end(), [](const Candidate& a, const Candidate& b) {
     return a.priority != b.priority ? a.priority < b.priority : a.since < b.since;
@@ -219,15 +221,15 @@ FrameResult Pipeline::process(const Cloud& cloud, StampNs stamp, const Isometry3
   if (params_.max_recognitions_per_frame > 0 && due.size() > static_cast<size_t>(params_.max_recognitions_per_frame)) {
     due.resize(static_cast<size_t>(params_.max_recognitions_per_frame));
   }
-  // In the background: the tries of tracked objects (rechecks, and unlabelled tracks' retries).
-  // An object seen for the first time (no track) is still recognised here, in its first frame,
-  // so that a new object comes with its label as it does inline; only the upkeep moves off the
-  // frame's path.
+  // In the background: the rechecks of labelled objects, the upkeep. An object without a label
+  // (seen for the first time, or not recognised yet) is still tried here, inside the frame, as
+  // inline: someone may be waiting for its label, and frames can come faster than real time
+  // (the simulator's FAST mode), which a thread of its own would fall behind.
   if (background_) {
     std::vector<BackgroundRecognition::Job> jobs;
     std::vector<size_t> handed;
     for (const Candidate& candidate : due) {
-      if (candidate.priority == 0) continue;
+      if (!candidate.labelled) continue;
       jobs.push_back({result.objects[candidate.index].centroid_camera, object_points[candidate.index]});
       handed.push_back(candidate.index);
     }
@@ -236,7 +238,7 @@ FrameResult Pipeline::process(const Cloud& cloud, StampNs stamp, const Isometry3
       result.timings.recognitions += static_cast<int>(handed.size());
     }
     // Handed over, or due again next frame (the thread was busy): either way not recognised here.
-    due.erase(std::remove_if(due.begin(), due.end(), [](const Candidate& c) { return c.priority != 0; }), due.end());
+    due.erase(std::remove_if(due.begin(), due.end(), [](const Candidate& c) { return c.labelled; }), due.end());
   }
   for (const Candidate& candidate : due) {
     ObjectResult& object = result.objects[candidate.index];

@@ -23,11 +23,11 @@ struct PipelineParams {
   /// the tracker carries labels, so a frame costs segmentation plus a few recognitions.
   int max_recognitions_per_frame = 2;
   double recheck_period_s = 1.0;
-  /// Recognise tracked objects (the rechecks of labelled ones, the retries of unlabelled ones) on a
-  /// thread of the pipeline's own (see BackgroundRecognition in pipeline.cpp): a frame's objects
-  /// do not wait for them; a result reaches the tracker with the first frame processed after it
-  /// is done. An object seen for the first time is still recognised inside its first frame.
-  /// False: every try inside process().
+  /// Recheck labelled objects (every recheck_period_s) on a thread of the pipeline's own (see
+  /// BackgroundRecognition in pipeline.cpp): a frame's objects do not wait for the rechecks; a
+  /// result reaches the tracker with the first frame processed after it is done. Objects without
+  /// a label (new, or not recognised yet) are still tried inside the frame. False: every try
+  /// inside process().
   bool recognize_in_background = false;
   int background_nice = 5;  ///< of that thread (Linux nice, 0-19)
   TrackingParams tracking;
