@@ -49,7 +49,7 @@ int run_segment(Args args) {
     }
   }
   params.recognition_enabled = static_cast<bool>(library);
-  params.max_recognitions_per_frame = 0;  // one frame: recognise every object
+  params.max_recognitions_per_frame = 0;   // one frame: recognise every object
   params.recognize_in_background = false;  // ...inside it: there is no next frame to give results to
   perception::Pipeline pipeline(params, library);
   const perception::FrameResult frame = pipeline.process(cloud, 0, Isometry3::Identity());
