@@ -236,6 +236,7 @@ FrameResult Pipeline::process(const Cloud& cloud, StampNs stamp, const Isometry3
     if (!jobs.empty() && background_->submit(std::move(jobs))) {
       for (size_t index : handed) observations[index].attempted = true;
       result.timings.recognitions += static_cast<int>(handed.size());
+      result.timings.handed_over = static_cast<int>(handed.size());
     }
     // Handed over, or due again next frame (the thread was busy): either way not recognised here.
     due.erase(std::remove_if(due.begin(), due.end(), [](const Candidate& c) { return c.labelled; }), due.end());

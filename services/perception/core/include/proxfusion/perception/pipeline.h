@@ -62,6 +62,7 @@ struct ObjectResult {
 struct FrameTimings {
   double segmentation_ms = 0, recognition_ms = 0, total_ms = 0;
   int recognitions = 0;        ///< objects recognition was tried on (in the background: handed over)
+  int handed_over = 0;         ///< of `recognitions`, those handed to the background thread
   int background_results = 0;  ///< in the background: results given to this frame's objects
   int background_errors = 0;   ///< in the background: recognitions that threw (objects left unlabelled)
 };
