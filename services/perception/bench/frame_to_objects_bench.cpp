@@ -132,23 +132,14 @@ Result run(const std::string& input, int frames, double rate, int replicas, bool
   // Under callgrind: valgrind runs the service, counting nothing until switched on.
   std::map<std::string, std::string> callgrind_out;  // by process name
   const auto start_service = [&](const std::string& name, const std::string& service, const std::string& config,
-                                 const std::string& overrides) -> void {
-    if (!callgrind) {
-      system.start_service(name, service, config, overrides);
-      return;
+                                 const std::string& overrides) {
+    std::vector<std::string> wrapper;
+    if (callgrind) {
+      callgrind_out[name] = system.log_dir() + "/" + name + ".callgrind";
+      wrapper = {"/usr/bin/valgrind", "--tool=callgrind", "--instr-atstart=no",
+                 "--callgrind-out-file=" + callgrind_out[name]};
     }
-    callgrind_out[name] = system.log_dir() + "/" + name + ".callgrind";
-    std::vector<std::string> args = {"--tool=callgrind",
-                                     "--instr-atstart=no",
-                                     "--callgrind-out-file=" + callgrind_out[name],
-                                     std::string(PROXFUSION_BIN_DIR) + "/" + service,
-                                     "--config",
-                                     std::string(PROXFUSION_SOURCE_DIR) + "/deploy/config/" + config};
-    if (!overrides.empty()) {
-      args.push_back("--override");
-      args.push_back(system.write_file(name + ".override.textproto", overrides + "\n"));
-    }
-    system.start(name, "/usr/bin/valgrind", args);
+    system.start_service(name, service, config, overrides, wrapper);
   };
   start_service("camera_capture", "camera_capture", "camera_capture.textproto", "");
   std::vector<std::string> perceptions;

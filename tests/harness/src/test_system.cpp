@@ -87,14 +87,19 @@ launch::Process& TestSystem::start(const std::string& name, const std::string& e
 }
 
 launch::Process& TestSystem::start_service(const std::string& name, const std::string& executable,
-                                           const std::string& shipped_config, const std::string& overrides) {
+                                           const std::string& shipped_config, const std::string& overrides,
+                                           const std::vector<std::string>& wrapper) {
   const std::string shipped = source_dir() + "/deploy/config/" + shipped_config;
   std::vector<std::string> args = {"--config", shipped};
   if (!overrides.empty()) {
     args.push_back("--override");
     args.push_back(write_file(name + ".override.textproto", overrides + "\n"));
   }
-  return start(name, executable, args);
+  if (wrapper.empty()) return start(name, executable, args);
+  std::vector<std::string> wrapped(wrapper.begin() + 1, wrapper.end());
+  wrapped.push_back(executable.find('/') == std::string::npos ? bin_dir() + "/" + executable : executable);
+  wrapped.insert(wrapped.end(), args.begin(), args.end());
+  return start(name, wrapper.front(), wrapped);
 }
 
 void TestSystem::start_experiment_services() {

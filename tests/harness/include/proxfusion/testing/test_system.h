@@ -37,9 +37,12 @@ class TestSystem {
   /// Starts `executable` (a name in the build's bin folder, or a path) under `name`.
   launch::Process& start(const std::string& name, const std::string& executable, const std::vector<std::string>& args);
   /// Starts a service with the shipped deploy/config/<shipped_config> and, when not empty, the
-  /// text `overrides` merged over it (written to the log folder, passed as --override).
+  /// text `overrides` merged over it (written to the log folder, passed as --override). With a
+  /// `wrapper` (a program and its options, e.g. valgrind's), the service runs under it: the
+  /// service's path and arguments follow the wrapper's.
   launch::Process& start_service(const std::string& name, const std::string& executable,
-                                 const std::string& shipped_config, const std::string& overrides = "");
+                                 const std::string& shipped_config, const std::string& overrides = "",
+                                 const std::vector<std::string>& wrapper = {});
   /// Everything an experiment runs on but the coordinator, with their shipped configs: robot_sim,
   /// camera_capture, artag_extrinsics, perception, finger_sensing, calibration (its state in the
   /// log folder) and exploration.
