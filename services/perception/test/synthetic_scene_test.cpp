@@ -271,6 +271,106 @@ TEST(SyntheticScenes, InTheBackgroundRechecksDoNotHoldTheFramesAndTheResultsAreT
   }
 }
 
+// Cubes on the table, and from `slab_from_frame` on a slab beside them that looks like no model in
+// the library: never labelled, so tried again every 0.2 s. Recognition in the background, with the
+// thread held (as a thread starved of the cores would be: a batch handed over waits).
+struct HeldThreadScene {
+  SyntheticScene scene;
+  std::vector<Vector3> cubes;
+  Vector3 slab_centre = testing::kTableTarget + Vector3(0.0, 0.3, 0.015);
+  Cloud cubes_only, with_slab;
+};
+HeldThreadScene held_thread_scene(int cubes) {
+  HeldThreadScene out;
+  out.scene = testing::tabletop_scene(41);
+  out.cubes = testing::add_cubes(&out.scene, cubes, 41);
+  SyntheticScene with_slab = out.scene;
+  SceneObject slab;
+  slab.name = "slab";
+  slab.box_size = Vector3(0.12, 0.05, 0.03);
+  slab.X_WorldObject = make_pose_rpy(out.slab_centre - Vector3(0, 0, 0.015), 0, 0, 0.3);
+  with_slab.objects.push_back(slab);
+  out.cubes_only = testing::render(out.scene).cloud;
+  out.with_slab = testing::render(with_slab).cloud;
+  return out;
+}
+PipelineParams held_thread_params() {
+  PipelineParams params;
+  params.max_recognitions_per_frame = 2;
+  params.recognize_in_background = true;
+  return params;
+}
+int count_labelled(const FrameResult& frame, const std::vector<Vector3>& cubes) {
+  return static_cast<int>(std::count_if(cubes.begin(), cubes.end(), [&](const Vector3& c) {
+    return nearest_object(frame, c)->label == "wooden_cube";
+  }));
+}
+
+// Rechecks waiting for a busy thread do not take the budget of the objects without a label. Four
+// cubes, a budget of 2: the first two rechecks are handed over (1 s) and wait; the other two are
+// due from 1.2 s, their last try older than the slab's. Before 2026-12-22 they filled the budget in
+// every frame and the slab was never tried again (7 real cubes, scene_calibration_test: 3 labelled).
+TEST(SyntheticScenes, InTheBackgroundRechecksWaitingForABusyThreadLeaveTheBudgetToUnlabelledObjects) {
+  const HeldThreadScene s = held_thread_scene(4);
+  Pipeline pipeline(held_thread_params(), library());
+  pipeline.hold_background_for_test(true);
+  int slab_tries = 0, labelled_at_1s = 0;
+  for (int frame = 0; frame < 45; ++frame) {  // 10 Hz stamps, to 4.4 s (before any label's 5 s hold ends)
+    const StampNs t = frame * kNsPerSecond / 10;
+    const FrameResult result = pipeline.process(frame < 5 ? s.cubes_only : s.with_slab, t, s.scene.X_WorldCamera);
+    ASSERT_TRUE(result.ok) << result.failure;
+    if (frame == 10) labelled_at_1s = count_labelled(result, s.cubes);
+    if (t > 3 * kNsPerSecond / 2) slab_tries += result.timings.recognitions - result.timings.handed_over;
+  }
+  std::printf("thread held: 4 cubes labelled by 1 s: %d; the slab tried %d times in 1.5-4.4 s (every 0.2 s: 15)\n",
+              labelled_at_1s, slab_tries);
+  EXPECT_EQ(labelled_at_1s, 4);
+  EXPECT_GE(slab_tries, 13);
+}
+
+// An object whose recheck is running keeps its label past the tracker's 5 s hold, until the
+// result comes, and is not tried again inside the frames meanwhile. Before 2026-12-22 the labels
+// went at 5 s, and then the cubes were recognised inside the frames.
+TEST(SyntheticScenes, InTheBackgroundAnObjectWhoseRecheckIsRunningKeepsItsLabel) {
+  const HeldThreadScene s = held_thread_scene(2);
+  Pipeline pipeline(held_thread_params(), library());
+  pipeline.hold_background_for_test(true);
+  // Both cubes are labelled inside the first frame (the slab comes at 0.3 s); their first recheck
+  // (at 1 s) is handed over and waits.
+  const FrameResult first = pipeline.process(s.cubes_only, 0, s.scene.X_WorldCamera);
+  ASSERT_EQ(count_labelled(first, s.cubes), 2);
+  int frames_with_cubes_labelled = 0, frames = 0, max_pending = 0;
+  for (int frame = 1; frame < 80; ++frame, ++frames) {  // 10 Hz stamps, to 7.9 s
+    const StampNs t = frame * kNsPerSecond / 10;
+    const FrameResult result = pipeline.process(frame < 3 ? s.cubes_only : s.with_slab, t, s.scene.X_WorldCamera);
+    ASSERT_TRUE(result.ok) << result.failure;
+    ASSERT_EQ(result.objects.size(), frame < 3 ? 2u : 3u) << frame;
+    if (frame >= 3) {
+      EXPECT_EQ(nearest_object(result, s.slab_centre)->label, "unknown") << frame;
+      EXPECT_LE(result.timings.recognitions - result.timings.handed_over, 1)
+          << "only the slab is tried inside a frame, at " << to_seconds(t) << " s";
+    }
+    max_pending = std::max(max_pending, result.timings.rechecks_pending);
+    const int labelled = count_labelled(result, s.cubes);
+    EXPECT_EQ(labelled, 2) << "at " << to_seconds(t) << " s";
+    frames_with_cubes_labelled += labelled == 2 ? 1 : 0;
+  }
+  EXPECT_TRUE(pipeline.background_busy());
+  std::printf("thread held for 7.9 s of stamps: both cubes labelled in %d of %d frames; at most %d rechecks pending\n",
+              frames_with_cubes_labelled, frames, max_pending);
+  EXPECT_EQ(max_pending, 2);
+
+  // Released: the held rechecks run, and their results reach the next frame.
+  pipeline.hold_background_for_test(false);
+  for (int wait = 0; wait < 5000 && pipeline.background_busy(); ++wait) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  const FrameResult after = pipeline.process(s.with_slab, 8 * kNsPerSecond, s.scene.X_WorldCamera);
+  EXPECT_EQ(after.timings.background_results, 2);
+  EXPECT_EQ(after.timings.rechecks_pending, 0);
+  EXPECT_EQ(count_labelled(after, s.cubes), 2);
+}
+
 // A pipeline destroyed while its background thread is rechecking waits for that batch, and
 // nothing is left running.
 TEST(SyntheticScenes, APipelineDestroyedMidRecheckStopsCleanly) {

@@ -14,6 +14,10 @@
 namespace proxfusion::perception {
 
 namespace {
+// A background recheck holds its object's label this long at most (real time): a thread that
+// stopped must not keep stale labels alive (at 30 Hz with a few objects a batch takes 10-60 ms).
+constexpr std::chrono::seconds kOutstandingRecheckHoldsLabel{10};
+
 double ms_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
 }
@@ -26,6 +30,7 @@ double ms_since(std::chrono::steady_clock::time_point start) {
 // first.
 class Pipeline::BackgroundRecognition {
  public:
+  using SteadyTime = std::chrono::steady_clock::time_point;
   struct Job {
     Vector3 centroid_camera;  ///< the object's, in the frame it was handed over with
     Points points;
@@ -56,6 +61,8 @@ class Pipeline::BackgroundRecognition {
     {
       std::lock_guard<std::mutex> lock(mutex_);
       if (running_ || !jobs_.empty()) return false;
+      const SteadyTime now = std::chrono::steady_clock::now();
+      for (const Job& job : jobs) outstanding_.push_back({job.centroid_camera, now});
       jobs_ = std::move(jobs);
     }
     wake_.notify_one();
@@ -63,10 +70,39 @@ class Pipeline::BackgroundRecognition {
   }
   std::vector<Done> take_results() {
     std::lock_guard<std::mutex> lock(mutex_);
+    for (const Done& done : done_) {
+      const auto it = std::find_if(outstanding_.begin(), outstanding_.end(),
+                                   [&](const Outstanding& o) { return o.centroid_camera == done.centroid_camera; });
+      if (it != outstanding_.end()) outstanding_.erase(it);
+    }
     return std::exchange(done_, {});
+  }
+  /// Centroids (camera frame, at hand-over) of the jobs handed over whose results have not been
+  /// taken yet, and handed over after `since` (real time: the thread runs in real time, whatever
+  /// the stamps do).
+  std::vector<Vector3> outstanding_since(SteadyTime since) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::vector<Vector3> centroids;
+    for (const Outstanding& o : outstanding_) {
+      if (o.handed_at >= since) centroids.push_back(o.centroid_camera);
+    }
+    return centroids;
+  }
+  /// Tests: while held, the thread starts no batch (a batch handed over waits, and busy() holds).
+  void hold(bool held) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      held_ = held;
+    }
+    wake_.notify_all();
   }
 
  private:
+  struct Outstanding {
+    Vector3 centroid_camera;
+    SteadyTime handed_at;
+  };
+
   void run(int nice) {
     // Linux: setpriority() on a thread id sets that thread's nice value only. When it is refused,
     // the thread runs at the process's priority: slower frames on busy cores, nothing worse.
@@ -75,7 +111,7 @@ class Pipeline::BackgroundRecognition {
       std::vector<Job> jobs;
       {
         std::unique_lock<std::mutex> lock(mutex_);
-        wake_.wait(lock, [this] { return stop_ || !jobs_.empty(); });
+        wake_.wait(lock, [this] { return stop_ || (!held_ && !jobs_.empty()); });
         if (stop_) return;
         jobs = std::move(jobs_);
         jobs_.clear();
@@ -102,7 +138,9 @@ class Pipeline::BackgroundRecognition {
   std::condition_variable wake_;
   std::vector<Job> jobs_;
   std::vector<Done> done_;
+  std::vector<Outstanding> outstanding_;  ///< handed over, results not taken yet
   bool running_ = false;
+  bool held_ = false;
   bool stop_ = false;
   std::thread thread_;  // last: it starts once the rest is built
 };
@@ -119,6 +157,10 @@ Pipeline::Pipeline(const PipelineParams& params, std::shared_ptr<const ModelLibr
 Pipeline::~Pipeline() = default;  // background_ (declared last) stops before the recognizer goes
 
 bool Pipeline::background_busy() const { return background_ && background_->busy(); }
+
+void Pipeline::hold_background_for_test(bool held) {
+  if (background_) background_->hold(held);
+}
 
 FrameResult Pipeline::process(const Cloud& cloud, StampNs stamp, const Isometry3& X_OutCamera) {
   const auto start = std::chrono::steady_clock::now();
@@ -203,43 +245,64 @@ FrameResult Pipeline::process(const Cloud& cloud, StampNs stamp, const Isometry3
       ++result.timings.background_results;
     }
   }
+  // An object whose recheck is still running keeps its label, however old, until the result
+  // comes: in the simulator's FAST mode the stamps run faster than the thread, and a hold on stamps
+  // alone would drop labels that are being confirmed. Not for ever: a recheck handed over more than
+  // kOutstandingRecheckHoldsLabel ago (real time) no longer holds it.
+  std::vector<Vector3> outstanding;
+  if (background_) {
+    outstanding = background_->outstanding_since(std::chrono::steady_clock::now() - kOutstandingRecheckHoldsLabel);
+  }
+  // What is due: labelled objects (rechecks) and the rest, each by its own budget when the
+  // rechecks go to the background. With one list, rechecks waiting for a busy thread (their last
+  // try the oldest) took the whole budget every frame and the unlabelled objects were never tried
+  // again: the cause of a scene_calibration_test failure (3 of 7 cubes labelled).
+  std::vector<Candidate> due_rechecks;
   for (size_t i = 0; i < result.objects.size(); ++i) {
     const ObjectResult& object = result.objects[i];
     if (!recognizer_ || observations[i].recognized) continue;  // recognized: a background result just came
+    const bool pending = std::any_of(outstanding.begin(), outstanding.end(), [&](const Vector3& c) {
+      return (c - object.centroid_camera).norm() <= params_.tracking.gate_m;
+    });
+    if (pending) {
+      observations[i].recheck_pending = true;
+      ++result.timings.rechecks_pending;
+      continue;
+    }
     TrackInfo track;
     if (params_.max_recognitions_per_frame <= 0 || !tracker_.lookup(stamp, object.centroid_camera, &track)) {
       due.push_back(Candidate{i, 0, 0});
       continue;
     }
     const double period = track.labelled ? params_.recheck_period_s : params_.recheck_period_s / 5;
-    if (stamp - track.last_attempt >= from_seconds(period))
-      due.push_back(Candidate{i, 1, track.last_attempt, track.labelled});
+    if (stamp - track.last_attempt < from_seconds(period)) continue;
+    const Candidate candidate{i, 1, track.last_attempt, track.labelled};
+    (background_ && track.labelled ? due_rechecks : due).push_back(candidate);
   }
-  std::stable_sort(due.begin(), due.end(), [](const Candidate& a, const Candidate& b) {
-    return a.priority != b.priority ? a.priority < b.priority : a.since < b.since;
-  });
-  if (params_.max_recognitions_per_frame > 0 && due.size() > static_cast<size_t>(params_.max_recognitions_per_frame)) {
-    due.resize(static_cast<size_t>(params_.max_recognitions_per_frame));
-  }
+  const auto first_due_within_budget = [this](std::vector<Candidate>* candidates) {
+    std::stable_sort(candidates->begin(), candidates->end(), [](const Candidate& a, const Candidate& b) {
+      return a.priority != b.priority ? a.priority < b.priority : a.since < b.since;
+    });
+    const int budget = params_.max_recognitions_per_frame;
+    if (budget > 0 && candidates->size() > static_cast<size_t>(budget)) candidates->resize(static_cast<size_t>(budget));
+  };
+  first_due_within_budget(&due);
+  first_due_within_budget(&due_rechecks);
   // In the background: the rechecks of labelled objects, the upkeep. An object without a label
   // (seen for the first time, or not recognised yet) is still tried here, inside the frame, as
   // inline: someone may be waiting for its label, and frames can come faster than real time
   // (the simulator's FAST mode), which a thread of its own would fall behind.
-  if (background_) {
+  if (!due_rechecks.empty()) {
     std::vector<BackgroundRecognition::Job> jobs;
-    std::vector<size_t> handed;
-    for (const Candidate& candidate : due) {
-      if (!candidate.labelled) continue;
+    for (const Candidate& candidate : due_rechecks) {
       jobs.push_back({result.objects[candidate.index].centroid_camera, object_points[candidate.index]});
-      handed.push_back(candidate.index);
     }
-    if (!jobs.empty() && background_->submit(std::move(jobs))) {
-      for (size_t index : handed) observations[index].attempted = true;
-      result.timings.recognitions += static_cast<int>(handed.size());
-      result.timings.handed_over = static_cast<int>(handed.size());
+    // Refused while the thread is busy: the rechecks are due again next frame.
+    if (background_->submit(std::move(jobs))) {
+      for (const Candidate& candidate : due_rechecks) observations[candidate.index].attempted = true;
+      result.timings.recognitions += static_cast<int>(due_rechecks.size());
+      result.timings.handed_over = static_cast<int>(due_rechecks.size());
     }
-    // Handed over, or due again next frame (the thread was busy): either way not recognised here.
-    due.erase(std::remove_if(due.begin(), due.end(), [](const Candidate& c) { return c.labelled; }), due.end());
   }
   for (const Candidate& candidate : due) {
     ObjectResult& object = result.objects[candidate.index];

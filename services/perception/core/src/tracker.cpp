@@ -75,7 +75,7 @@ std::vector<TrackedObservation> Tracker::update(StampNs stamp, const std::vector
       track.last_recognized = stamp;
       track.pose = observation.pose;
       track.centroid_at_pose = observation.centroid;
-    } else if (!track.label.empty() && stamp - track.last_recognized > hold) {
+    } else if (!track.label.empty() && !observation.recheck_pending && stamp - track.last_recognized > hold) {
       track.label.clear();  // the label is too old to be trusted
     }
     TrackedObservation& result = out[o];

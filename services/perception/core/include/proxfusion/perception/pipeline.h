@@ -25,9 +25,10 @@ struct PipelineParams {
   double recheck_period_s = 1.0;
   /// Recheck labelled objects (every recheck_period_s) on a thread of the pipeline's own (see
   /// BackgroundRecognition in pipeline.cpp): a frame's objects do not wait for the rechecks; a
-  /// result reaches the tracker with the first frame processed after it is done. Objects without
-  /// a label (new, or not recognised yet) are still tried inside the frame. False: every try
-  /// inside process().
+  /// result reaches the tracker with the first frame processed after it is done, and until then
+  /// the object keeps its label (past the tracker's hold, up to 10 s real time). Objects without
+  /// a label (new, or not recognised yet) are still tried inside the frame, with a budget of
+  /// their own (max_recognitions_per_frame each). False: every try inside process().
   bool recognize_in_background = false;
   int background_nice = 5;  ///< of that thread (Linux nice, 0-19)
   TrackingParams tracking;
@@ -65,6 +66,7 @@ struct FrameTimings {
   int handed_over = 0;         ///< of `recognitions`, those handed to the background thread
   int background_results = 0;  ///< in the background: results given to this frame's objects
   int background_errors = 0;   ///< in the background: recognitions that threw (objects left unlabelled)
+  int rechecks_pending = 0;    ///< in the background: objects whose recheck was running (labels held)
 };
 
 struct FrameResult {
@@ -89,6 +91,9 @@ class Pipeline {
   FrameResult process(const Cloud& cloud, StampNs stamp, const Isometry3& X_OutCamera);
   /// In the background: true while a recognition is running (for tests).
   bool background_busy() const;
+  /// In the background, for tests: while held, the thread starts no batch (one handed over waits
+  /// and stays outstanding), as a thread starved of the cores would.
+  void hold_background_for_test(bool held);
 
   const PipelineParams& params() const { return params_; }
   const Recognizer* recognizer() const { return recognizer_.get(); }

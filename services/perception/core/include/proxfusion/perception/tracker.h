@@ -22,6 +22,7 @@ struct TrackingParams {
 struct Observation {
   Vector3 centroid = Vector3::Zero();  ///< camera frame
   bool attempted = false;              ///< recognition was tried this frame
+  bool recheck_pending = false;        ///< a recheck is still running: the label is kept, however old
   bool recognized = false;
   std::string label;  ///< when recognized
   double confidence = 0.0;
