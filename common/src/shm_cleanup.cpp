@@ -6,7 +6,11 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <filesystem>
+#include <fstream>
 #include <regex>
+#include <sstream>
+#include <unordered_set>
 #include <vector>
 
 namespace proxfusion {
@@ -44,6 +48,30 @@ bool unlink_counting(const std::string& path, size_t& bytes) {
   return true;
 }
 
+// The files directly in `dir` that a process this one can see has mapped (Linux: the path
+// column of /proc/<pid>/maps). A process whose maps cannot be read (another user's, or gone
+// meanwhile) is skipped: /dev/shm is sticky, so the files we may remove are our user's, mapped by
+// our user's processes. Processes of another PID namespace (another container) are not seen.
+std::unordered_set<std::string> files_mapped_in(const std::string& dir) {
+  std::unordered_set<std::string> names;
+  std::error_code error;
+  const std::filesystem::path canonical = std::filesystem::weakly_canonical(dir, error);
+  const std::string prefix = (error ? std::filesystem::path(dir) : canonical).string() + "/";
+  for (const std::string& entry : list("/proc")) {
+    if (entry.empty() || entry.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream maps("/proc/" + entry + "/maps");
+    for (std::string line; std::getline(maps, line);) {
+      // address perms offset dev inode path; the path may end in " (deleted)".
+      const size_t at = line.find(prefix);
+      if (at == std::string::npos) continue;
+      std::string name = line.substr(at + prefix.size());
+      if (const size_t deleted = name.find(" (deleted)"); deleted != std::string::npos) name.resize(deleted);
+      if (name.find('/') == std::string::npos) names.insert(name);
+    }
+  }
+  return names;
+}
+
 }  // namespace
 
 ShmCleanup clean_dead_fastdds_shm(bool ports, const std::string& dir) {
@@ -59,8 +87,16 @@ ShmCleanup clean_dead_fastdds_shm(bool ports, const std::string& dir) {
   // hard leaves its pool (camera_capture: 9.2 MB per kill), freed by the next `up` or launch.
   static const std::regex datasharing("^fast_datasharing_[0-9a-f.]+_[0-9a-f.]+$");
   const std::vector<std::string> names = list(dir);
+  // With `ports`, a data-sharing segment or a port that a live process has mapped stays all the
+  // same (counted in use): tests run in parallel, each cleaning up after its own system, and a
+  // writer's pool removed under it is one no new reader can open ("Failed to open segment").
+  const std::unordered_set<std::string> mapped = ports ? files_mapped_in(dir) : std::unordered_set<std::string>{};
   for (const std::string& name : names) {
     if (!ports || !std::regex_match(name, datasharing)) continue;
+    if (mapped.count(name)) {
+      result.segments_in_use += 1;
+      continue;
+    }
     size_t bytes = 0;
     if (!unlink_counting(dir + "/" + name, bytes)) continue;
     result.segments_removed += 1;
@@ -74,6 +110,10 @@ ShmCleanup clean_dead_fastdds_shm(bool ports, const std::string& dir) {
     struct stat st {};
     const std::string base = dir + "/" + name;
     if (::stat((base + "_el").c_str(), &st) == 0 || ::stat((base + "_sl").c_str(), &st) == 0) continue;
+    if (mapped.count(name)) {  // a sender still has it open
+      result.ports_in_use += 1;
+      continue;
+    }
     size_t bytes = 0;
     if (!unlink_counting(base, bytes)) continue;
     unlink_counting(dir + "/sem." + name + "_mutex", bytes);
@@ -87,6 +127,14 @@ ShmCleanup clean_dead_fastdds_shm(bool ports, const std::string& dir) {
     if (is_port && !ports) continue;
     const std::string lock_path = dir + "/" + name;
     const std::string base = name.substr(0, name.size() - 3);
+    // A dead listener's port that a live sender still maps stays, with its lock file: the file is
+    // what tells common/src/dds_node.cpp that the number was used, and a successor given the same
+    // number would recreate the port while the sender goes on writing into the old one (a restarted
+    // frame writer's reader heard nothing from it, in parallel tests that cleaned up, 2026-12-22).
+    if (is_port && mapped.count(base)) {
+      result.ports_in_use += 1;
+      continue;
+    }
     int fd = -1;
     if (!owner_is_dead(lock_path, fd)) {
       (is_segment ? result.segments_in_use : result.ports_in_use) += 1;

@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <sys/file.h>
+#include <sys/mman.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -89,6 +90,62 @@ TEST(ShmCleanup, DataSharingSegmentsGoOnlyWithPorts) {
   EXPECT_GE(with_ports.bytes_freed, 4096u);
   EXPECT_FALSE(dir.has(pool));
   EXPECT_FALSE(dir.has(reader));
+}
+
+// A file this process maps, for as long as the object lives.
+class Mapping {
+ public:
+  explicit Mapping(const fs::path& path) {
+    const int fd = ::open(path.c_str(), O_RDWR | O_CLOEXEC);
+    if (fd >= 0) {
+      address_ = ::mmap(nullptr, 4096, PROT_READ, MAP_SHARED, fd, 0);
+      ::close(fd);  // the mapping stays
+    }
+  }
+  ~Mapping() {
+    if (ok()) ::munmap(address_, 4096);
+  }
+  Mapping(const Mapping&) = delete;
+  Mapping& operator=(const Mapping&) = delete;
+  bool ok() const { return address_ != nullptr && address_ != MAP_FAILED; }
+
+ private:
+  void* address_ = nullptr;
+};
+
+// Even with `ports`, what a live process maps stays: tests run in parallel and each cleans up
+// after its own system; a writer's pool removed under it could not be opened by a new reader
+// (frame_sharing_restart_test failed so in CI, 2026-12-22, while another test cleaned up).
+TEST(ShmCleanup, WithPortsADataSharingSegmentOrPortThatALiveProcessMapsStays) {
+  ShmDir dir;
+  const std::string pool = "fast_datasharing_01.0f.78.fd.06.42.e0.17.00.00.00.00_0.0.1.3";
+  const std::string port = "fastrtps_port7415";       // closed by its listener, still open at a sender
+  const std::string dead_port = "fastrtps_port7417";  // its listener killed (a lock nobody holds)
+  dir.touch(pool, 4096);
+  dir.touch(port, 4096);
+  dir.touch(dead_port, 4096);
+  dir.touch(dead_port + "_el");
+  {
+    const Mapping pool_mapped(dir.path / pool);
+    const Mapping port_mapped(dir.path / port);
+    const Mapping dead_port_mapped(dir.path / dead_port);
+    ASSERT_TRUE(pool_mapped.ok() && port_mapped.ok() && dead_port_mapped.ok());
+    const ShmCleanup result = clean_dead_fastdds_shm(true, dir.path.string());
+    EXPECT_EQ(result.segments_removed, 0u);
+    EXPECT_EQ(result.segments_in_use, 1u);
+    EXPECT_EQ(result.ports_removed, 0u);
+    EXPECT_EQ(result.ports_in_use, 2u);
+    EXPECT_TRUE(dir.has(pool));
+    EXPECT_TRUE(dir.has(port));
+    EXPECT_TRUE(dir.has(dead_port));
+    EXPECT_TRUE(dir.has(dead_port + "_el"));
+  }
+  const ShmCleanup unmapped = clean_dead_fastdds_shm(true, dir.path.string());
+  EXPECT_EQ(unmapped.segments_removed, 1u);
+  EXPECT_EQ(unmapped.ports_removed, 2u);
+  EXPECT_FALSE(dir.has(pool));
+  EXPECT_FALSE(dir.has(port));
+  EXPECT_FALSE(dir.has(dead_port));
 }
 
 }  // namespace

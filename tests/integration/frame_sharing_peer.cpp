@@ -8,7 +8,9 @@
 // sequence); then it holds the frame --hold-ms, as a slow service would, and asks the sample's
 // check whether the writer has reused it meanwhile ("torn"; otherwise a bad pattern is
 // "corrupt"). Both rewrite their status file (key value lines) every 100 ms until SIGTERM or
-// SIGKILL.
+// SIGKILL; the writer's says how long its participant and writer took to make (startup_s) and
+// when it matched its first reader (first_matched_s, from then), the reader's when the first
+// frame of each writer came (first_from_<name>_s, from its start).
 #include <unistd.h>
 
 #include <algorithm>
@@ -47,6 +49,7 @@ uint16_t depth_at(uint32_t sequence, size_t i) { return static_cast<uint16_t>((s
 }  // namespace
 
 int main(int argc, char** argv) {
+  const auto process_start = std::chrono::steady_clock::now();
   std::map<std::string, std::string> args;
   for (int i = 1; i + 1 < argc; i += 2) args[argv[i]] = argv[i + 1];
   auto arg = [&](const std::string& key, const std::string& fallback) {
@@ -76,10 +79,15 @@ int main(int argc, char** argv) {
     const std::string name = arg("--name", "w");
     const double rate = std::stod(arg("--rate", "30"));
     auto pub = node.advertise<proxfusion_msgs::msg::PlainRgbdFrame>(topic, pf::qos::kFrames);
-    std::map<std::string, double> s{{"written", 0}, {"failed", 0}, {"lent", 0}, {"max_publish_ms", 0}};
-    auto next = std::chrono::steady_clock::now();
+    const auto started = std::chrono::steady_clock::now();
+    std::map<std::string, double> s{{"written", 0},
+                                    {"failed", 0},
+                                    {"lent", 0},
+                                    {"max_publish_ms", 0},
+                                    {"startup_s", std::chrono::duration<double>(started - process_start).count()}};
+    auto next = started;
     uint32_t sequence = 0;
-    auto last_status = std::chrono::steady_clock::now();
+    auto last_status = started;
     while (!g_stop) {
       std::this_thread::sleep_until(next);
       next += std::chrono::nanoseconds(static_cast<int64_t>(1e9 / rate));
@@ -103,6 +111,9 @@ int main(int argc, char** argv) {
       s[ok ? "written" : "failed"] += 1;
       s["max_publish_ms"] = std::max(s["max_publish_ms"], pf::to_seconds(pf::steady_now_ns() - start) * 1e3);
       s["matched"] = static_cast<double>(pub.matched_subscribers());
+      if (s["matched"] > 0 && !s.count("first_matched_s")) {  // seconds from start to its first reader
+        s["first_matched_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+      }
       if (std::chrono::steady_clock::now() - last_status > 100ms) {
         s["loans_refused"] = static_cast<double>(diagnostics.value(std::string("loans/refused/") + topic));
         write_status(status, s);
@@ -114,7 +125,8 @@ int main(int argc, char** argv) {
 
   const auto hold = std::chrono::milliseconds(std::stoi(arg("--hold-ms", "0")));
   std::map<std::string, double> s{{"received", 0}, {"corrupt", 0}, {"torn", 0}};
-  std::map<std::string, double> from;  // frames per writer name
+  std::map<std::string, double> from;  // frames per writer name, and when the first came
+  const auto started = std::chrono::steady_clock::now();
   auto sub = node.subscribe_in_place<proxfusion_msgs::msg::PlainRgbdFrame>(
       topic, pf::qos::kFrames,
       [&](const proxfusion_msgs::msg::PlainRgbdFrame& frame, const pf::SampleCheck& check) {
@@ -132,6 +144,10 @@ int main(int argc, char** argv) {
         }
         s[good ? "received" : "corrupt"] += 1;
         if (good) {
+          if (!from.count("from_" + writer)) {
+            from["first_from_" + writer + "_s"] =
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+          }
           from["from_" + writer] += 1;
           s["last_sequence"] = sequence;
         }

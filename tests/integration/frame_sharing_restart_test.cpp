@@ -8,11 +8,13 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 #include <thread>
 #include <vector>
@@ -45,13 +47,14 @@ double wait_for(const std::string& path, Predicate predicate, std::chrono::secon
   return -1.0;
 }
 
-// Data-sharing segments of writers, in /dev/shm.
-size_t count_datasharing_segments() {
-  size_t count = 0;
+// Data-sharing segments (writers' pools, readers' notifications), in /dev/shm.
+std::set<std::string> datasharing_segments() {
+  std::set<std::string> names;
   for (const auto& entry : std::filesystem::directory_iterator("/dev/shm")) {
-    if (entry.path().filename().string().find("datasharing") != std::string::npos) ++count;
+    const std::string name = entry.path().filename().string();
+    if (name.find("datasharing") != std::string::npos) names.insert(name);
   }
-  return count;
+  return names;
 }
 
 class FrameSharingRestart : public ::testing::TestWithParam<std::string> {
@@ -75,19 +78,36 @@ class FrameSharingRestart : public ::testing::TestWithParam<std::string> {
     return launch::Process::spawn(spec);
   }
   std::string status(const std::string& name) const { return (dir_ / (name + ".status")).string(); }
+  // A peer's status and the end of its log, for a failure message.
+  std::string describe(const std::string& name) const {
+    std::ostringstream out;
+    out << "\n" << name << " status:";
+    for (const auto& [key, value] : read_status(status(name))) out << " " << key << "=" << value;
+    std::ifstream log(dir_ / (name + ".log"));
+    std::vector<std::string> lines;
+    for (std::string line; std::getline(log, line);) lines.push_back(line);
+    out << "\n" << name << " log (last " << std::min<size_t>(lines.size(), 15) << " of " << lines.size() << " lines):";
+    for (size_t i = lines.size() > 15 ? lines.size() - 15 : 0; i < lines.size(); ++i) out << "\n  " << lines[i];
+    return out.str();
+  }
   std::filesystem::path dir_;
   std::string domain_;
 };
 
 TEST_P(FrameSharingRestart, EitherEndKilledHardAndRestartedCarriesFramesAgain) {
-  const size_t segments_before = count_datasharing_segments();
+  const std::set<std::string> segments_before = datasharing_segments();
   auto w1 = start("write", "w1");
   auto r1 = start("read", "r1");
   const auto received_at_least = [](double n) {
     return [n](const auto& s) { return s.count("received") && s.at("received") >= n; };
   };
-  ASSERT_GE(wait_for(status("r1"), received_at_least(15), 30s), 0) << "the first reader got no frames";
-  EXPECT_GT(count_datasharing_segments(), segments_before) << "no data-sharing segment in /dev/shm";
+  ASSERT_GE(wait_for(status("r1"), received_at_least(15), 30s), 0)
+      << "the first reader got no frames" << describe("w1") << describe("r1");
+  // A new one (tests running beside this one may clean up stale ones meanwhile).
+  const std::set<std::string> segments_now = datasharing_segments();
+  EXPECT_TRUE(std::any_of(segments_now.begin(), segments_now.end(), [&](const std::string& name) {
+    return segments_before.count(name) == 0;
+  })) << "no new data-sharing segment in /dev/shm";
   auto w1_status = read_status(status("w1"));
   EXPECT_GT(w1_status["lent"], 0) << "the writer lent no sample";
   EXPECT_EQ(read_status(status("r1"))["corrupt"], 0);
@@ -101,7 +121,8 @@ TEST_P(FrameSharingRestart, EitherEndKilledHardAndRestartedCarriesFramesAgain) {
   EXPECT_GE(after_kill.at("written") - written_at_kill, 30) << "the writer slowed down after its reader died";
   auto r2 = start("read", "r2");
   const double reader_back_s = wait_for(status("r2"), received_at_least(15), 20s);
-  ASSERT_GE(reader_back_s, 0) << "a reader started after a reader was killed got no frames";
+  ASSERT_GE(reader_back_s, 0) << "a reader started after a reader was killed got no frames" << describe("w1")
+                              << describe("r2");
 
   // The writer dies; its successor's frames reach the reader that stayed.
   w1->send_signal(SIGKILL);
@@ -109,17 +130,19 @@ TEST_P(FrameSharingRestart, EitherEndKilledHardAndRestartedCarriesFramesAgain) {
   auto w2 = start("write", "w2");
   const double writer_back_s = wait_for(
       status("r2"), [](const auto& s) { return s.count("from_w2") && s.at("from_w2") >= 15; }, 20s);
-  ASSERT_GE(writer_back_s, 0) << "the reader got no frames from a writer started after one was killed";
+  ASSERT_GE(writer_back_s, 0) << "the reader got no frames from a writer started after one was killed" << describe("w2")
+                              << describe("r2");
   const auto r2_status = read_status(status("r2"));
   EXPECT_EQ(r2_status.at("corrupt"), 0);
   EXPECT_EQ(r2_status.at("torn"), 0) << "a reader that keeps up read a frame the writer had reused";
   auto w2_status = read_status(status("w2"));
   std::cout << "[" << GetParam() << "] reader restarted: 15 frames after " << reader_back_s
             << " s; writer restarted: 15 frames from it after " << writer_back_s
-            << " s; writer after its reader's kill: " << after_kill.at("written") - written_at_kill
-            << " frames in 2 s, " << after_kill.at("failed") << " failed, max publish "
-            << after_kill.at("max_publish_ms") << " ms; second writer: " << w2_status["lent"] << " lent of "
-            << w2_status["written"] << "\n";
+            << " s (its participant and writer took " << w2_status["startup_s"] << " s to make; it matched the reader "
+            << w2_status["first_matched_s"] << " s later)"
+            << "; writer after its reader's kill: " << after_kill.at("written") - written_at_kill << " frames in 2 s, "
+            << after_kill.at("failed") << " failed, max publish " << after_kill.at("max_publish_ms")
+            << " ms; second writer: " << w2_status["lent"] << " lent of " << w2_status["written"] << "\n";
   w2->terminate(2s);
   r2->terminate(2s);
   std::filesystem::remove_all(dir_);

@@ -11,7 +11,9 @@
 // peer that takes the same port number must find the same port. Remove ports only when no
 // participant of the system runs (the launcher does it before it starts the system). The same
 // holds for data-sharing segments (a writer's pool of plain samples, a reader's notification
-// segment), which have no lock file: they go with `ports` only.
+// segment), which have no lock file: they go with `ports` only. Even then, a port or data-sharing
+// segment that a process this one can see (same PID namespace) has mapped is kept: so a test
+// that cleans up after its own system does not pull a pool from under another test's live writer.
 #include <cstddef>
 #include <string>
 
