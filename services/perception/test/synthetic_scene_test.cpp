@@ -301,9 +301,8 @@ PipelineParams held_thread_params() {
   return params;
 }
 int count_labelled(const FrameResult& frame, const std::vector<Vector3>& cubes) {
-  return static_cast<int>(std::count_if(cubes.begin(), cubes.end(), [&](const Vector3& c) {
-    return nearest_object(frame, c)->label == "wooden_cube";
-  }));
+  return static_cast<int>(std::count_if(
+      cubes.begin(), cubes.end(), [&](const Vector3& c) { return nearest_object(frame, c)->label == "wooden_cube"; }));
 }
 
 // Rechecks waiting for a busy thread do not take the budget of the objects without a label. Four
