@@ -1,6 +1,6 @@
 // frame_sharing_peer: one end of the plain-frame path, for frame_sharing_restart_test.
 //   frame_sharing_peer --role write --name w1 --status FILE --domain N --profile P [--rate 30]
-//   frame_sharing_peer --role read  --status FILE --domain N --profile P [--hold-ms 0]
+//   frame_sharing_peer --role read  --status FILE --domain N --profile P [--hold-ms 0] [--mailbox 4]
 // The writer publishes 640x480 PlainRgbdFrames on rt/test/frame (qos frames) at --rate, each
 // filled in a sample lent by the writer, frame_id = its name, sequence numbers from 1. The
 // reader reads each frame in place (subscribe_in_place: in the writer's pool, with data-sharing)
@@ -104,6 +104,7 @@ int main(int argc, char** argv) {
       frame->depth_scale_m(0.001f);
       frame->sequence_number(sequence);
       frame->extrinsics_source(0);
+      pf::msgs::set_stamp(*frame, pf::steady_now_ns());  // the same clock in every process of the host
       pf::msgs::set_text(frame->frame_id(), name);
       pf::msgs::set_text(frame->extrinsics_parent_frame(), "");
       for (size_t i = 0; i < frame->depth().size(); ++i) frame->depth()[i] = depth_at(sequence, i);
@@ -137,11 +138,17 @@ int main(int argc, char** argv) {
         }
         const std::string writer = pf::msgs::text_of(frame.frame_id());
         const uint32_t sequence = frame.sequence_number();
+        const pf::StampNs written = pf::msgs::stamp_of(frame);
         if (hold.count() > 0) std::this_thread::sleep_for(hold);
+        // The frame's age when checked (since the writer stamped it), for the pool's lifetime:
+        // the oldest frame still intact, the youngest already torn.
+        const double age_ms = pf::to_seconds(pf::steady_now_ns() - written) * 1e3;
         if (!check.intact()) {
           s["torn"] += 1;
+          s["youngest_torn_ms"] = s.count("youngest_torn_ms") ? std::min(s["youngest_torn_ms"], age_ms) : age_ms;
           return;
         }
+        if (problem.empty()) s["oldest_intact_ms"] = std::max(s["oldest_intact_ms"], age_ms);
         s[good ? "received" : "corrupt"] += 1;
         if (good) {
           if (!from.count("from_" + writer)) {
@@ -152,7 +159,7 @@ int main(int argc, char** argv) {
           s["last_sequence"] = sequence;
         }
       },
-      pf::SubscribeOptions{4});
+      pf::SubscribeOptions{static_cast<size_t>(std::stoul(arg("--mailbox", "4")))});
   while (!g_stop) {
     executor.spin_until([] { return g_stop.load(); }, 100ms);
     std::map<std::string, double> all = s;

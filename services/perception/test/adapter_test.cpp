@@ -498,4 +498,25 @@ TEST(AdapterSharing, TwoReplicasSplitTheFramesPublishEachOnceAndKeepOneSetOfTrac
 }
 
 }  // namespace
+// Replicas sharing the frames choose by the frame's stamp: a torn frame's stamp may be another
+// frame's, so every replica counts it torn, none as another replica's.
+TEST(AdapterSharing, ATornFrameIsCountedTornByEveryReplicaNotAsAnotherReplicasFrame) {
+  FakeBus bus;
+  Executor executor;
+  Diagnostics diagnostics_a, diagnostics_b;
+  FakeNode node_a(bus, executor, diagnostics_a), node_b(bus, executor, diagnostics_b);
+  pb::PerceptionConfig config;
+  config.set_camera_input(pb::PerceptionConfig::FRAMES);
+  PerceptionAdapter a(node_a, config, library(), [] { return ReplicaShare{0, 2}; });
+  PerceptionAdapter b(node_b, config, library(), [] { return ReplicaShare{1, 2}; });
+  const CubeFrame& f = cube_frame();
+  const auto frame = plain_frame_of(f.scene, f.cloud, 20 * kNsPerSecond);
+  a.on_frame(*frame, FixedCheck(false));
+  b.on_frame(*frame, FixedCheck(false));
+  EXPECT_EQ(diagnostics_a.value("frames/torn"), 1u);
+  EXPECT_EQ(diagnostics_b.value("frames/torn"), 1u);
+  EXPECT_EQ(diagnostics_a.value("frames/other_replicas") + diagnostics_b.value("frames/other_replicas"), 0u);
+  EXPECT_EQ(diagnostics_a.value("frames/processed") + diagnostics_b.value("frames/processed"), 0u);
+}
+
 }  // namespace proxfusion::perception

@@ -189,8 +189,10 @@ void ArtagExtrinsicsAdapter::on_frame(const proxfusion_msgs::msg::PlainRgbdFrame
   const StampNs stamp = msgs::stamp_of(frame);
   const std::string frame_id = msgs::text_of(frame.frame_id());
   const uint32_t width = frame.width(), height = frame.height();
+  // The grey image only for a frame process() will use (not before the first camera_info, nor
+  // of another size): it is the one thing here that costs (a colour conversion of the image).
   cv::Mat gray;
-  if (problem.empty()) gray = to_gray(frame);
+  if (problem.empty() && camera_ && width == camera_width_ && height == camera_height_) gray = to_gray(frame);
   if (!check.intact()) {
     node_.diagnostics().count("images/torn");
     PF_LOG_THROTTLED(Warn, 5.0) << "dropped a frame that camera_capture overwrote while it waited here";

@@ -267,6 +267,13 @@ void PerceptionAdapter::on_cloud(const sensor_msgs::msg::PointCloud2& msg) {
 
 void PerceptionAdapter::on_frame(const proxfusion_msgs::msg::PlainRgbdFrame& msg, const SampleCheck& check) {
   const StampNs stamp = msgs::stamp_of(msg);
+  // The stamp decides which replica's frame it is: one read from a sample camera_capture has
+  // reused would be another frame's, so a torn frame is counted torn, never another replica's.
+  if (!check.intact()) {
+    diagnostics_.count("frames/torn");
+    PF_LOG_THROTTLED(Warn, 5.0) << "dropped a frame that camera_capture overwrote while it waited here";
+    return;
+  }
   if (!is_mine(stamp)) return;
   const std::string problem = from_plain_frame(msg, &cloud_);
   std::string frame_id = msgs::text_of(msg.frame_id());

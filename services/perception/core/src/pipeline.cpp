@@ -256,7 +256,7 @@ FrameResult Pipeline::process(const Cloud& cloud, StampNs stamp, const Isometry3
   // What is due: labelled objects (rechecks) and the rest, each by its own budget when the
   // rechecks go to the background. With one list, rechecks waiting for a busy thread (their last
   // try the oldest) took the whole budget every frame and the unlabelled objects were never tried
-  // again: the cause of a scene_calibration_test failure (3 of 7 cubes labelled).
+  // again: the likely cause of a scene_calibration_test failure (3 of 7 cubes labelled).
   std::vector<Candidate> due_rechecks;
   for (size_t i = 0; i < result.objects.size(); ++i) {
     const ObjectResult& object = result.objects[i];
