@@ -266,26 +266,23 @@ void PerceptionAdapter::on_cloud(const sensor_msgs::msg::PointCloud2& msg) {
 }
 
 void PerceptionAdapter::on_frame(const proxfusion_msgs::msg::PlainRgbdFrame& msg, const SampleCheck& check) {
-  const StampNs stamp = msgs::stamp_of(msg);
-  // The stamp decides which replica's frame it is: one read from a sample camera_capture has
-  // reused would be another frame's, so a torn frame is counted torn, never another replica's.
-  if (!check.intact()) {
+  // A frame camera_capture overwrote while it waited here (longer than the writer's pool lasts):
+  // dropped and counted, and the next frame is processed as usual.
+  const auto torn = [&] {
+    if (check.intact()) return false;
     diagnostics_.count("frames/torn");
     PF_LOG_THROTTLED(Warn, 5.0) << "dropped a frame that camera_capture overwrote while it waited here";
-    return;
-  }
-  if (!is_mine(stamp)) return;
+    return true;
+  };
+  const StampNs stamp = msgs::stamp_of(msg);
+  // The stamp decides which replica's frame it is: a stamp read from a reused sample would be
+  // another frame's, so a torn frame is counted torn, never another replica's.
+  if (torn() || !is_mine(stamp)) return;
   const std::string problem = from_plain_frame(msg, &cloud_);
   std::string frame_id = msgs::text_of(msg.frame_id());
   if (frame_id.empty()) frame_id = config_.camera_frame();
-  // Everything is read out of the sample now. When camera_capture has since written a newer frame
-  // over it (this frame waited longer than the writer's pool lasts), the cloud may mix the two:
-  // dropped and counted, and the next frame is processed as usual.
-  if (!check.intact()) {
-    diagnostics_.count("frames/torn");
-    PF_LOG_THROTTLED(Warn, 5.0) << "dropped a frame that camera_capture overwrote while it waited here";
-    return;
-  }
+  // Everything is read out of the sample now; the cloud may mix two frames if it was reused since.
+  if (torn()) return;
   process_cloud(problem, stamp, frame_id, config_.topics().frames());
 }
 
