@@ -370,6 +370,30 @@ TEST(SyntheticScenes, InTheBackgroundAnObjectWhoseRecheckIsRunningKeepsItsLabel)
   EXPECT_EQ(count_labelled(after, s.cubes), 2);
 }
 
+// A recheck still out holds the label of the track it was handed over for, and nothing else: after
+// the source restarts (time goes back: the simulator reset the scene), the same cubes at the
+// same places are new objects and are recognised inside the frame at once. Before 2026-12-22 any
+// object near a recheck still out was skipped until the (starved) thread came back.
+TEST(SyntheticScenes, InTheBackgroundARecheckStillOutDoesNotKeepANewObjectAtItsPlaceFromBeingRecognised) {
+  const HeldThreadScene s = held_thread_scene(2);
+  Pipeline pipeline(held_thread_params(), library());
+  pipeline.hold_background_for_test(true);
+  const StampNs start = 100 * kNsPerSecond;
+  for (int frame = 0; frame <= 12; ++frame) {  // labelled at once, rechecks handed over at 1 s
+    pipeline.process(s.cubes_only, start + frame * kNsPerSecond / 10, s.scene.X_WorldCamera);
+  }
+  ASSERT_TRUE(pipeline.background_busy());
+  const FrameResult before = pipeline.process(s.cubes_only, start + 13 * kNsPerSecond / 10, s.scene.X_WorldCamera);
+  ASSERT_EQ(before.timings.rechecks_pending, 2);
+  // The source restarts 50 s back: tracking starts again.
+  const FrameResult after = pipeline.process(s.cubes_only, start - 50 * kNsPerSecond, s.scene.X_WorldCamera);
+  EXPECT_EQ(pipeline.tracker().restarts(), 1u);
+  EXPECT_EQ(after.timings.rechecks_pending, 0);
+  EXPECT_EQ(after.timings.recognitions - after.timings.handed_over, 2) << "both new cubes tried inside the frame";
+  EXPECT_EQ(count_labelled(after, s.cubes), 2);
+  pipeline.hold_background_for_test(false);
+}
+
 // A pipeline destroyed while its background thread is rechecking waits for that batch, and
 // nothing is left running.
 TEST(SyntheticScenes, APipelineDestroyedMidRecheckStopsCleanly) {

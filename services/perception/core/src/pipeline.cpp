@@ -261,16 +261,23 @@ FrameResult Pipeline::process(const Cloud& cloud, StampNs stamp, const Isometry3
   for (size_t i = 0; i < result.objects.size(); ++i) {
     const ObjectResult& object = result.objects[i];
     if (!recognizer_ || observations[i].recognized) continue;  // recognized: a background result just came
-    const bool pending = std::any_of(outstanding.begin(), outstanding.end(), [&](const Vector3& c) {
-      return (c - object.centroid_camera).norm() <= params_.tracking.gate_m;
-    });
+    TrackInfo track;
+    const bool tracked =
+        params_.max_recognitions_per_frame > 0 && tracker_.lookup(stamp, object.centroid_camera, &track);
+    // Pending: a track holding a label near a recheck still out. Never a new or unlabelled object
+    // at that place (the scene reset, or another object put there): it is tried as usual. Before
+    // 2026-12-22 any object near one was skipped: with the thread starved for seconds, the
+    // suspected cause of a reset cubes_real scene with 3 of its 7 cubes labelled under load.
+    const bool pending =
+        tracked && track.has_label && std::any_of(outstanding.begin(), outstanding.end(), [&](const Vector3& c) {
+          return (c - object.centroid_camera).norm() <= params_.tracking.gate_m;
+        });
     if (pending) {
       observations[i].recheck_pending = true;
       ++result.timings.rechecks_pending;
       continue;
     }
-    TrackInfo track;
-    if (params_.max_recognitions_per_frame <= 0 || !tracker_.lookup(stamp, object.centroid_camera, &track)) {
+    if (!tracked) {
       due.push_back(Candidate{i, 0, 0});
       continue;
     }

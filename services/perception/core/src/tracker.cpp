@@ -7,6 +7,7 @@ namespace proxfusion::perception {
 
 bool Tracker::lookup(StampNs stamp, const Vector3& centroid, TrackInfo* info) const {
   const StampNs timeout = from_seconds(params_.track_timeout_s);
+  if (started_ && stamp + timeout < last_stamp_) return false;  // update() will restart: no track holds
   const Track* best = nullptr;
   double best_distance = params_.gate_m;
   for (const Track& t : tracks_) {
@@ -18,7 +19,8 @@ bool Tracker::lookup(StampNs stamp, const Vector3& centroid, TrackInfo* info) co
   }
   if (!best) return false;
   info->track_id = best->id;
-  info->labelled = !best->label.empty() && stamp - best->last_recognized <= from_seconds(params_.label_hold_s);
+  info->has_label = !best->label.empty();
+  info->labelled = info->has_label && stamp - best->last_recognized <= from_seconds(params_.label_hold_s);
   info->last_attempt = best->last_attempt;
   return true;
 }

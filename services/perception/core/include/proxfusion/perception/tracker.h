@@ -41,7 +41,8 @@ struct TrackedObservation {
 /// What a live track knows, for deciding whether an object needs recognising again.
 struct TrackInfo {
   uint32_t track_id = 0;
-  bool labelled = false;
+  bool labelled = false;     ///< holds a label recognised within the hold
+  bool has_label = false;    ///< holds a label, however old
   StampNs last_attempt = 0;  ///< stamp of the last frame recognition was tried
 };
 
@@ -75,6 +76,7 @@ class Tracker {
   void adopt(StampNs stamp, const std::vector<SharedTrack>& tracks);
 
   /// The live track nearest to `centroid` within the gate at `stamp`, if any (changes nothing).
+  /// None at a stamp that will restart tracking (older than the last by more than the timeout).
   bool lookup(StampNs stamp, const Vector3& centroid, TrackInfo* info) const;
 
   /// Associates this frame's observations with the live tracks (nearest first, within the gate),
