@@ -149,9 +149,9 @@ TEST_P(FrameSharingRestart, EitherEndKilledHardAndRestartedCarriesFramesAgain) {
 }
 
 // The reader reads the writer's own memory: holding each frame 400 ms while the writer goes on at
-// 60 Hz (its pool holds 8 frames: 133 ms), the frames come out torn, and the check says so; none
-// that it calls intact is corrupt. A copy would never be torn, so this also shows the frames are
-// read in place.
+// 60 Hz (a frame lasts 6 writer periods, 100 ms there: README, "Performance"), the frames come
+// out torn, and the check says so; none that it calls intact is corrupt. A copy would never be
+// torn, so this also shows the frames are read in place.
 TEST_P(FrameSharingRestart, AReaderHoldingAFrameLongerThanThePoolLastsIsToldItWasOverwritten) {
   auto w = start("write", "w", {"--rate", "60"});
   auto r = start("read", "r", {"--hold-ms", "400"});

@@ -204,9 +204,8 @@ FrameResult Pipeline::process(const Cloud& cloud, StampNs stamp, const Isometry3
   // Which objects get recognition this frame (the budget, see PipelineParams).
   struct Candidate {
     size_t index;
-    int priority;           // 0: no track yet, 1: track
-    StampNs since;          // stamp of the last try
-    bool labelled = false;  // a track that holds a label: this try is a recheck
+    int priority;   // 0: no track yet, 1: track
+    StampNs since;  // stamp of the last try
   };
   std::vector<Candidate> due;
   for (size_t i = 0; i < result.segmentation.clusters.size(); ++i) {
@@ -283,8 +282,7 @@ FrameResult Pipeline::process(const Cloud& cloud, StampNs stamp, const Isometry3
     }
     const double period = track.labelled ? params_.recheck_period_s : params_.recheck_period_s / 5;
     if (stamp - track.last_attempt < from_seconds(period)) continue;
-    const Candidate candidate{i, 1, track.last_attempt, track.labelled};
-    (background_ && track.labelled ? due_rechecks : due).push_back(candidate);
+    (background_ && track.labelled ? due_rechecks : due).push_back(Candidate{i, 1, track.last_attempt});
   }
   const auto first_due_within_budget = [this](std::vector<Candidate>* candidates) {
     std::stable_sort(candidates->begin(), candidates->end(), [](const Candidate& a, const Candidate& b) {
@@ -299,13 +297,14 @@ FrameResult Pipeline::process(const Cloud& cloud, StampNs stamp, const Isometry3
   // (seen for the first time, or not recognised yet) is still tried here, inside the frame, as
   // inline: someone may be waiting for its label, and frames can come faster than real time
   // (the simulator's FAST mode), which a thread of its own would fall behind.
-  if (!due_rechecks.empty()) {
+  // While the thread is busy the rechecks wait (due again next frame), and their points are not
+  // copied for nothing.
+  if (!due_rechecks.empty() && !background_->busy()) {
     std::vector<BackgroundRecognition::Job> jobs;
     for (const Candidate& candidate : due_rechecks) {
       jobs.push_back({result.objects[candidate.index].centroid_camera, object_points[candidate.index]});
     }
-    // Refused while the thread is busy: the rechecks are due again next frame.
-    if (background_->submit(std::move(jobs))) {
+    if (background_->submit(std::move(jobs))) {  // refused only if it became busy meanwhile
       for (const Candidate& candidate : due_rechecks) observations[candidate.index].attempted = true;
       result.timings.recognitions += static_cast<int>(due_rechecks.size());
       result.timings.handed_over = static_cast<int>(due_rechecks.size());
